@@ -1,0 +1,237 @@
+"""The force-chain finder: strong network (eq. 5), links (eqs. 6-7), walks (Section V).
+
+The exact rules, the project's reading of Section V, are in the README
+("How chains are found"); each function below cites the step it implements.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .geometry import branch_vectors
+from .snapshot import Snapshot
+
+
+def cos_alpha(alpha: float) -> float:
+    """cos(alpha) of the search angle, eqs. (6)-(7); exactly 0 at 90 degrees.
+
+    Raises
+    ------
+    ValueError
+        Unless 0 <= alpha <= 90 (degrees).
+    """
+    if not 0.0 <= alpha <= 90.0:
+        raise ValueError(f"alpha must be between 0 and 90 degrees, got {alpha}")
+    return 0.0 if alpha == 90.0 else math.cos(math.radians(alpha))
+
+
+def strong_network(sigma3: np.ndarray) -> np.ndarray:
+    """Highly stressed particles, eq. (5): |sigma3_i| > mean over all N of |sigma3|.
+
+    Parameters
+    ----------
+    sigma3 : (N,) float64
+        Minor principal stress, tension positive.
+
+    Returns
+    -------
+    (N,) bool
+    """
+    magnitude = np.abs(sigma3)
+    return magnitude > magnitude.mean()
+
+
+@dataclass(frozen=True)
+class Links:
+    """Linked contacts between highly stressed particles (eqs. 6-7), both ways.
+
+    Every link (P, D) appears twice, once from each end, sorted by source so
+    that the links of P are ``target[start[P]:start[P + 1]]``.
+
+    Attributes
+    ----------
+    start : (N + 1,) int64
+        CSR offsets by source particle index.
+    target : (2L,) int64
+        Index of the particle D linked to the source P.
+    cosine : (2L,) float64
+        |cos(l_PD, v_P)|, clipped to 1: how well D lies on P's chain axis.
+    side : (2L,) int8
+        sign(l_PD . v_P), +1 (forward) or -1 (backward) from P.
+    back_side : (2L,) int8
+        sign(l_DP . v_D): the side of D on which P lies.
+    """
+
+    start: np.ndarray
+    target: np.ndarray
+    cosine: np.ndarray
+    side: np.ndarray
+    back_side: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of links L (each counted once)."""
+        return self.target.shape[0] // 2
+
+
+def find_links(snapshot: Snapshot, direction: np.ndarray, candidate: np.ndarray, alpha: float) -> Links:
+    """Links of eqs. (6)-(7) between candidate particles in contact.
+
+    A particle-particle contact (A, B) with both ends candidates (highly
+    stressed, defined direction) is a link when |cos(l, v_A)| > cos(alpha)
+    and |cos(l, v_B)| > cos(alpha), l = X_B - X_A the branch vector (minimum
+    image). Wall contacts never link.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    direction : (N, d) float64
+        Unit sigma3 axes v.
+    candidate : (N,) bool
+        Highly stressed particles with a defined direction.
+    alpha : float, degrees
+        Search angle, 0 <= alpha <= 90.
+    """
+    threshold = cos_alpha(alpha)
+    n = snapshot.n_particles
+    both = candidate[snapshot.pairs[:, 0]] & candidate[snapshot.pairs[:, 1]]
+    pairs = snapshot.pairs[both]
+    branch = branch_vectors(snapshot, pairs)
+    length = np.sqrt(np.einsum("md,md->m", branch, branch))
+    dot_a = np.einsum("md,md->m", branch, direction[pairs[:, 0]])
+    dot_b = np.einsum("md,md->m", branch, direction[pairs[:, 1]])
+    cos_a = np.minimum(np.abs(dot_a) / length, 1.0)
+    cos_b = np.minimum(np.abs(dot_b) / length, 1.0)
+    linked = (cos_a > threshold) & (cos_b > threshold)
+    a, b = pairs[linked, 0], pairs[linked, 1]
+    # Side of the far particle: l_AB . v_A for A, and l_BA . v_B = -(l_AB . v_B) for B.
+    side_a = np.sign(dot_a[linked]).astype(np.int8)
+    side_b = (-np.sign(dot_b[linked])).astype(np.int8)
+    source = np.concatenate([a, b])
+    order = np.argsort(source, kind="stable")
+    start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(source, minlength=n), out=start[1:])
+    return Links(
+        start=start,
+        target=np.concatenate([b, a])[order],
+        cosine=np.concatenate([cos_a[linked], cos_b[linked]])[order],
+        side=np.concatenate([side_a, side_b])[order],
+        back_side=np.concatenate([side_b, side_a])[order],
+    )
+
+
+def start_order(sigma3: np.ndarray, ids: np.ndarray, candidate: np.ndarray) -> np.ndarray:
+    """Walk start particles (Section V, step 4a): candidates by |sigma3| descending, ties by id ascending."""
+    index = np.flatnonzero(candidate)
+    return index[np.lexsort((ids[index], -np.abs(sigma3[index])))]
+
+
+@dataclass(frozen=True)
+class Walks:
+    """Accepted chains of `walk_chains`.
+
+    Attributes
+    ----------
+    chain_id : (N,) int64
+        Chain index of each particle, -1 for none.
+    members : (C,) int64
+        Particle indices of all chains, chain after chain, each ordered from
+        the far end of its backward walk to the far end of its forward walk.
+    offsets : (n_chains + 1,) int64
+        Chain k is ``members[offsets[k]:offsets[k + 1]]``.
+    """
+
+    chain_id: np.ndarray
+    members: np.ndarray
+    offsets: np.ndarray
+
+
+def walk_chains(links: Links, order: np.ndarray, ids: np.ndarray, min_length: int = 3) -> Walks:
+    """Section V, step 4: grow a chain from each start particle, both ways.
+
+    From the start A the walk first goes to the side l . v_A > 0 as far as
+    it can, then from A to the side l . v_A < 0. At P, reached from Q, the
+    next particle D is linked to P, not in an accepted chain nor in this
+    walk, and on the far side of P from Q; among several, the largest
+    |cos(l_PD, v_P)| wins, ties to the smallest id. A walk of at least
+    `min_length` particles is a chain; a shorter one is discarded and its
+    particles stay available.
+
+    Parameters
+    ----------
+    links : Links
+    order : (S,) int64
+        Start particles in visiting order (`start_order`).
+    ids : (N,) int64
+        Particle ids, for the tie-break.
+    min_length : int
+        Minimum number of particles in a chain (3, Section IV).
+    """
+    chain_id, members, offsets, n_chains = _walk_kernel(
+        links.start, links.target, links.cosine, links.side, links.back_side, order, ids, min_length
+    )
+    return Walks(chain_id=chain_id, members=members, offsets=offsets[: n_chains + 1].copy())
+
+
+@numba.njit(cache=True)
+def _extend(p, side, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, buffer, length):
+    """Append to `buffer` the particles walked from p, leaving p towards `side`."""
+    while True:
+        best = -1
+        best_cos = -1.0
+        best_back = 0
+        for k in range(start[p], start[p + 1]):
+            if link_side[k] != side:
+                continue
+            q = target[k]
+            if chain_id[q] >= 0 or stamp[q] == walk:
+                continue
+            c = cosine[k]
+            if c > best_cos or (c == best_cos and ids[q] < ids[best]):
+                best, best_cos, best_back = q, c, back_side[k]
+        if best < 0:
+            return length
+        stamp[best] = walk
+        buffer[length] = best
+        length += 1
+        p = best
+        side = -best_back
+
+
+@numba.njit(cache=True)
+def _walk_kernel(start, target, cosine, link_side, back_side, order, ids, min_length):
+    n = ids.shape[0]
+    chain_id = np.full(n, -1, dtype=np.int64)
+    stamp = np.full(n, -1, dtype=np.int64)
+    forward = np.empty(n, dtype=np.int64)
+    backward = np.empty(n, dtype=np.int64)
+    members = np.empty(n, dtype=np.int64)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    n_chains = 0
+    n_members = 0
+    for walk in range(order.shape[0]):
+        a = order[walk]
+        if chain_id[a] >= 0 or start[a] == start[a + 1]:
+            continue
+        stamp[a] = walk
+        n_forward = _extend(a, 1, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, forward, 0)
+        n_backward = _extend(a, -1, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, backward, 0)
+        if n_forward + n_backward + 1 < min_length:
+            continue
+        for k in range(n_backward - 1, -1, -1):
+            members[n_members] = backward[k]
+            n_members += 1
+        members[n_members] = a
+        n_members += 1
+        for k in range(n_forward):
+            members[n_members] = forward[k]
+            n_members += 1
+        for k in range(offsets[n_chains], n_members):
+            chain_id[members[k]] = n_chains
+        n_chains += 1
+        offsets[n_chains] = n_members
+    return chain_id, members[:n_members].copy(), offsets, n_chains

@@ -1,0 +1,131 @@
+"""`find_force_chains`: the whole method of Peters et al. (2005) on one snapshot."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .chains import find_links, start_order, strong_network, walk_chains
+from .snapshot import Snapshot
+from .stats import chain_statistics
+from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
+
+
+@dataclass(frozen=True)
+class ForceChains:
+    """Result of `find_force_chains`; all arrays are indexed like the snapshot's particles.
+
+    Attributes
+    ----------
+    alpha : float, degrees
+        Search angle used.
+    ids : (N,) int64
+        Particle ids.
+    sigma : (N, d, d) float64, Pa (N/m per unit thickness in 2D)
+        Symmetric particle stress, eq. (1), tension positive.
+    sigma1, sigma3 : (N,) float64, same unit
+        Major and minor (most compressive) principal stress, eqs. (2)-(3).
+    direction : (N, d) float64
+        Unit sigma3 axis v3 (first non-zero component positive); NaN where
+        undefined.
+    direction_defined : (N,) bool
+    high_stress : (N,) bool
+        Strong network, eq. (5).
+    chain_id : (N,) int64
+        Index into `chains`, -1 for particles in no chain.
+    chains : list of (L,) int64 arrays
+        Particle ids of each chain, ordered along the chain from the end of
+        its backward walk to the end of its forward walk.
+    n_links : int
+        Links of eqs. (6)-(7).
+    stats : dict
+        See `analysis.stats.chain_statistics`.
+    """
+
+    alpha: float
+    ids: np.ndarray
+    sigma: np.ndarray
+    sigma1: np.ndarray
+    sigma3: np.ndarray
+    direction: np.ndarray
+    direction_defined: np.ndarray
+    high_stress: np.ndarray
+    chain_id: np.ndarray
+    chains: list
+    n_links: int
+    stats: dict
+
+    def to_json(self) -> dict:
+        """The JSON document of `forcechains analyze` (see README, "Output")."""
+        return {
+            "alpha": self.alpha,
+            "stats": self.stats,
+            "chains": [chain.tolist() for chain in self.chains],
+            "particles": {
+                "id": self.ids.tolist(),
+                "sigma3": self.sigma3.tolist(),
+                "high_stress": self.high_stress.tolist(),
+                "chain": self.chain_id.tolist(),
+            },
+        }
+
+
+def find_force_chains(
+    snapshot: Snapshot,
+    alpha: float = 45.0,
+    volume: str | np.ndarray = "auto",
+    thickness: float = 1.0,
+    isotropic_tol: float = ISOTROPIC_TOL,
+    min_length: int = 3,
+) -> ForceChains:
+    """Particle stress, principal stress, strong network, links and chains.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+        Validated input (`Snapshot.validate`).
+    alpha : float, degrees
+        Search angle of eqs. (6)-(7), 0 to 90; 45 in the paper.
+    volume, thickness
+        Particle volume rule of eq. (1), see `analysis.stress.particle_volumes`.
+    isotropic_tol : float
+        Relative eigenvalue gap below which sigma3 has no direction.
+    min_length : int
+        Fewest particles in a chain (3, Section IV).
+
+    Returns
+    -------
+    ForceChains
+    """
+    sigma = particle_stress(snapshot, volume, thickness)
+    principal = principal_stresses(sigma, isotropic_tol)
+    high = strong_network(principal.sigma3)
+    candidate = high & principal.defined
+    links = find_links(snapshot, principal.direction, candidate, alpha)
+    walks = walk_chains(links, start_order(principal.sigma3, snapshot.ids, candidate), snapshot.ids, min_length)
+    member_ids = snapshot.ids[walks.members]
+    chains = np.split(member_ids, walks.offsets[1:-1]) if walks.offsets.size > 1 else []
+    stats = chain_statistics(
+        principal.sigma3,
+        high,
+        principal.defined,
+        np.diff(walks.offsets),
+        n_contacts=snapshot.pairs.shape[0],
+        n_wall_contacts=snapshot.wall_particles.shape[0],
+        n_links=links.count,
+    )
+    return ForceChains(
+        alpha=float(alpha),
+        ids=snapshot.ids,
+        sigma=sigma,
+        sigma1=principal.sigma1,
+        sigma3=principal.sigma3,
+        direction=principal.direction,
+        direction_defined=principal.defined,
+        high_stress=high,
+        chain_id=walks.chain_id,
+        chains=chains,
+        n_links=links.count,
+        stats=stats,
+    )

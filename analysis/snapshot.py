@@ -1,0 +1,228 @@
+"""The `Snapshot` container: one state of a granular packing and its contacts.
+
+Every reader (CSV, LAMMPS, LIGGGHTS, a run folder) produces a `Snapshot`, and
+every analysis takes one. It is a plain container of NumPy arrays in SI
+units; `Snapshot.validate` is the one place where its consistency is checked.
+
+Conventions
+-----------
+* ``d`` is the dimension, 2 or 3; ``N`` particles, ``M`` particle-particle
+  contacts, ``K`` particle-wall contacts.
+* ``forces[c]`` is the force on particle ``pairs[c, 0]`` due to particle
+  ``pairs[c, 1]``; the second particle receives its opposite (Newton's third
+  law). ``wall_forces[k]`` is the force of wall ``wall_ids[k]`` on particle
+  ``wall_particles[k]``.
+* Walls have negative ids. A run folder of this project uses -1 for the
+  bottom wall, -2 for the side walls and -3 for the punch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError
+
+Labeller = Callable[[int], str]
+"""Maps a row index of one array family to a human-readable place, e.g.
+``"contacts.csv, line 7"``; used by readers to make `validate` errors point
+into the user's file."""
+
+
+def _index_label(kind: str) -> Labeller:
+    return lambda k: f"{kind} {k}"
+
+
+@dataclass
+class Where:
+    """How `Snapshot.validate` names the row of a problem.
+
+    Each member maps an index into the particle, pair-contact or wall-contact
+    arrays to a place the user can find (a file and line).
+    """
+
+    particle: Labeller = field(default_factory=lambda: _index_label("particle index"))
+    pair: Labeller = field(default_factory=lambda: _index_label("contact index"))
+    wall: Labeller = field(default_factory=lambda: _index_label("wall contact index"))
+
+
+@dataclass
+class Snapshot:
+    """One state of a packing: particles, their contacts and wall contacts.
+
+    Attributes
+    ----------
+    ids : (N,) int64
+        Particle ids, unique, as the engine numbered them.
+    positions : (N, d) float64, m
+        Particle centres.
+    radii : (N,) float64, m
+        Particle radii, > 0.
+    pairs : (M, 2) int64
+        Particle-particle contacts as indices (not ids) into the particle
+        arrays; each contact appears once.
+    forces : (M, d) float64, N
+        Total contact force (normal + tangential) on ``pairs[:, 0]`` due to
+        ``pairs[:, 1]``.
+    contact_points : (M, d) float64, m, or None
+        Contact points; where None the analysis puts each contact on the line
+        of centres (see `analysis.stress.particle_stress`).
+    wall_particles : (K,) int64
+        Indices of the particles touching a wall.
+    wall_ids : (K,) int64
+        Negative wall ids.
+    wall_forces : (K, d) float64, N
+        Force of the wall on the particle.
+    wall_points : (K, d) float64, m
+        Contact points on the walls (required: a wall has no centre).
+    box : (d, 2) float64, m, or None
+        Lower and upper box bounds per axis.
+    periodic : (d,) bool or None
+        Which axes are periodic (needs ``box``); branch vectors and contact
+        offsets then use the minimum image.
+    velocities : (N, d) float64, m/s, or None
+        Particle velocities, where the source has them.
+    """
+
+    ids: np.ndarray
+    positions: np.ndarray
+    radii: np.ndarray
+    pairs: np.ndarray
+    forces: np.ndarray
+    contact_points: np.ndarray | None = None
+    wall_particles: np.ndarray | None = None
+    wall_ids: np.ndarray | None = None
+    wall_forces: np.ndarray | None = None
+    wall_points: np.ndarray | None = None
+    box: np.ndarray | None = None
+    periodic: np.ndarray | None = None
+    velocities: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self.ids = np.asarray(self.ids, dtype=np.int64)
+        self.positions = np.asarray(self.positions, dtype=np.float64)
+        self.radii = np.asarray(self.radii, dtype=np.float64)
+        d = self.positions.shape[1] if self.positions.ndim == 2 else 0
+        self.pairs = np.asarray(self.pairs, dtype=np.int64).reshape(-1, 2)
+        self.forces = np.asarray(self.forces, dtype=np.float64).reshape(-1, d)
+        if self.contact_points is not None:
+            self.contact_points = np.asarray(self.contact_points, dtype=np.float64)
+        if self.wall_particles is None:
+            self.wall_particles = np.zeros(0, dtype=np.int64)
+            self.wall_ids = np.zeros(0, dtype=np.int64)
+            self.wall_forces = np.zeros((0, d))
+            self.wall_points = np.zeros((0, d))
+        self.wall_particles = np.asarray(self.wall_particles, dtype=np.int64)
+        self.wall_ids = np.asarray(self.wall_ids, dtype=np.int64)
+        self.wall_forces = np.asarray(self.wall_forces, dtype=np.float64).reshape(-1, d)
+        self.wall_points = np.asarray(self.wall_points, dtype=np.float64).reshape(-1, d)
+        if self.box is not None:
+            self.box = np.asarray(self.box, dtype=np.float64)
+        if self.periodic is not None:
+            self.periodic = np.asarray(self.periodic, dtype=bool)
+        if self.velocities is not None:
+            self.velocities = np.asarray(self.velocities, dtype=np.float64)
+
+    @property
+    def dimension(self) -> int:
+        """2 or 3."""
+        return self.positions.shape[1]
+
+    @property
+    def n_particles(self) -> int:
+        return self.ids.shape[0]
+
+    def validate(self, where: Where | None = None) -> "Snapshot":
+        """Check shapes, finiteness and consistency; return self.
+
+        Raises
+        ------
+        InputError
+            At the first problem, naming the row through `where`.
+        """
+        where = where or Where()
+        n, d = self.positions.shape if self.positions.ndim == 2 else (0, 0)
+        if d not in (2, 3):
+            raise InputError(f"positions must have shape (N, 2) or (N, 3), got {self.positions.shape}")
+        if n == 0:
+            raise InputError("no particles")
+        _shape("ids", self.ids, (n,))
+        _shape("radii", self.radii, (n,))
+        m = self.pairs.shape[0]
+        _shape("forces", self.forces, (m, d))
+        if self.contact_points is not None:
+            _shape("contact_points", self.contact_points, (m, d))
+        k = self.wall_particles.shape[0]
+        _shape("wall_ids", self.wall_ids, (k,))
+        _shape("wall_forces", self.wall_forces, (k, d))
+        _shape("wall_points", self.wall_points, (k, d))
+        if self.velocities is not None:
+            _shape("velocities", self.velocities, (n, d))
+        if self.box is not None:
+            _shape("box", self.box, (d, 2))
+            _finite("box", self.box, _index_label("box axis"))
+            if np.any(self.box[:, 1] <= self.box[:, 0]):
+                raise InputError(f"box upper bounds must exceed lower bounds, got {self.box.tolist()}")
+        if self.periodic is not None:
+            _shape("periodic", self.periodic, (d,))
+            if self.periodic.any() and self.box is None:
+                raise InputError("periodic axes need a box")
+
+        _finite("position", self.positions, where.particle)
+        _finite("radius", self.radii, where.particle)
+        bad = np.flatnonzero(self.radii <= 0)
+        if bad.size:
+            raise InputError(f"{where.particle(bad[0])}: radius must be > 0, got {self.radii[bad[0]]!r}")
+        order = np.argsort(self.ids, kind="stable")
+        dup = np.flatnonzero(np.diff(self.ids[order]) == 0)
+        if dup.size:
+            first, second = order[dup[0]], order[dup[0] + 1]
+            raise InputError(
+                f"{where.particle(second)}: duplicate particle id {self.ids[second]} "
+                f"(first at {where.particle(first)})"
+            )
+
+        _finite("force", self.forces, where.pair)
+        if self.contact_points is not None:
+            _finite("contact point", self.contact_points, where.pair)
+        bad = np.flatnonzero(np.any((self.pairs < 0) | (self.pairs >= n), axis=1))
+        if bad.size:
+            raise InputError(f"{where.pair(bad[0])}: particle index out of range 0..{n - 1}: {self.pairs[bad[0]].tolist()}")
+        bad = np.flatnonzero(self.pairs[:, 0] == self.pairs[:, 1])
+        if bad.size:
+            raise InputError(f"{where.pair(bad[0])}: self-contact of particle id {self.ids[self.pairs[bad[0], 0]]}")
+
+        low, high = self.pairs.min(axis=1), self.pairs.max(axis=1)
+        key = low * n + high
+        order = np.argsort(key, kind="stable")
+        dup = np.flatnonzero(np.diff(key[order]) == 0)
+        if dup.size:
+            first, second = order[dup[0]], order[dup[0] + 1]
+            raise InputError(
+                f"{where.pair(second)}: particles {self.ids[low[second]]} and {self.ids[high[second]]} "
+                f"are in contact twice (first at {where.pair(first)}); each contact must appear once"
+            )
+
+        _finite("wall force", self.wall_forces, where.wall)
+        _finite("wall contact point", self.wall_points, where.wall)
+        bad = np.flatnonzero((self.wall_particles < 0) | (self.wall_particles >= n))
+        if bad.size:
+            raise InputError(f"{where.wall(bad[0])}: particle index out of range 0..{n - 1}: {self.wall_particles[bad[0]]}")
+        bad = np.flatnonzero(self.wall_ids >= 0)
+        if bad.size:
+            raise InputError(f"{where.wall(bad[0])}: wall ids must be negative, got {self.wall_ids[bad[0]]}")
+        return self
+
+
+def _shape(name: str, array: np.ndarray, expected: tuple[int, ...]) -> None:
+    if array.shape != expected:
+        raise InputError(f"{name} must have shape {expected}, got {array.shape}")
+
+
+def _finite(what: str, array: np.ndarray, label: Labeller) -> None:
+    bad = ~np.isfinite(array)
+    if bad.any():
+        row = int(np.flatnonzero(bad.reshape(array.shape[0], -1).any(axis=1))[0])
+        raise InputError(f"{label(row)}: {what} is not finite: {array[row].tolist()}")

@@ -1,0 +1,107 @@
+"""Small hand-made packings with known answers, shared by the analysis tests."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from analysis import Snapshot
+
+
+def normal_contacts(positions, radii, pairs, magnitudes, ids=None, spectators=0, walls=None):
+    """A snapshot whose contacts push along the line of centres (compression).
+
+    Parameters
+    ----------
+    positions : (n, d) centres; radii : (n,); pairs : (M, 2) index pairs
+    magnitudes : (M,) compressive normal force magnitudes, N
+    ids : particle ids (default 1..)
+    spectators : number of unloaded particles added far away, so that the
+        loaded ones lie above the eq. (5) mean
+    walls : optional list of (particle index, wall id, force vector, point)
+    """
+    positions = np.asarray(positions, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    d = positions.shape[1]
+    if spectators:
+        far = positions.max(axis=0) + 10.0 * radii.max()
+        extra = far + 3.0 * radii.max() * np.arange(spectators)[:, None] * np.eye(d)[0]
+        positions = np.vstack([positions, extra])
+        radii = np.concatenate([radii, np.full(spectators, radii.min())])
+    n = positions.shape[0]
+    branch = positions[pairs[:, 1]] - positions[pairs[:, 0]]
+    unit = branch / np.linalg.norm(branch, axis=1)[:, None]
+    forces = -np.asarray(magnitudes, dtype=float)[:, None] * unit  # on the first, away from the second
+    walls = walls or []
+    return Snapshot(
+        ids=np.arange(1, n + 1) if ids is None else ids,
+        positions=positions,
+        radii=radii,
+        pairs=pairs,
+        forces=forces,
+        wall_particles=[w[0] for w in walls],
+        wall_ids=[w[1] for w in walls],
+        wall_forces=np.array([w[2] for w in walls], dtype=float).reshape(-1, d),
+        wall_points=np.array([w[3] for w in walls], dtype=float).reshape(-1, d),
+    ).validate()
+
+
+def line(start, step, count):
+    """`count` points from `start` by `step`."""
+    return np.asarray(start, float) + np.arange(count)[:, None] * np.asarray(step, float)
+
+
+def chain_pairs(indices):
+    """Consecutive contacts along a list of particle indices."""
+    return [[a, b] for a, b in zip(indices[:-1], indices[1:])]
+
+
+def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls: bool = True, points: bool = False,
+                   tangential: float = 0.3, periodic: bool = False) -> Snapshot:
+    """A jittered-grid polydisperse packing with random compressive contact forces.
+
+    Neighbours on the grid (axes and diagonals) are in contact; each contact
+    carries a log-normal normal force and a random tangential part up to
+    `tangential` times it. With `walls`, the bottom row touches wall -1.
+    """
+    shape = (nx, ny) if d == 2 else (nx, ny, 2)
+    grid = np.stack(np.meshgrid(*[np.arange(s) for s in shape], indexing="ij"), axis=-1).reshape(-1, d).astype(float)
+    n = grid.shape[0]
+    spacing = 2.0
+    positions = grid * spacing + rng.uniform(-0.15, 0.15, size=(n, d))
+    radii = rng.uniform(0.85, 1.0, size=n)
+    index = np.arange(n).reshape(shape)
+    pairs = []
+    offsets = [o for o in np.ndindex(*(3,) * d) if any(o)]
+    for offset in offsets:
+        delta = np.array(offset) - 1
+        if tuple(delta) <= (0,) * d:
+            continue
+        source = index[tuple(slice(max(0, -k), s - max(0, k)) for k, s in zip(delta, shape))]
+        target = index[tuple(slice(max(0, k), s - max(0, -k)) for k, s in zip(delta, shape))]
+        pairs.append(np.stack([source.ravel(), target.ravel()], axis=1))
+    pairs = np.concatenate(pairs)
+    keep = rng.random(pairs.shape[0]) < 0.8
+    pairs = pairs[keep]
+    branch = positions[pairs[:, 1]] - positions[pairs[:, 0]]
+    unit = branch / np.linalg.norm(branch, axis=1)[:, None]
+    normal = rng.lognormal(0.0, 1.0, size=pairs.shape[0])
+    tangent = rng.normal(size=unit.shape)
+    tangent -= np.einsum("md,md->m", tangent, unit)[:, None] * unit
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    forces = -normal[:, None] * unit + (tangential * normal * rng.uniform(-1, 1, size=normal.shape))[:, None] * tangent
+    contact_points = None
+    if points:
+        share = radii[pairs[:, 0]] / (radii[pairs[:, 0]] + radii[pairs[:, 1]])
+        contact_points = positions[pairs[:, 0]] + branch * share[:, None]
+    wall_particles = np.flatnonzero(grid[:, 1] == 0) if walls else np.zeros(0, int)
+    wall_points = positions[wall_particles].copy()
+    wall_points[:, 1] -= radii[wall_particles]
+    wall_forces = np.zeros((wall_particles.size, d))
+    wall_forces[:, 1] = rng.lognormal(0.0, 1.0, size=wall_particles.size)
+    ids = rng.permutation(np.arange(1, n + 1) * 3)
+    return Snapshot(
+        ids=ids, positions=positions, radii=radii, pairs=pairs, forces=forces, contact_points=contact_points,
+        wall_particles=wall_particles, wall_ids=np.full(wall_particles.size, -1), wall_forces=wall_forces,
+        wall_points=wall_points,
+    ).validate()

@@ -1,0 +1,1 @@
+"""Engine drivers: scene file -> engine input -> run -> contact snapshots."""

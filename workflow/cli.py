@@ -1,0 +1,45 @@
+"""The `forcechains` command line: one entry point, one subcommand per job.
+
+Each subcommand lives in its own module, which exposes
+``add_parser(subparsers)``; the parser it adds carries its handler as the
+``run`` default, a callable taking the parsed arguments and returning an exit
+status. Bad input (`analysis.InputError`) ends with one line on stderr and
+exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from analysis import cli as analysis_cli
+from analysis.errors import InputError
+
+SUBCOMMANDS = (analysis_cli,)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="forcechains",
+        description="Granular punch simulations (LAMMPS, LIGGGHTS) and the force-chain "
+        "finder of Peters et al., Phys. Rev. E 72, 041307 (2005).",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in SUBCOMMANDS:
+        module.add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except InputError as error:
+        print(f"forcechains {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,358 @@
+"""Scene files: a punch experiment described in TOML, read into typed dataclasses.
+
+A scene holds every physical and numerical parameter of one run, in SI units.
+Each physical ingredient is a table that switches it on: without
+``[rolling]`` there is no rolling resistance, without ``[gravity]`` no
+gravity, without ``[punch]`` no punch; ``[walls]`` says which walls exist.
+`read_scene` rejects unknown keys, missing keys, wrong types and impossible
+values with an `analysis.errors.InputError` naming the file, table and key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from analysis.errors import InputError
+
+
+@dataclass(frozen=True)
+class Box:
+    """The container: side walls at x = 0 and x = ``width``, bottom at y = 0."""
+
+    width: float
+    bed_height: float
+    fill_height: float
+
+
+@dataclass(frozen=True)
+class Particles:
+    """Disks with radii uniform in [``radius_min``, ``radius_max``]."""
+
+    count: int
+    radius_min: float
+    radius_max: float
+    density: float
+    thickness: float
+
+    @property
+    def mass_min(self) -> float:
+        """Mass of the smallest disk, kg (density x thickness x pi r^2)."""
+        return self.density * self.thickness * math.pi * self.radius_min**2
+
+    @property
+    def radius_mean(self) -> float:
+        return 0.5 * (self.radius_min + self.radius_max)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Linear spring-dashpot contacts with Coulomb friction (pair and walls)."""
+
+    kn: float
+    kt: float
+    restitution: float
+    tangential_damping: float
+    friction: float
+    wall_friction: float
+
+
+@dataclass(frozen=True)
+class Rolling:
+    """Rolling resistance: a rotational spring with a Coulomb limit.
+
+    LAMMPS' ``rolling sds`` spring acts on the rolling displacement
+    R_eff x (relative rotation), so its torque stiffness is k_roll R_eff^2;
+    `k_roll` makes that equal to ``stiffness`` for two disks of mean radius.
+    """
+
+    stiffness: float
+    friction: float
+    damping: float
+
+    def k_roll(self, particles: Particles) -> float:
+        """``rolling sds`` spring constant, N/m: stiffness / R_eff^2, R_eff = r_mean / 2."""
+        reff = 0.5 * particles.radius_mean
+        return self.stiffness / reff**2
+
+
+@dataclass(frozen=True)
+class Walls:
+    bottom: bool
+    sides: bool
+
+
+@dataclass(frozen=True)
+class Punch:
+    """A rigid flat punch, centred on the box, moving down at constant speed.
+
+    Depths are fractions of the bed height, measured from the first contact
+    (the punch starts at the top of the highest disk under its face).
+    """
+
+    width: float
+    velocity: float
+    height: float
+    depths: tuple[float, ...]
+    log_every: int
+
+    @property
+    def final_depth(self) -> float:
+        return self.depths[-1]
+
+
+@dataclass(frozen=True)
+class Fill:
+    """Initial placement: a jittered grid with no contacts."""
+
+    spacing: float
+    jitter: float
+
+
+@dataclass(frozen=True)
+class Settle:
+    """Settling in chunks until the mean kinetic energy per disk is below ``mean_ke``."""
+
+    mean_ke: float
+    chunk: int
+    max_time: float
+
+
+@dataclass(frozen=True)
+class Numerics:
+    timestep: float
+    skin: float
+    max_dt_ratio: float
+    restart_every: float
+    processors: str
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One punch experiment; see `read_scene` for the file format."""
+
+    name: str
+    seed: int
+    box: Box
+    particles: Particles
+    contact: Contact
+    rolling: Rolling | None
+    gravity: float | None
+    walls: Walls
+    punch: Punch | None
+    fill: Fill
+    settle: Settle
+    numerics: Numerics
+    source: Path | None = None
+
+
+class _Table:
+    """Typed access to one TOML table, with error messages naming file and key."""
+
+    def __init__(self, data: dict[str, Any], name: str, where: str) -> None:
+        if not isinstance(data, dict):
+            raise InputError(f"{where}: [{name}] must be a table")
+        self.data, self.name, self.where, self.used = data, name, where, set()
+
+    def _get(self, key: str, default: Any, kinds: tuple[type, ...], kind_name: str) -> Any:
+        self.used.add(key)
+        if key not in self.data:
+            if default is _REQUIRED:
+                raise InputError(f"{self.where}: [{self.name}] is missing {key!r}")
+            return default
+        value = self.data[key]
+        if isinstance(value, bool) and bool not in kinds or not isinstance(value, kinds):
+            raise InputError(f"{self.where}: [{self.name}] {key} must be {kind_name}, got {value!r}")
+        return value
+
+    def number(self, key: str, default: Any = None, *, positive: bool = True, at_most: float | None = None) -> float:
+        value = self._get(key, _REQUIRED if default is None else default, (int, float), "a number")
+        value = float(value)
+        if not math.isfinite(value) or (positive and value <= 0) or (not positive and value < 0):
+            bound = "> 0" if positive else ">= 0"
+            raise InputError(f"{self.where}: [{self.name}] {key} must be finite and {bound}, got {value!r}")
+        if at_most is not None and value > at_most:
+            raise InputError(f"{self.where}: [{self.name}] {key} must be <= {at_most}, got {value!r}")
+        return value
+
+    def integer(self, key: str, default: Any = None) -> int:
+        value = self._get(key, _REQUIRED if default is None else default, (int,), "an integer")
+        if value <= 0:
+            raise InputError(f"{self.where}: [{self.name}] {key} must be > 0, got {value!r}")
+        return value
+
+    def flag(self, key: str, default: bool) -> bool:
+        return self._get(key, default, (bool,), "true or false")
+
+    def text(self, key: str, default: Any = None) -> str:
+        return self._get(key, _REQUIRED if default is None else default, (str,), "a string")
+
+    def numbers(self, key: str) -> list[float]:
+        values = self._get(key, _REQUIRED, (list,), "a list of numbers")
+        if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            raise InputError(f"{self.where}: [{self.name}] {key} must be a non-empty list of numbers")
+        return [float(v) for v in values]
+
+    def done(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            raise InputError(f"{self.where}: [{self.name}] has unknown key(s) {', '.join(unknown)}")
+
+
+_REQUIRED = object()
+_TABLES = ("scene", "box", "particles", "contact", "rolling", "gravity", "walls", "punch", "fill", "settle", "numerics")
+
+
+def read_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file (see ``inputs/punch-*.toml`` for commented examples).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    InputError
+        On unreadable TOML, unknown or missing keys, wrong types or values.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such scene file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML: {error}") from None
+    return parse_scene(data, where=str(path), source=path)
+
+
+def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None = None) -> Scene:
+    """Validate an already parsed scene (the dict `tomllib` returns)."""
+    unknown = sorted(set(data) - set(_TABLES))
+    if unknown:
+        raise InputError(f"{where}: unknown table(s) {', '.join(unknown)}")
+
+    def table(name: str) -> _Table:
+        return _Table(data.get(name, {}), name, where)
+
+    scene_t = table("scene")
+    name, seed = scene_t.text("name"), scene_t._get("seed", 1, (int,), "an integer")
+    scene_t.done()
+
+    particles_t = table("particles")
+    particles = Particles(
+        count=particles_t.integer("count"),
+        radius_min=particles_t.number("radius_min"),
+        radius_max=particles_t.number("radius_max"),
+        density=particles_t.number("density"),
+        thickness=particles_t.number("thickness"),
+    )
+    particles_t.done()
+    if particles.radius_max < particles.radius_min:
+        raise InputError(f"{where}: [particles] radius_max must be >= radius_min")
+
+    box_t = table("box")
+    box = Box(width=box_t.number("width"), bed_height=box_t.number("bed_height"), fill_height=box_t.number("fill_height"))
+    box_t.done()
+    if box.fill_height < box.bed_height:
+        raise InputError(f"{where}: [box] fill_height must be >= bed_height")
+
+    contact_t = table("contact")
+    contact = Contact(
+        kn=contact_t.number("kn"),
+        kt=contact_t.number("kt"),
+        restitution=contact_t.number("restitution", at_most=1.0),
+        tangential_damping=contact_t.number("tangential_damping", positive=False),
+        friction=contact_t.number("friction", positive=False),
+        wall_friction=contact_t.number("wall_friction", positive=False),
+    )
+    contact_t.done()
+
+    rolling = None
+    if "rolling" in data:
+        rolling_t = table("rolling")
+        rolling = Rolling(
+            stiffness=rolling_t.number("stiffness"),
+            friction=rolling_t.number("friction", positive=False),
+            damping=rolling_t.number("damping", positive=False),
+        )
+        rolling_t.done()
+
+    gravity = None
+    if "gravity" in data:
+        gravity_t = table("gravity")
+        gravity = gravity_t.number("g")
+        gravity_t.done()
+
+    walls_t = table("walls")
+    walls = Walls(bottom=walls_t.flag("bottom", True), sides=walls_t.flag("sides", True))
+    walls_t.done()
+
+    punch = None
+    if "punch" in data:
+        punch_t = table("punch")
+        depths = tuple(punch_t.numbers("depths"))
+        punch = Punch(
+            width=punch_t.number("width"),
+            velocity=punch_t.number("velocity"),
+            height=punch_t.number("height"),
+            depths=depths,
+            log_every=punch_t.integer("log_every", 200),
+        )
+        punch_t.done()
+        if any(b <= a for a, b in zip(depths, depths[1:])) or depths[0] < 0 or depths[-1] >= 1:
+            raise InputError(f"{where}: [punch] depths must increase, within [0, 1) of the bed height")
+        if punch.width >= box.width:
+            raise InputError(f"{where}: [punch] width must be smaller than the box width")
+
+    fill_t = table("fill")
+    fill = Fill(spacing=fill_t.number("spacing", 1.1), jitter=fill_t.number("jitter", 0.5, positive=False, at_most=1.0))
+    fill_t.done()
+    if fill.spacing <= 1.0:
+        raise InputError(f"{where}: [fill] spacing must be > 1 (grid pitch over the largest diameter)")
+
+    settle_t = table("settle")
+    settle = Settle(
+        mean_ke=settle_t.number("mean_ke"),
+        chunk=settle_t.integer("chunk", 2000),
+        max_time=settle_t.number("max_time"),
+    )
+    settle_t.done()
+
+    numerics_t = table("numerics")
+    numerics = Numerics(
+        timestep=numerics_t.number("timestep"),
+        skin=numerics_t.number("skin", 0.2 * particles.radius_min),
+        max_dt_ratio=numerics_t.number("max_dt_ratio", 0.2),
+        restart_every=numerics_t.number("restart_every", 300.0),
+        processors=numerics_t.text("processors", "* 1 1"),
+    )
+    numerics_t.done()
+
+    scene = Scene(name, seed, box, particles, contact, rolling, gravity, walls, punch, fill, settle, numerics, source)
+    _check_fill_fits(scene, where)
+    return scene
+
+
+def grid_shape(scene: Scene) -> tuple[int, int, float]:
+    """Columns, rows and pitch (m) of the fill grid: pitch = spacing x largest diameter."""
+    pitch = scene.fill.spacing * 2.0 * scene.particles.radius_max
+    columns = int(scene.box.width // pitch)
+    rows = math.ceil(scene.particles.count / max(columns, 1))
+    return columns, rows, pitch
+
+
+def _check_fill_fits(scene: Scene, where: str) -> None:
+    columns, rows, pitch = grid_shape(scene)
+    if columns < 1 or rows * pitch > scene.box.fill_height:
+        raise InputError(
+            f"{where}: {scene.particles.count} disks on a grid of pitch {pitch:.4g} m need a box of "
+            f"{rows * pitch:.4g} m, more than [box] fill_height = {scene.box.fill_height:.4g} m"
+        )
