@@ -30,7 +30,7 @@ def cos_alpha(alpha: float) -> float:
 
 
 def strong_network(sigma3: np.ndarray) -> np.ndarray:
-    """Highly stressed particles, eq. (5): |sigma3_i| > mean over all N of |sigma3|.
+    """Highly stressed particles, eq. (5): |sigma3_i| > mean over all N of |sigma3| (strict).
 
     Parameters
     ----------
@@ -42,7 +42,9 @@ def strong_network(sigma3: np.ndarray) -> np.ndarray:
     (N,) bool
     """
     magnitude = np.abs(sigma3)
-    return magnitude > magnitude.mean()
+    # The correctly rounded mean (math.fsum) does not depend on summation
+    # order, so equal stresses (a uniform lattice) are never above their mean.
+    return magnitude > math.fsum(magnitude) / magnitude.shape[0]
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--particles", required=True, type=Path, metavar="P.csv", help="particle file")
     parser.add_argument("--contacts", required=True, type=Path, metavar="C.csv", help="contact file")
-    parser.add_argument("--alpha", type=float, default=45.0, help="search angle in degrees, 0-90 (default 45)")
+    parser.add_argument("--alpha", type=alpha_degrees, default=45.0, help="search angle in degrees, 0-90 (default 45)")
     parser.add_argument(
         "--thickness",
         type=float,
@@ -32,9 +32,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(run=run)
 
 
+def alpha_degrees(text: str) -> float:
+    """Parse --alpha: a number of degrees in [0, 90]."""
+    try:
+        alpha = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 <= alpha <= 90.0:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 90 degrees, got {text}")
+    return alpha
+
+
 def run(args: argparse.Namespace) -> int:
-    if not 0.0 <= args.alpha <= 90.0:
-        raise SystemExit(f"forcechains analyze: error: --alpha must be between 0 and 90 degrees, got {args.alpha}")
     snapshot = read_csv(args.particles, args.contacts)
     result = find_force_chains(snapshot, alpha=args.alpha, thickness=args.thickness)
     if args.json:

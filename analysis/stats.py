@@ -93,7 +93,7 @@ def chain_statistics(
         "fraction_high_stress": n_high / n,
         "fraction_in_chains": n_in / n,
         "chain_fraction_of_high_stress": n_in / n_high if n_high else None,
-        "mean_abs_sigma3": float(np.abs(sigma3).mean()),
+        "mean_abs_sigma3": math.fsum(np.abs(sigma3)) / n,
         "decay_length": decay,
         "decay_length_stderr": decay_err,
     }

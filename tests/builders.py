@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import minimum_spanning_tree
 
 from analysis import Snapshot
 
@@ -57,22 +59,29 @@ def chain_pairs(indices):
 
 
 def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls: bool = True, points: bool = False,
-                   tangential: float = 0.3, periodic: bool = False) -> Snapshot:
+                   tangential: float = 0.3, tree: bool = False,
+                   lattice: bool = False) -> Snapshot:
     """A jittered-grid polydisperse packing with random compressive contact forces.
 
     Neighbours on the grid (axes and diagonals) are in contact; each contact
     carries a log-normal normal force and a random tangential part up to
     `tangential` times it. With `walls`, the bottom row touches wall -1.
+    With `tree`, only a random spanning forest of the contacts is kept: the
+    link graph then has no cycle, so no walk can meet itself and the chains
+    do not depend on which side of a start particle is walked first.
+    With `lattice`, an exact square lattice of unit disks with axis contacts
+    and small integer normal forces: every product is exact, so ties in
+    |sigma3|, in cos and with the eq. (5) mean are everywhere.
     """
     shape = (nx, ny) if d == 2 else (nx, ny, 2)
     grid = np.stack(np.meshgrid(*[np.arange(s) for s in shape], indexing="ij"), axis=-1).reshape(-1, d).astype(float)
     n = grid.shape[0]
     spacing = 2.0
-    positions = grid * spacing + rng.uniform(-0.15, 0.15, size=(n, d))
-    radii = rng.uniform(0.85, 1.0, size=n)
+    positions = grid * spacing + (0.0 if lattice else rng.uniform(-0.15, 0.15, size=(n, d)))
+    radii = np.ones(n) if lattice else rng.uniform(0.85, 1.0, size=n)
     index = np.arange(n).reshape(shape)
     pairs = []
-    offsets = [o for o in np.ndindex(*(3,) * d) if any(o)]
+    offsets = [o for o in np.ndindex(*(3,) * d) if not lattice or sum(k != 1 for k in o) == 1]
     for offset in offsets:
         delta = np.array(offset) - 1
         if tuple(delta) <= (0,) * d:
@@ -83,9 +92,14 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
     pairs = np.concatenate(pairs)
     keep = rng.random(pairs.shape[0]) < 0.8
     pairs = pairs[keep]
+    if tree:
+        weights = coo_matrix((rng.random(pairs.shape[0]) + 0.1, (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+        forest = minimum_spanning_tree(weights).tocoo()
+        pairs = np.stack([forest.row, forest.col], axis=1).astype(np.int64)
     branch = positions[pairs[:, 1]] - positions[pairs[:, 0]]
     unit = branch / np.linalg.norm(branch, axis=1)[:, None]
-    normal = rng.lognormal(0.0, 1.0, size=pairs.shape[0])
+    normal = rng.integers(1, 4, size=pairs.shape[0]).astype(float) if lattice else rng.lognormal(0.0, 1.0, size=pairs.shape[0])
+    tangential = 0.0 if lattice else tangential
     tangent = rng.normal(size=unit.shape)
     tangent -= np.einsum("md,md->m", tangent, unit)[:, None] * unit
     tangent /= np.linalg.norm(tangent, axis=1)[:, None]
@@ -98,7 +112,7 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
     wall_points = positions[wall_particles].copy()
     wall_points[:, 1] -= radii[wall_particles]
     wall_forces = np.zeros((wall_particles.size, d))
-    wall_forces[:, 1] = rng.lognormal(0.0, 1.0, size=wall_particles.size)
+    wall_forces[:, 1] = rng.integers(1, 4, size=wall_particles.size) if lattice else rng.lognormal(0.0, 1.0, size=wall_particles.size)
     ids = rng.permutation(np.arange(1, n + 1) * 3)
     return Snapshot(
         ids=ids, positions=positions, radii=radii, pairs=pairs, forces=forces, contact_points=contact_points,

@@ -27,6 +27,15 @@ def line_of_row(path: Path, row: int, header_lines: int = 1) -> int:
     return header_lines + row + 1
 
 
+def _first_line_with_fields(path: Path, count: int, delimiter: str = ",") -> int:
+    """1-based number of the first data line with exactly `count` fields (error path only)."""
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for number, line in enumerate(handle, start=1):
+            if number > 1 and line.strip() and len(line.split(delimiter)) == count:
+                return number
+    return 0
+
+
 def read_header(path: Path, delimiter: str = ",") -> list[str]:
     """Column names of the first line.
 
@@ -80,10 +89,11 @@ def _explain(path: Path, message: str) -> str:
     row = re.search(r"at row (\d+)", message)
     if not row:
         return f"{path}: {message}"
-    line = line_of_row(path, int(row.group(1)))
     short = re.search(r"invalid column index \d+ at row \d+ with (\d+) columns", message)
     if short:
+        line = _first_line_with_fields(path, int(short.group(1)))
         return f"{path}, line {line}: only {short.group(1)} values, fewer than the header's columns"
+    line = line_of_row(path, int(row.group(1)))
     text = re.sub(r"\s*at row \d+(, column \d+)?\.?", "", message).split(";")[0]
     return f"{path}, line {line}: {text}"
 
