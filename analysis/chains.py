@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from .geometry import branch_vectors
+from .geometry import periodic_lengths
+from .kernels import exact_sum, link_contacts, walk_kernel
 from .snapshot import Snapshot
 
 
@@ -42,9 +42,16 @@ def strong_network(sigma3: np.ndarray) -> np.ndarray:
     (N,) bool
     """
     magnitude = np.abs(sigma3)
-    # The correctly rounded mean (math.fsum) does not depend on summation
-    # order, so equal stresses (a uniform lattice) are never above their mean.
-    return magnitude > math.fsum(magnitude) / magnitude.shape[0]
+    return magnitude > mean_magnitude(sigma3)
+
+
+def mean_magnitude(sigma3: np.ndarray) -> float:
+    """(1/N) sum |sigma3|, the eq. (5) threshold, from the correctly rounded sum.
+
+    A correctly rounded sum (as `math.fsum`) does not depend on summation
+    order, so equal stresses (a uniform lattice) are never above their mean.
+    """
+    return exact_sum(np.abs(sigma3)) / sigma3.shape[0]
 
 
 @dataclass(frozen=True)
@@ -98,38 +105,19 @@ def find_links(snapshot: Snapshot, direction: np.ndarray, candidate: np.ndarray,
     alpha : float, degrees
         Search angle, 0 <= alpha <= 90.
     """
-    threshold = cos_alpha(alpha)
-    n = snapshot.n_particles
-    both = candidate[snapshot.pairs[:, 0]] & candidate[snapshot.pairs[:, 1]]
-    pairs = snapshot.pairs[both]
-    branch = branch_vectors(snapshot, pairs)
-    length = np.sqrt(np.einsum("md,md->m", branch, branch))
-    dot_a = np.einsum("md,md->m", branch, direction[pairs[:, 0]])
-    dot_b = np.einsum("md,md->m", branch, direction[pairs[:, 1]])
-    cos_a = np.minimum(np.abs(dot_a) / length, 1.0)
-    cos_b = np.minimum(np.abs(dot_b) / length, 1.0)
-    linked = (cos_a > threshold) & (cos_b > threshold)
-    a, b = pairs[linked, 0], pairs[linked, 1]
-    # Side of the far particle: l_AB . v_A for A, and l_BA . v_B = -(l_AB . v_B) for B.
-    side_a = np.sign(dot_a[linked]).astype(np.int8)
-    side_b = (-np.sign(dot_b[linked])).astype(np.int8)
-    source = np.concatenate([a, b])
-    order = np.argsort(source, kind="stable")
-    start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(source, minlength=n), out=start[1:])
-    return Links(
-        start=start,
-        target=np.concatenate([b, a])[order],
-        cosine=np.concatenate([cos_a[linked], cos_b[linked]])[order],
-        side=np.concatenate([side_a, side_b])[order],
-        back_side=np.concatenate([side_b, side_a])[order],
+    start, target, cosine, side, back_side, _ = link_contacts(
+        snapshot.positions, snapshot.pairs, direction, candidate, cos_alpha(alpha), periodic_lengths(snapshot)
     )
+    return Links(start=start, target=target, cosine=cosine, side=side, back_side=back_side)
 
 
 def start_order(sigma3: np.ndarray, ids: np.ndarray, candidate: np.ndarray) -> np.ndarray:
     """Walk start particles (Section V, step 4a): candidates by |sigma3| descending, ties by id ascending."""
     index = np.flatnonzero(candidate)
-    return index[np.lexsort((ids[index], -np.abs(sigma3[index])))]
+    if np.any(np.diff(ids[index]) <= 0):
+        index = index[np.argsort(ids[index], kind="stable")]
+    # A stable sort keeps the id order among equal |sigma3|.
+    return index[np.argsort(-np.abs(sigma3[index]), kind="stable")]
 
 
 @dataclass(frozen=True)
@@ -173,67 +161,7 @@ def walk_chains(links: Links, order: np.ndarray, ids: np.ndarray, min_length: in
     min_length : int
         Minimum number of particles in a chain (3, Section IV).
     """
-    chain_id, members, offsets, n_chains = _walk_kernel(
+    chain_id, members, offsets, n_chains = walk_kernel(
         links.start, links.target, links.cosine, links.side, links.back_side, order, ids, min_length
     )
     return Walks(chain_id=chain_id, members=members, offsets=offsets[: n_chains + 1].copy())
-
-
-@numba.njit(cache=True)
-def _extend(p, side, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, buffer, length):
-    """Append to `buffer` the particles walked from p, leaving p towards `side`."""
-    while True:
-        best = -1
-        best_cos = -1.0
-        best_back = 0
-        for k in range(start[p], start[p + 1]):
-            if link_side[k] != side:
-                continue
-            q = target[k]
-            if chain_id[q] >= 0 or stamp[q] == walk:
-                continue
-            c = cosine[k]
-            if c > best_cos or (c == best_cos and ids[q] < ids[best]):
-                best, best_cos, best_back = q, c, back_side[k]
-        if best < 0:
-            return length
-        stamp[best] = walk
-        buffer[length] = best
-        length += 1
-        p = best
-        side = -best_back
-
-
-@numba.njit(cache=True)
-def _walk_kernel(start, target, cosine, link_side, back_side, order, ids, min_length):
-    n = ids.shape[0]
-    chain_id = np.full(n, -1, dtype=np.int64)
-    stamp = np.full(n, -1, dtype=np.int64)
-    forward = np.empty(n, dtype=np.int64)
-    backward = np.empty(n, dtype=np.int64)
-    members = np.empty(n, dtype=np.int64)
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    n_chains = 0
-    n_members = 0
-    for walk in range(order.shape[0]):
-        a = order[walk]
-        if chain_id[a] >= 0 or start[a] == start[a + 1]:
-            continue
-        stamp[a] = walk
-        n_forward = _extend(a, 1, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, forward, 0)
-        n_backward = _extend(a, -1, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, backward, 0)
-        if n_forward + n_backward + 1 < min_length:
-            continue
-        for k in range(n_backward - 1, -1, -1):
-            members[n_members] = backward[k]
-            n_members += 1
-        members[n_members] = a
-        n_members += 1
-        for k in range(n_forward):
-            members[n_members] = forward[k]
-            n_members += 1
-        for k in range(offsets[n_chains], n_members):
-            chain_id[members[k]] = n_chains
-        n_chains += 1
-        offsets[n_chains] = n_members
-    return chain_id, members[:n_members].copy(), offsets, n_chains

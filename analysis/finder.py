@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -34,9 +35,12 @@ class ForceChains:
         Strong network, eq. (5).
     chain_id : (N,) int64
         Index into `chains`, -1 for particles in no chain.
-    chains : list of (L,) int64 arrays
-        Particle ids of each chain, ordered along the chain from the end of
-        its backward walk to the end of its forward walk.
+    chain_members : (C,) int64
+        Particle ids of all chains, chain after chain, each ordered along
+        the chain from the end of its backward walk to the end of its
+        forward walk.
+    chain_offsets : (n_chains + 1,) int64
+        Chain k is ``chain_members[chain_offsets[k]:chain_offsets[k + 1]]``.
     n_links : int
         Links of eqs. (6)-(7).
     stats : dict
@@ -52,9 +56,15 @@ class ForceChains:
     direction_defined: np.ndarray
     high_stress: np.ndarray
     chain_id: np.ndarray
-    chains: list
+    chain_members: np.ndarray
+    chain_offsets: np.ndarray
     n_links: int
     stats: dict
+
+    @cached_property
+    def chains(self) -> list[np.ndarray]:
+        """Particle ids of each chain, in order along it: a list of (L,) int64 arrays."""
+        return np.split(self.chain_members, self.chain_offsets[1:-1]) if self.chain_offsets.size > 1 else []
 
     def to_json(self) -> dict:
         """The JSON document of `forcechains analyze` (see README, "Output")."""
@@ -104,8 +114,6 @@ def find_force_chains(
     candidate = high & principal.defined
     links = find_links(snapshot, principal.direction, candidate, alpha)
     walks = walk_chains(links, start_order(principal.sigma3, snapshot.ids, candidate), snapshot.ids, min_length)
-    member_ids = snapshot.ids[walks.members]
-    chains = np.split(member_ids, walks.offsets[1:-1]) if walks.offsets.size > 1 else []
     stats = chain_statistics(
         principal.sigma3,
         high,
@@ -125,7 +133,8 @@ def find_force_chains(
         direction_defined=principal.defined,
         high_stress=high,
         chain_id=walks.chain_id,
-        chains=chains,
+        chain_members=snapshot.ids[walks.members],
+        chain_offsets=walks.offsets,
         n_links=links.count,
         stats=stats,
     )

@@ -212,9 +212,13 @@ def _is_isotropic(s_mid: float, sigma1: float, sigma3: float, tol: float) -> boo
 def _principal_2d_eq2_4(s: Matrix, tol: float) -> tuple[float, float, Vector | None]:
     """Principal stresses, eqs. (2)-(3), and minor axis from eq. (4), in 2D.
 
-    Returns sigma1, sigma3 and v3 = (-sin theta, cos theta) with
-    theta = atan2(2 s_xy, s_xx - s_yy) / 2 the major direction, or None for v3
-    when the stress is isotropic.
+    Returns sigma1, sigma3 and v3 = (-sin theta, cos theta) with theta in
+    (-90, 90] degrees the major direction of eq. (4), or None for v3 when the
+    stress is isotropic. cos(theta) and sin(theta) come from cos(2 theta) =
+    (s_xx - s_yy) / (2R) and sin(2 theta) = s_xy / R by the half-angle
+    formulas, each in its well-conditioned form, so that an axis-aligned
+    stress gives an exactly axis-aligned v3 (atan2 followed by sin and cos
+    would leave a 6e-17 component, which decides links at alpha = 90 deg).
     """
     a, b, c = s[0][0], s[0][1], s[1][1]
     mean = (a + c) / 2
@@ -222,8 +226,14 @@ def _principal_2d_eq2_4(s: Matrix, tol: float) -> tuple[float, float, Vector | N
     sigma1, sigma3 = mean + radius, mean - radius                  # eqs. (2), (3)
     if _is_isotropic(sigma1, sigma1, sigma3, tol):
         return sigma1, sigma3, None
-    theta = 0.5 * math.atan2(2 * b, a - c)                          # eq. (4)
-    return sigma1, sigma3, _orient_axis([-math.sin(theta), math.cos(theta)])
+    cos_2theta, sin_2theta = (a - c) / (2 * radius), b / radius      # eq. (4)
+    if cos_2theta >= 0:
+        cos_theta = math.sqrt((1 + cos_2theta) / 2)
+        sin_theta = sin_2theta / (2 * cos_theta)
+    else:
+        sin_theta = math.copysign(math.sqrt((1 - cos_2theta) / 2), sin_2theta)
+        cos_theta = sin_2theta / (2 * sin_theta)
+    return sigma1, sigma3, _orient_axis([-sin_theta, cos_theta])
 
 
 def _principal_3d(s: Matrix, tol: float) -> tuple[float, float, Vector | None]:

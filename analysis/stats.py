@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from .chains import mean_magnitude
+
 
 def exponential_fit(lengths: np.ndarray, min_length: int = 3) -> tuple[float | None, float | None]:
     """Maximum-likelihood decay length of a discrete exponential length law.
@@ -93,7 +95,7 @@ def chain_statistics(
         "fraction_high_stress": n_high / n,
         "fraction_in_chains": n_in / n,
         "chain_fraction_of_high_stress": n_in / n_high if n_high else None,
-        "mean_abs_sigma3": math.fsum(np.abs(sigma3)) / n,
+        "mean_abs_sigma3": mean_magnitude(sigma3),
         "decay_length": decay,
         "decay_length_stderr": decay_err,
     }

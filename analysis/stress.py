@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import branch_vectors, minimum_image
+from .geometry import periodic_lengths
+from .kernels import principal_2d, stress_sum
 from .snapshot import Snapshot
 
 ISOTROPIC_TOL = 1e-10
@@ -52,40 +53,17 @@ def particle_volumes(snapshot: Snapshot, volume: str | np.ndarray = "auto", thic
     raise ValueError(f"volume must be 'auto', 'disk', 'sphere' or an array, got {volume!r}")
 
 
-def contact_arms(snapshot: Snapshot) -> tuple[np.ndarray, np.ndarray]:
-    """Vectors r_c from each contact's two particle centres to the contact point.
-
-    The contact point is ``snapshot.contact_points`` where given; otherwise
-    it lies on the line of centres at distance r_i - delta/2 from centre i
-    (and r_j - delta/2 from centre j), delta = r_i + r_j - |l| the overlap.
-
-    Returns
-    -------
-    arm_i, arm_j : (M, d) float64, m
-        From the centre of ``pairs[:, 0]`` (resp. ``pairs[:, 1]``) to the
-        contact point, minimum image on periodic axes.
-    """
-    i, j = snapshot.pairs[:, 0], snapshot.pairs[:, 1]
-    x = snapshot.positions
-    if snapshot.contact_points is not None:
-        p = snapshot.contact_points
-        return minimum_image(p - x[i], snapshot), minimum_image(p - x[j], snapshot)
-    branch = branch_vectors(snapshot)
-    dist = np.sqrt(np.einsum("md,md->m", branch, branch))
-    unit = branch / dist[:, None]
-    half_overlap = 0.5 * (snapshot.radii[i] + snapshot.radii[j] - dist)
-    arm_i = unit * (snapshot.radii[i] - half_overlap)[:, None]
-    arm_j = -unit * (snapshot.radii[j] - half_overlap)[:, None]
-    return arm_i, arm_j
-
-
 def particle_stress(snapshot: Snapshot, volume: str | np.ndarray = "auto", thickness: float = 1.0) -> np.ndarray:
     """Particle stress tensors, eq. (1), symmetric part.
 
     sigma_i[a, b] = (1/V_i) sum_c f_a^c r_b^c over every contact c of
     particle i, particle-particle and wall contacts alike (the external
     forces on the particle); body forces are excluded. f^c is the force on
-    i at c and r^c runs from the centre of i to the contact point. The
+    i at c (particle j of a pair receives -f^c) and r^c runs from the centre
+    of i to the contact point, minimum image on periodic axes. The contact
+    point is ``snapshot.contact_points`` where given; otherwise it lies on
+    the line of centres at distance r_i - delta/2 from centre i (and
+    r_j - delta/2 from centre j), delta = r_i + r_j - |l| the overlap. The
     symmetric part (sigma + sigma^T)/2 is returned.
 
     Parameters
@@ -99,27 +77,21 @@ def particle_stress(snapshot: Snapshot, volume: str | np.ndarray = "auto", thick
     (N, d, d) float64, Pa (N/m for 2D disks per unit thickness), tension
     positive.
     """
-    n, d = snapshot.positions.shape
-    i, j = snapshot.pairs[:, 0], snapshot.pairs[:, 1]
-    arm_i, arm_j = contact_arms(snapshot)
-    wall_arm = minimum_image(snapshot.wall_points - snapshot.positions[snapshot.wall_particles], snapshot)
-    force, wall_force = snapshot.forces, snapshot.wall_forces
-    sigma = np.empty((n, d, d))
-    for a in range(d):
-        for b in range(a, d):
-            # Symmetric part of f (outer) r, accumulated per particle; particle j
-            # receives -F at the same contact point.
-            on_i = 0.5 * (force[:, a] * arm_i[:, b] + force[:, b] * arm_i[:, a])
-            on_j = -0.5 * (force[:, a] * arm_j[:, b] + force[:, b] * arm_j[:, a])
-            on_wall = 0.5 * (wall_force[:, a] * wall_arm[:, b] + wall_force[:, b] * wall_arm[:, a])
-            total = (
-                np.bincount(i, on_i, minlength=n)
-                + np.bincount(j, on_j, minlength=n)
-                + np.bincount(snapshot.wall_particles, on_wall, minlength=n)
-            )
-            sigma[:, a, b] = total
-            sigma[:, b, a] = total
-    return sigma / particle_volumes(snapshot, volume, thickness)[:, None, None]
+    d = snapshot.dimension
+    has_points = snapshot.contact_points is not None
+    return stress_sum(
+        snapshot.positions,
+        snapshot.radii,
+        particle_volumes(snapshot, volume, thickness),
+        snapshot.pairs,
+        snapshot.forces,
+        snapshot.contact_points if has_points else np.zeros((0, d)),
+        has_points,
+        snapshot.wall_particles,
+        snapshot.wall_forces,
+        snapshot.wall_points,
+        periodic_lengths(snapshot),
+    )
 
 
 @dataclass(frozen=True)
@@ -151,9 +123,10 @@ class PrincipalStresses:
 def principal_stresses(sigma: np.ndarray, isotropic_tol: float = ISOTROPIC_TOL) -> PrincipalStresses:
     """Principal stresses and the sigma3 direction of symmetric tensors.
 
-    In 2D the closed form of eqs. (2)-(3), with the major direction
-    theta = atan2(2 s13, s11 - s33)/2 of eq. (4) and v3 perpendicular to it;
-    in 3D `numpy.linalg.eigh`.
+    In 2D the closed form of eqs. (2)-(3); v3, perpendicular to the major
+    direction theta of eq. (4), is taken from the eigenvector equation in
+    the form free of cancellation (no trigonometry: faster, and exact for
+    axis-aligned stress). In 3D `numpy.linalg.eigh`.
 
     Parameters
     ----------
@@ -166,22 +139,13 @@ def principal_stresses(sigma: np.ndarray, isotropic_tol: float = ISOTROPIC_TOL) 
     -------
     PrincipalStresses
     """
-    d = sigma.shape[1]
-    if d == 2:
-        s11, s33, s13 = sigma[:, 0, 0], sigma[:, 1, 1], sigma[:, 0, 1]
-        mean = 0.5 * (s11 + s33)
-        radius = np.hypot(0.5 * (s11 - s33), s13)
-        sigma1, sigma3 = mean + radius, mean - radius
-        middle = sigma1
-        theta = 0.5 * np.arctan2(2.0 * s13, s11 - s33)
-        direction = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
-    else:
-        values, vectors = np.linalg.eigh(sigma)
-        sigma1, middle, sigma3 = values[:, 2], values[:, 1], values[:, 0]
-        direction = np.ascontiguousarray(vectors[:, :, 0])
-    scale = np.maximum(np.abs(sigma1), np.abs(sigma3))
-    defined = (middle - sigma3) > isotropic_tol * scale
-    direction = _canonical_sign(direction)
+    if sigma.shape[1] == 2:
+        sigma1, sigma3, direction, defined = principal_2d(sigma, isotropic_tol, AXIS_ZERO_TOL)
+        return PrincipalStresses(sigma1=sigma1, sigma3=sigma3, direction=direction, defined=defined)
+    values, vectors = np.linalg.eigh(sigma)
+    sigma1, middle, sigma3 = values[:, 2], values[:, 1], values[:, 0]
+    defined = (middle - sigma3) > isotropic_tol * np.maximum(np.abs(sigma1), np.abs(sigma3))
+    direction = _canonical_sign(np.ascontiguousarray(vectors[:, :, 0]))
     direction[~defined] = np.nan
     return PrincipalStresses(sigma1=sigma1, sigma3=sigma3, direction=direction, defined=defined)
 

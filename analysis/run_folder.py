@@ -1,0 +1,104 @@
+"""Read the run folder of `forcechains simulate`: its snapshots and its scene.
+
+A run folder holds ``scene.toml`` (a copy of the scene it ran),
+``snapshots/depth-0.0300.npz`` files (the `Snapshot` fields plus ``depth``,
+``step`` and ``time``), LAMMPS dumps of the same steps, ``forces.csv`` and
+restart files. Wall contacts carry their wall's id: -1 bottom, -2 side
+walls, -3 punch.
+
+Depths are fractions of the bed height (0.03 is 3% of it), measured from the
+punch's first contact with the bed.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from .errors import InputError
+from .snapshot import Snapshot
+
+SNAPSHOT_GLOB = "snapshots/depth-*.npz"
+SCENE_FILE = "scene.toml"
+WALL_NAMES = {-1: "bottom", -2: "sides", -3: "punch"}
+
+_FIELDS = (
+    "ids",
+    "positions",
+    "radii",
+    "pairs",
+    "forces",
+    "contact_points",
+    "wall_particles",
+    "wall_ids",
+    "wall_forces",
+    "wall_points",
+    "box",
+    "periodic",
+    "velocities",
+)
+
+
+def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
+    """Yield ``(depth, snapshot)`` for every snapshot of a run folder, by increasing depth.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run folder written by `forcechains simulate`.
+
+    Yields
+    ------
+    depth : float
+        Punch depth as a fraction of the bed height (0.1 = 10%).
+    snapshot : Snapshot
+        Validated; wall contacts with ids -1 (bottom), -2 (sides), -3 (punch).
+
+    Raises
+    ------
+    InputError
+        When the folder has no snapshots or one cannot be read.
+    """
+    folder = Path(path)
+    files = sorted(folder.glob(SNAPSHOT_GLOB))
+    if not files:
+        raise InputError(f"{folder}: no snapshots ({SNAPSHOT_GLOB}); is it a run folder of forcechains simulate?")
+    loaded = [_read_snapshot(file) for file in files]
+    for depth, snapshot in sorted(loaded, key=lambda item: item[0]):
+        yield depth, snapshot
+
+
+def read_run_scene(path: str | Path) -> dict[str, Any]:
+    """The parameters of the scene a run folder was made from (``scene.toml``), as a dict.
+
+    Raises
+    ------
+    InputError
+        When the folder has no readable ``scene.toml``.
+    """
+    file = Path(path) / SCENE_FILE
+    try:
+        return tomllib.loads(file.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{file}: missing; is {path} a run folder of forcechains simulate?") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{file}: not valid TOML: {error}") from None
+
+
+def _read_snapshot(file: Path) -> tuple[float, Snapshot]:
+    try:
+        with np.load(file) as data:
+            fields = {name: data[name] for name in _FIELDS if name in data.files}
+            depth = float(data["depth"])
+    except (OSError, ValueError, KeyError) as error:
+        raise InputError(f"{file}: unreadable snapshot: {error}") from None
+    where = f"{file}: "
+    try:
+        return depth, Snapshot(**fields).validate()
+    except InputError as error:
+        raise InputError(where + str(error)) from None
+    except TypeError as error:
+        raise InputError(f"{where}missing snapshot fields: {error}") from None

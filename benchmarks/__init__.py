@@ -1,0 +1,1 @@
+"""`make bench`: performance, measured as ratios in one run, never asserted."""
