@@ -111,9 +111,15 @@ def find_links(snapshot: Snapshot, direction: np.ndarray, candidate: np.ndarray,
     return Links(start=start, target=target, cosine=cosine, side=side, back_side=back_side)
 
 
-def start_order(sigma3: np.ndarray, ids: np.ndarray, candidate: np.ndarray) -> np.ndarray:
-    """Walk start particles (Section V, step 4a): candidates by |sigma3| descending, ties by id ascending."""
-    index = np.flatnonzero(candidate)
+def start_order(sigma3: np.ndarray, ids: np.ndarray, links: Links) -> np.ndarray:
+    """Walk start particles (Section V, step 4a) in visiting order.
+
+    The start candidates are the highly stressed particles with a defined
+    direction; only those with at least one link are returned (any other
+    walk stops at one particle), by |sigma3| descending, ties by id
+    ascending.
+    """
+    index = np.flatnonzero(np.diff(links.start) > 0)
     if np.any(np.diff(ids[index]) <= 0):
         index = index[np.argsort(ids[index], kind="stable")]
     # A stable sort keeps the id order among equal |sigma3|.

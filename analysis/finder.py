@@ -113,7 +113,7 @@ def find_force_chains(
     high = strong_network(principal.sigma3)
     candidate = high & principal.defined
     links = find_links(snapshot, principal.direction, candidate, alpha)
-    walks = walk_chains(links, start_order(principal.sigma3, snapshot.ids, candidate), snapshot.ids, min_length)
+    walks = walk_chains(links, start_order(principal.sigma3, snapshot.ids, links), snapshot.ids, min_length)
     stats = chain_statistics(
         principal.sigma3,
         high,

@@ -26,7 +26,7 @@ def stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wal
                lengths):
     """Eq. (1): sym(sum_c f^c (outer) r^c) / V per particle, (N, d, d)."""
     n, d = positions.shape
-    total = np.zeros((n, d, d))
+    total = np.zeros((n, d * d))  # row-major [a * d + b], flat for speed
     arm_i = np.empty(d)
     arm_j = np.empty(d)
     for c in range(pairs.shape[0]):
@@ -48,24 +48,27 @@ def stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wal
                 arm_j[a] = arm_i[a] * scale_j
                 arm_i[a] = arm_i[a] * scale_i
         for a in range(d):
+            force = forces[c, a]
             for b in range(d):
-                total[i, a, b] += forces[c, a] * arm_i[b]
-                total[j, a, b] -= forces[c, a] * arm_j[b]
+                total[i, a * d + b] += force * arm_i[b]
+                total[j, a * d + b] -= force * arm_j[b]
     for k in range(wall_particles.shape[0]):
         p = wall_particles[k]
         for b in range(d):
             arm_i[b] = _wrap(wall_points[k, b] - positions[p, b], lengths[b])
         for a in range(d):
+            force = wall_forces[k, a]
             for b in range(d):
-                total[p, a, b] += wall_forces[k, a] * arm_i[b]
+                total[p, a * d + b] += force * arm_i[b]
+    sigma = total.reshape((n, d, d))
     for p in range(n):
         for a in range(d):
-            total[p, a, a] /= volumes[p]
+            sigma[p, a, a] /= volumes[p]
             for b in range(a + 1, d):
-                symmetric = 0.5 * (total[p, a, b] + total[p, b, a]) / volumes[p]
-                total[p, a, b] = symmetric
-                total[p, b, a] = symmetric
-    return total
+                symmetric = 0.5 * (sigma[p, a, b] + sigma[p, b, a]) / volumes[p]
+                sigma[p, a, b] = symmetric
+                sigma[p, b, a] = symmetric
+    return sigma
 
 
 @numba.njit(cache=True)
@@ -79,7 +82,7 @@ def principal_2d(sigma, isotropic_tol, axis_zero_tol):
     for p in range(n):
         s11, s33, s13 = sigma[p, 0, 0], sigma[p, 1, 1], sigma[p, 0, 1]
         mean = 0.5 * (s11 + s33)
-        radius = math.hypot(0.5 * (s11 - s33), s13)
+        radius = math.sqrt(0.25 * (s11 - s33) * (s11 - s33) + s13 * s13)
         sigma1[p] = mean + radius
         sigma3[p] = mean - radius
         defined[p] = (sigma1[p] - sigma3[p]) > isotropic_tol * max(abs(sigma1[p]), abs(sigma3[p]))
@@ -94,7 +97,7 @@ def principal_2d(sigma, isotropic_tol, axis_zero_tol):
             vx, vy = s13, -(half + radius)
         else:
             vx, vy = half - radius, s13
-        norm = math.hypot(vx, vy)
+        norm = math.sqrt(vx * vx + vy * vy)
         vx, vy = vx / norm, vy / norm
         if vx < -axis_zero_tol or (abs(vx) <= axis_zero_tol and vy < 0.0):
             vx, vy = -vx, -vy
