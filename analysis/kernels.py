@@ -71,6 +71,16 @@ def stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wal
     return sigma
 
 
+@numba.njit(cache=True, inline="always")
+def _hypot(x, y):
+    """sqrt(x^2 + y^2) without under- or overflow; faster than libm's hypot."""
+    scale = max(abs(x), abs(y))
+    if scale == 0.0:
+        return 0.0
+    x, y = x / scale, y / scale
+    return scale * math.sqrt(x * x + y * y)
+
+
 @numba.njit(cache=True)
 def principal_2d(sigma, isotropic_tol, axis_zero_tol):
     """Eqs. (2)-(4) per particle: sigma1, sigma3, unit v3 (sign rule applied, NaN if undefined), defined."""
@@ -82,7 +92,7 @@ def principal_2d(sigma, isotropic_tol, axis_zero_tol):
     for p in range(n):
         s11, s33, s13 = sigma[p, 0, 0], sigma[p, 1, 1], sigma[p, 0, 1]
         mean = 0.5 * (s11 + s33)
-        radius = math.sqrt(0.25 * (s11 - s33) * (s11 - s33) + s13 * s13)
+        radius = _hypot(0.5 * (s11 - s33), s13)
         sigma1[p] = mean + radius
         sigma3[p] = mean - radius
         defined[p] = (sigma1[p] - sigma3[p]) > isotropic_tol * max(abs(sigma1[p]), abs(sigma3[p]))
@@ -97,7 +107,7 @@ def principal_2d(sigma, isotropic_tol, axis_zero_tol):
             vx, vy = s13, -(half + radius)
         else:
             vx, vy = half - radius, s13
-        norm = math.sqrt(vx * vx + vy * vy)
+        norm = _hypot(vx, vy)  # >= radius > 0 here
         vx, vy = vx / norm, vy / norm
         if vx < -axis_zero_tol or (abs(vx) <= axis_zero_tol and vy < 0.0):
             vx, vy = -vx, -vy
