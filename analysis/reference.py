@@ -314,7 +314,7 @@ def _sign(value: float) -> int:
 
 
 def _walk_section_v(
-    snapshot: Snapshot, start: int, side: int, axes: list[Vector | None],
+    snapshot: Snapshot, x: list[Vector], ids: list[int], start: int, side: int, axes: list[Vector | None],
     neighbours: list[set[int]], used: set[int], in_walk: set[int],
 ) -> list[int]:
     """One direction of the walk of Section V step 4(b)-(e), from `start`.
@@ -323,10 +323,9 @@ def _walk_section_v(
     (sign(l_AD . v_A) == side); further on, at P reached from Q, D lies on
     the side of v_P opposite to Q. D must be linked to P, unused, and not yet
     in the walk; the one best aligned with v_P wins, ties to the smallest id.
-    `in_walk` is updated in place. Returns the particles after `start`.
+    `in_walk` is updated in place. `x` and `ids` are the particle centres
+    and ids as lists. Returns the particles after `start`.
     """
-    x = snapshot.positions.tolist()
-    ids = snapshot.ids.tolist()
     path: list[int] = []
     previous, current = None, start
     while True:
@@ -364,6 +363,7 @@ def _chains_section_v(
     its particles are used up; shorter walks are discarded.
     """
     ids = snapshot.ids.tolist()
+    x = snapshot.positions.tolist()
     starts = [i for i in range(len(ids)) if high[i] and axes[i] is not None]
     starts.sort(key=lambda i: (-abs(sigma3[i]), ids[i]))
     used: set[int] = set()
@@ -372,8 +372,8 @@ def _chains_section_v(
         if start in used:
             continue
         in_walk = {start}
-        forward = _walk_section_v(snapshot, start, +1, axes, neighbours, used, in_walk)
-        backward = _walk_section_v(snapshot, start, -1, axes, neighbours, used, in_walk)
+        forward = _walk_section_v(snapshot, x, ids, start, +1, axes, neighbours, used, in_walk)
+        backward = _walk_section_v(snapshot, x, ids, start, -1, axes, neighbours, used, in_walk)
         walk = backward[::-1] + [start] + forward
         if len(walk) >= 3:
             chains.append(walk)
