@@ -1,13 +1,24 @@
-"""`forcechains analyze`: find the force chains of one snapshot and write JSON."""
+"""`forcechains analyze`: find the force chains of one snapshot, or of every snapshot of a run."""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 from pathlib import Path
 
+from tqdm import tqdm
+
 from .finder import ForceChains, find_force_chains
 from .io.csvfile import read_csv
+from .run_folder import read_run, read_run_scene
+
+SUMMARY_KEYS = (
+    "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
+    "fraction_high_stress", "fraction_in_chains", "chain_fraction_of_high_stress", "mean_length",
+    "max_length", "decay_length", "decay_length_stderr", "mean_abs_sigma3",
+)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -17,19 +28,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         description="Particle stress (eq. 1), principal stresses (eqs. 2-4), the strong network "
         "(eq. 5) and the force chains (eqs. 6-7, Section V) of one snapshot given as CSV "
         "(particles: id,x,y[,z],radius; contacts: i,j,fx,fy[,fz][,cx,cy[,cz]], force on i due "
-        "to j, negative j for walls). SI units, tension positive.",
+        "to j, negative j for walls), or of every snapshot of a run folder of `forcechains "
+        "simulate` (one JSON per snapshot and summary.csv, in RUN/analysis/). SI units, tension positive.",
     )
-    parser.add_argument("--particles", required=True, type=Path, metavar="P.csv", help="particle file")
-    parser.add_argument("--contacts", required=True, type=Path, metavar="C.csv", help="contact file")
+    parser.add_argument("run_folder", nargs="?", type=Path, metavar="RUN", help="run folder of forcechains simulate")
+    parser.add_argument("--particles", type=Path, metavar="P.csv", help="particle file")
+    parser.add_argument("--contacts", type=Path, metavar="C.csv", help="contact file")
     parser.add_argument("--alpha", type=alpha_degrees, default=45.0, help="search angle in degrees, 0-90 (default 45)")
     parser.add_argument(
         "--thickness",
         type=float,
-        default=1.0,
-        help="2D disk thickness in m for V = pi r^2 t (default 1: stress per unit thickness)",
+        help="2D disk thickness in m for V = pi r^2 t (default: the scene's for a run folder, "
+        "else 1: stress per unit thickness)",
     )
-    parser.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result here")
-    parser.set_defaults(run=run)
+    parser.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result here (CSV input)")
+    parser.set_defaults(run=run, parser=parser)
 
 
 def alpha_degrees(text: str) -> float:
@@ -44,19 +57,52 @@ def alpha_degrees(text: str) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.run_folder is not None:
+        if args.particles or args.contacts or args.json:
+            args.parser.error("give either RUN or --particles/--contacts [--json], not both")
+        return analyze_run(args.run_folder, args.alpha, args.thickness)
+    if not (args.particles and args.contacts):
+        args.parser.error("give a RUN folder, or both --particles and --contacts")
     snapshot = read_csv(args.particles, args.contacts)
-    result = find_force_chains(snapshot, alpha=args.alpha, thickness=args.thickness)
+    result = find_force_chains(snapshot, alpha=args.alpha, thickness=1.0 if args.thickness is None else args.thickness)
     if args.json:
-        write_json(result, args.json)
+        write_atomically(args.json, json.dumps(result.to_json()))
     print(summary(result))
     return 0
 
 
-def write_json(result: ForceChains, path: Path) -> None:
-    """Write `result.to_json()` atomically (temporary file, then rename)."""
+def analyze_run(folder: Path, alpha: float, thickness: float | None) -> int:
+    """Analyse every snapshot of a run folder into ``RUN/analysis/``.
+
+    Writes ``depth-0.0300.json`` per snapshot (the JSON of the CSV route plus
+    ``depth``, a fraction of the bed height) and ``summary.csv``, one row per
+    depth (``depth_percent`` and the scalar statistics).
+    """
+    if thickness is None:
+        thickness = float(read_run_scene(folder)["particles"]["thickness"])
+    out = folder / "analysis"
+    out.mkdir(exist_ok=True)
+    rows = []
+    for depth, snapshot in tqdm(read_run(folder), desc="analyse", unit="snapshot"):
+        result = find_force_chains(snapshot, alpha=alpha, thickness=thickness)
+        document = {"depth": depth, **result.to_json()}
+        write_atomically(out / f"depth-{depth:.4f}.json", json.dumps(document))
+        rows.append({"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}})
+        tqdm.write(f"depth {100 * depth:5.2f}%: " + summary(result).replace("\n", "; "))
+    table = io.StringIO()
+    writer = csv.DictWriter(table, fieldnames=["depth_percent", *SUMMARY_KEYS], lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomically(out / "summary.csv", table.getvalue())
+    print(f"{len(rows)} snapshots analysed: {out}/summary.csv")
+    return 0
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write `text` to `path` through a temporary file and a rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(json.dumps(result.to_json()))
+    temporary.write_text(text)
     temporary.replace(path)
 
 
