@@ -53,6 +53,13 @@ def test_walls_and_contact_points_and_3d(tmp_path):
     assert [c.tolist() for c in find_force_chains(snap).chains] == [[1, 2, 3]]
 
 
+def test_padded_values_and_blank_lines_are_read(tmp_path):
+    padded = PARTICLES.replace(",", ", ").replace("\n5,", "\n\n5,")
+    snap = read_csv(*write(tmp_path, padded, CONTACTS.replace(",", " ,")))
+    assert snap.n_particles == 7 and snap.pairs.shape == (3, 2)
+    assert snap.positions[1].tolist() == [0.0, 1.98]
+
+
 def test_zero_contacts_is_valid(tmp_path):
     snap = read_csv(*write(tmp_path, contacts="i,j,fx,fy\n"))
     assert snap.pairs.shape == (0, 2)
@@ -73,7 +80,10 @@ BAD = {
     "empty contacts": (PARTICLES, "", "contacts.csv: empty file"),
     "header only particles": ("id,x,y,radius\n", CONTACTS, "particles.csv: no particles"),
     "text in a number": (PARTICLES, CONTACTS.replace("3,4,0,-5", "3,4,zero,-5"), "contacts.csv, line 4: could not convert string 'zero'"),
-    "short row": (PARTICLES, CONTACTS + "4,5\n", "contacts.csv, line 5: only 2 values"),
+    "short row": (PARTICLES, CONTACTS + "4,5\n", "contacts.csv, line 5: 2 values but the header names 4 columns"),
+    "long row": (PARTICLES.replace("3,0,3.96,1,a", "3,0,3.96,1,a,7"), CONTACTS,
+                 "particles.csv, line 4: 6 values but the header names 5 columns"),
+    "empty value": (PARTICLES.replace("2,0,1.98", "2,,1.98"), CONTACTS, "particles.csv, line 3: could not convert string ''"),
     "fractional id": (PARTICLES.replace("4,0,5.94", "4.5,0,5.94"), CONTACTS, "particles.csv, line 5: id must be an integer"),
     "contact twice": (PARTICLES, CONTACTS + "2,1,0,5\n", "contacts.csv, line 5: particles 1 and 2 are in contact twice"),
 }

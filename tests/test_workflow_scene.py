@@ -13,6 +13,7 @@ from analysis.errors import InputError
 from workflow import cli
 from workflow import lammps_input as li
 from workflow.fill import fill_positions
+from workflow.restitution import clipped_restitution, lammps_coefficient
 from workflow.scene import parse_scene, read_scene
 from workflow.stability import check_stability, collision_time, stability
 
@@ -47,8 +48,23 @@ def test_collision_time_of_undamped_and_damped_springs():
     assert collision_time(2.0, 8.0, e) == pytest.approx(math.pi / (2.0 * math.sqrt(1 - zeta**2)))
 
 
+def test_clipped_dashpot_coefficient_for_the_paper_restitution():
+    coefficient = lammps_coefficient(math.sqrt(0.1))
+    assert coefficient == pytest.approx(0.1879, abs=1e-4)
+    assert clipped_restitution(coefficient) == pytest.approx(math.sqrt(0.1), rel=1e-12)
+    assert clipped_restitution(1.0) == 1.0 and lammps_coefficient(1.0) == 1.0
+
+
+@settings(max_examples=50, deadline=None)
+@given(restitution=st.floats(0.21, 0.999))
+def test_clipping_always_livens_the_rebound(restitution):
+    coefficient = lammps_coefficient(restitution)
+    assert coefficient < restitution
+    assert clipped_restitution(coefficient) == pytest.approx(restitution, rel=1e-9)
+
+
 def test_thin_disks_are_refused_with_the_numbers(tmp_path):
-    scene = read_scene(variant(tmp_path / "s.toml", particles={"thickness": 0.001}))
+    scene = read_scene(variant(tmp_path / "s.toml", drop=("rolling",), particles={"thickness": 0.001}))
     assert stability(scene).pair > 0.2
     with pytest.raises(InputError, match=r"dt/t_c|collision time.*--max-dt-ratio"):
         check_stability(scene)
@@ -71,6 +87,7 @@ def test_stiff_rolling_spring_is_refused(tmp_path):
         ({"walls": {"bottom": 1}}, "true or false"),
         ({"particles": {"count": 100000}}, "fill_height"),
         ({"particles": {"radius_max": 1e-3}}, "radius_max must be >= radius_min"),
+        ({"contact": {"restitution": 0.01}}, "the least a clipped dashpot reaches"),
     ],
 )
 def test_bad_scenes_are_refused(tmp_path, tables, message):
@@ -95,7 +112,7 @@ def test_input_emits_only_what_the_scene_switches_on(tmp_path):
     assert "boundary f f p" in full and "fix sides" in full and "density/disc" in full
     assert "fix integrate all nve/sphere disc" in full and "thermo_modify lost error" in full
     bare = li.input_script(read_scene(variant(tmp_path / "s.toml", drop=("rolling", "punch"), walls={"sides": False})))
-    assert "rolling" not in bare and "punch" not in bare and "fix sides" not in bare
+    assert "rolling sds" not in bare and "region punch" not in bare and "fix sides" not in bare
     assert "boundary p f p" in bare
 
 
@@ -110,7 +127,8 @@ def test_depth_steps_are_exact_steps_of_each_depth():
     steps = li.depth_steps(scene)
     travel = np.array(steps) * scene.punch.velocity * scene.numerics.timestep / scene.box.bed_height
     assert steps[0] == 0
-    assert np.abs(travel - np.array(scene.punch.depths)).max() < scene.punch.velocity * scene.numerics.timestep
+    error = np.abs(travel - np.array(scene.punch.depths)) * scene.box.bed_height
+    assert error.max() <= 0.5 * scene.punch.velocity * scene.numerics.timestep * (1 + 1e-9)
 
 
 @settings(max_examples=25, deadline=None)
@@ -138,7 +156,7 @@ def test_dry_run_prints_the_input_and_the_guard(capsys):
 
 
 def test_cli_refuses_unsafe_time_step(tmp_path, capsys):
-    scene = variant(tmp_path / "s.toml", particles={"thickness": 0.001})
+    scene = variant(tmp_path / "s.toml", drop=("rolling",), particles={"thickness": 0.001})
     assert cli.main(["simulate", "--dry-run", str(scene)]) == 2
     assert "--max-dt-ratio" in capsys.readouterr().err
     assert cli.main(["simulate", "--dry-run", "--max-dt-ratio", "5", str(scene)]) == 0

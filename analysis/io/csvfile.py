@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Snapshot, Where
-from .table import integer_ids, line_of_row, read_columns, read_header, require_columns
+from .table import integer_ids, line_of_row, read_columns, read_header
 
 AXES = ("x", "y", "z")
 
@@ -36,7 +36,7 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     header = read_header(particles_path)
     d = 3 if "z" in header else 2
     names = ["id", *AXES[:d], "radius"]
-    table = read_columns(particles_path, require_columns(particles_path, header, names), len(header))
+    table = read_columns(particles_path, header, names)
     if table.shape[0] == 0:
         raise InputError(f"{particles_path}: no particles (header only)")
     ids = integer_ids(particles_path, table[:, 0], "id")
@@ -47,7 +47,7 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     has_points = any(name in header for name in point_names)
     if has_points:
         names += point_names
-    contacts = read_columns(contacts_path, require_columns(contacts_path, header, names), len(header))
+    contacts = read_columns(contacts_path, header, names)
     first = _indices(contacts_path, ids, integer_ids(contacts_path, contacts[:, 0], "i"), np.arange(contacts.shape[0]))
     second = integer_ids(contacts_path, contacts[:, 1], "j")
     wall = second < 0

@@ -1,4 +1,4 @@
-"""Numeric text tables with a header line, read at C speed with clear errors."""
+"""Numeric CSV tables with a header line, read at C speed, with errors that name the line."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pa_csv
 
 from ..errors import InputError
 
@@ -25,15 +27,6 @@ def line_of_row(path: Path, row: int, header_lines: int = 1) -> int:
             if seen == row:
                 return number
     return header_lines + row + 1
-
-
-def _first_line_with_fields(path: Path, count: int, delimiter: str = ",") -> int:
-    """1-based number of the first data line with exactly `count` fields (error path only)."""
-    with open(path, encoding="utf-8", errors="replace") as handle:
-        for number, line in enumerate(handle, start=1):
-            if number > 1 and line.strip() and len(line.split(delimiter)) == count:
-                return number
-    return 0
 
 
 def read_header(path: Path, delimiter: str = ",") -> list[str]:
@@ -62,37 +55,65 @@ def require_columns(path: Path, header: list[str], names: list[str]) -> list[int
     return [header.index(name) for name in names]
 
 
-def read_columns(path: Path, columns: list[int], width: int, delimiter: str = ",") -> np.ndarray:
-    """Read the given columns of all data rows as float64, shape (rows, len(columns)).
+def read_columns(path: Path, header: list[str], names: list[str], delimiter: str = ",") -> np.ndarray:
+    """The columns `names` of all data rows as float64, shape (rows, len(names)).
 
-    `width` is the header's column count: every row must have that many.
+    The fast route is pyarrow's multithreaded CSV reader. Whatever it
+    refuses (a row of another width than the header, text in a number,
+    padding it does not accept) goes to `numpy.loadtxt`, which either reads
+    the file or words the error with its line. Blank lines are skipped.
+
+    Raises
+    ------
+    InputError
+        Naming the missing columns, or the line and the problem.
     """
+    positions = require_columns(path, header, names)
+    try:
+        table = pa_csv.read_csv(
+            path,
+            read_options=pa_csv.ReadOptions(column_names=header, skip_rows=1),
+            parse_options=pa_csv.ParseOptions(delimiter=delimiter),
+            convert_options=pa_csv.ConvertOptions(
+                include_columns=names,
+                column_types={name: pa.float64() for name in names},
+                null_values=[],
+                strings_can_be_null=False,
+            ),
+        )
+        return np.column_stack([table.column(name).to_numpy() for name in names]).reshape(-1, len(names))
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return _read_columns_numpy(path, positions, len(header), delimiter)
+
+
+def _read_columns_numpy(path: Path, columns: list[int], width: int, delimiter: str) -> np.ndarray:
+    wrong = _first_line_with_other_width(path, width, delimiter)
+    if wrong:
+        line, count = wrong
+        raise InputError(f"{path}, line {line}: {count} values but the header names {width} columns")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data": zero rows is valid
             data = np.loadtxt(path, delimiter=delimiter, skiprows=1, usecols=columns, ndmin=2, comments=None)
-        if data.size:
-            _check_width(path, width, delimiter)
     except ValueError as error:
         raise InputError(_explain(path, str(error))) from None
     return data.reshape(-1, len(columns))
 
 
-def _check_width(path: Path, width: int, delimiter: str) -> None:
-    """numpy reads the chosen columns only; a row of another width is still an error."""
-    row_width = np.loadtxt(path, delimiter=delimiter, skiprows=1, max_rows=1, dtype=str, comments=None, ndmin=1).size
-    if row_width != width:
-        raise InputError(f"{path}, line {line_of_row(path, 0)}: {row_width} values but the header names {width} columns")
+def _first_line_with_other_width(path: Path, width: int, delimiter: str) -> tuple[int, int] | None:
+    """(line, field count) of the first non-blank data line without `width` fields (error path only)."""
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for number, line in enumerate(handle, start=1):
+            count = len(line.split(delimiter))
+            if number > 1 and line.strip() and count != width:
+                return number, count
+    return None
 
 
 def _explain(path: Path, message: str) -> str:
     row = re.search(r"at row (\d+)", message)
     if not row:
         return f"{path}: {message}"
-    short = re.search(r"invalid column index \d+ at row \d+ with (\d+) columns", message)
-    if short:
-        line = _first_line_with_fields(path, int(short.group(1)))
-        return f"{path}, line {line}: only {short.group(1)} values, fewer than the header's columns"
     line = line_of_row(path, int(row.group(1)))
     text = re.sub(r"\s*at row \d+(, column \d+)?\.?", "", message).split(";")[0]
     return f"{path}, line {line}: {text}"

@@ -1,0 +1,238 @@
+"""Real (small) LAMMPS runs of the punch workflow: physics checks, snapshots, MPI, resume."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.run_folder import read_run, read_run_scene
+from workflow import lammps_input as li
+from workflow.extract import box_of, local_atoms, local_pairs, local_walls, merge
+from workflow.fill import write_data_file
+from workflow.lammps_run import FINAL_DUMP, FORCES_FILE, Options, simulate
+from workflow.scene import read_scene
+
+from workflow_fixtures import INPUTS, VENV_BIN, lammps_session, variant
+
+TINY = INPUTS / "punch-tiny.toml"
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory) -> Path:
+    """The tiny scene run once on this process, with snapshots."""
+    folder = tmp_path_factory.mktemp("tiny") / "run"
+    simulate(read_scene(TINY), folder, options=Options(progress=False))
+    return folder
+
+
+def masses(scene, radii: np.ndarray) -> np.ndarray:
+    p = scene.particles
+    return p.density * p.thickness * math.pi * radii**2
+
+
+def net_forces(snapshot, weight: np.ndarray) -> np.ndarray:
+    """Sum of the contact forces (third law for the second disk), wall forces and weight per disk."""
+    net = np.zeros_like(snapshot.positions)
+    np.add.at(net, snapshot.pairs[:, 0], snapshot.forces)
+    np.add.at(net, snapshot.pairs[:, 1], -snapshot.forces)
+    np.add.at(net, snapshot.wall_particles, snapshot.wall_forces)
+    net[:, 1] -= weight
+    return net
+
+
+def read_dump(path: Path) -> np.ndarray:
+    return np.loadtxt(path, skiprows=9)
+
+
+def test_run_folder_has_every_depth_in_order(tiny_run):
+    scene = read_scene(TINY)
+    depths = [depth for depth, _ in read_run(tiny_run)]
+    assert depths == list(scene.punch.depths)
+    assert read_run_scene(tiny_run)["scene"]["name"] == "punch-tiny"
+    for depth, snapshot in read_run(tiny_run):
+        assert set(np.unique(snapshot.wall_ids)) <= {-1, -2, -3}
+        assert (snapshot.wall_ids == -3).any() == (depth > 0)
+        stem = tiny_run / li.snapshot_stem(depth)
+        atoms = read_dump(Path(f"{stem}.atoms.dump"))
+        assert np.array_equal(atoms[:, 0].astype(int), snapshot.ids)
+        contacts = read_dump(Path(f"{stem}.contacts.dump")).reshape(-1, 6)
+        assert len(contacts) == len(snapshot.pairs)
+    assert (tiny_run / "in.lammps").read_text() == li.input_script(scene)
+
+
+def test_settled_bed_is_carried_by_the_walls(tiny_run):
+    scene = read_scene(TINY)
+    _, bed = next(read_run(tiny_run))
+    weight = masses(scene, bed.radii) * scene.gravity
+    carried = bed.wall_forces[:, 1].sum()
+    assert carried == pytest.approx(weight.sum(), rel=0.01)
+    assert bed.wall_forces[bed.wall_ids == -2, 1].sum() != 0.0  # side walls carry part by friction
+
+
+@pytest.mark.parametrize("index", [0, 5, 10])
+def test_contact_forces_add_up_to_lammps_forces(tiny_run, index):
+    """Per disk: pair contacts (third law), wall contacts and weight = LAMMPS' total force."""
+    scene = read_scene(TINY)
+    depth, snapshot = list(read_run(tiny_run))[index]
+    weight = masses(scene, snapshot.radii) * scene.gravity
+    lammps_force = read_dump(Path(f"{tiny_run / li.snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
+    error = np.linalg.norm(net_forces(snapshot, weight) - lammps_force, axis=1)
+    assert error.max() < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()
+
+
+def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
+    rows = np.genfromtxt(tiny_run / FORCES_FILE, delimiter=",", names=True)
+    by_step = {int(row["step"]): row for row in rows}
+    for depth, snapshot in read_run(tiny_run):
+        step = int(np.load(tiny_run / f"{li.snapshot_stem(depth)}.npz")["step"])
+        if depth == 0:
+            continue
+        punch = snapshot.wall_forces[snapshot.wall_ids == -3].sum(axis=0)
+        row = by_step[step]
+        assert row["punch_force_y"] == pytest.approx(-punch[1], rel=1e-9)
+        assert row["punch_force_x"] == pytest.approx(-punch[0], rel=1e-9, abs=1e-12)
+        assert row["punch_force_y"] > 0
+    assert rows["depth"][-1] == pytest.approx(0.1, abs=1e-4)
+
+
+def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
+    simulate(read_scene(TINY), tmp_path / "bare", options=Options(snapshots=False, progress=False))
+    assert not list((tmp_path / "bare").glob("snapshots/*"))
+    with_snapshots = read_dump(tiny_run / FINAL_DUMP)
+    without = read_dump(tmp_path / "bare" / FINAL_DUMP)
+    assert np.array_equal(with_snapshots, without)
+
+
+def test_stress_atom_equals_contact_sums(tiny_run, tmp_path, monkeypatch):
+    """compute stress/atom (pair part: half of r_ij x f_ij to each disk) = the snapshot's sums."""
+    scene = read_scene(TINY)
+    lmp = lammps_session(tmp_path)
+    monkeypatch.chdir(tiny_run)
+    try:
+        for command in li.resume(scene, "restart/settle_level.restart") + li.interactions(scene):
+            lmp.command(command)
+        lmp.command("compute pair_stress all stress/atom NULL pair")
+        lmp.command("compute stress_sum all reduce sum c_pair_stress[1]")
+        lmp.command("thermo_style custom step c_stress_sum")  # output makes LAMMPS tally the virial
+        lmp.command("run 300 pre yes post no")
+        lmp.command("run 0 pre yes post no")  # contacts and virial of the same (setup) evaluation
+        from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+
+        part = local_atoms(lmp)
+        part.update(local_pairs(lmp) | local_walls(lmp, li.fixed_walls(scene)))
+        snapshot = merge([part], *box_of(lmp))
+        stress = np.array(lmp.numpy.extract_compute("pair_stress", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))
+        order = np.argsort(np.array(lmp.numpy.extract_atom("id")[: len(stress)]))
+        stress = stress[order]
+    finally:
+        lmp.close()
+    branch = snapshot.positions[snapshot.pairs[:, 0]] - snapshot.positions[snapshot.pairs[:, 1]]
+    half = 0.5 * branch[:, :, None] * snapshot.forces[:, None, :]
+    mine = np.zeros((snapshot.n_particles, 2, 2))
+    np.add.at(mine, snapshot.pairs[:, 0], half)
+    np.add.at(mine, snapshot.pairs[:, 1], half)
+    lammps_xx_yy_xy = -stress[:, [0, 1, 3]]  # minus the virial (pressure x volume); xy = dx f_y, not symmetrised
+    mine_xx_yy_xy = np.column_stack([mine[:, 0, 0], mine[:, 1, 1], mine[:, 0, 1]])
+    scale = np.abs(mine_xx_yy_xy).max()
+    assert np.abs(lammps_xx_yy_xy - mine_xx_yy_xy).max() < 1e-9 * scale
+    assert np.allclose(lammps_xx_yy_xy.sum(axis=0), mine_xx_yy_xy.sum(axis=0), rtol=1e-10, atol=1e-12 * scale)
+
+
+def test_dropped_disk_rebounds_with_the_restitution(tmp_path, monkeypatch):
+    """With a fine time step; at Table I's (7 steps per wall collision) Verlet gives 0.28 for 0.316."""
+    scene_file = variant(
+        tmp_path / "drop.toml",
+        drop=("punch", "rolling"),
+        particles={"count": 1, "radius_min": 2.0e-3, "radius_max": 2.0e-3},
+        box={"width": 0.02, "bed_height": 0.01, "fill_height": 0.02},
+        fill={"jitter": 0.0, "spacing": 4.0},
+        numerics={"timestep": 1.843e-6},
+    )
+    scene = read_scene(scene_file)
+    monkeypatch.chdir(tmp_path)
+    write_data_file(tmp_path / li.DATA_FILE, scene)
+    lmp = lammps_session(tmp_path)
+    try:
+        for command in li.header(scene) + li.create(scene) + li.interactions(scene):
+            lmp.command(command)
+        lmp.command("run 0 pre yes post no")
+        from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+
+        touching_before, v_in, v_out, previous = False, None, None, 0.0
+        for _ in range(100000):
+            lmp.command("run 1 pre no post no")
+            touching = lmp.numpy.extract_fix("bottom", LMP_STYLE_ATOM, LMP_TYPE_ARRAY)[0, 0] > 0
+            vy = float(lmp.numpy.extract_atom("v")[0, 1])
+            if touching and not touching_before and v_in is None:
+                v_in = previous
+            if touching_before and not touching and v_in is not None:
+                v_out = vy
+                break
+            touching_before, previous = touching, vy
+    finally:
+        lmp.close()
+    assert v_in is not None and v_out is not None
+    assert -v_out / v_in == pytest.approx(scene.contact.restitution, rel=0.02)
+
+
+def forcechains(*args: str, ranks: int = 1, **kwargs) -> subprocess.Popen:
+    command = [str(VENV_BIN / "forcechains"), *args]
+    if ranks > 1:
+        command = [str(VENV_BIN / "mpiexec"), "-n", str(ranks), *command]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def test_two_ranks_complete_with_valid_snapshots(tmp_path):
+    run = forcechains("simulate", str(TINY), "--out", str(tmp_path / "run"), ranks=2)
+    out, err = run.communicate(timeout=300)
+    assert run.returncode == 0, err
+    scene = read_scene(TINY)
+    snapshots = list(read_run(tmp_path / "run"))
+    assert [d for d, _ in snapshots] == list(scene.punch.depths)
+    _, bed = snapshots[0]
+    weight = masses(scene, bed.radii) * scene.gravity
+    assert bed.wall_forces[:, 1].sum() == pytest.approx(weight.sum(), rel=0.01)
+    depth, last = snapshots[-1]
+    lammps_force = read_dump(Path(f"{tmp_path / 'run' / li.snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
+    weight = masses(scene, last.radii) * scene.gravity
+    assert np.abs(net_forces(last, weight) - lammps_force).max() < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()
+
+
+def test_resume_after_kill_completes_the_same_depths(tmp_path):
+    scene_file = variant(tmp_path / "tiny.toml", numerics={"restart_every": 0.5})
+    folder = tmp_path / "run"
+    run = forcechains("simulate", str(scene_file), "--out", str(folder), start_new_session=True)
+    deadline = time.monotonic() + 200
+    while time.monotonic() < deadline:
+        state = json.loads((folder / "state.json").read_text()) if (folder / "state.json").exists() else {}
+        if state.get("phase") == "indent" and "periodic" in (state.get("restart") or ""):
+            if len(list(folder.glob("snapshots/*.npz"))) >= 2:
+                break
+        time.sleep(0.05)
+    os.killpg(run.pid, signal.SIGKILL)
+    run.communicate()
+    killed_with = sorted(p.name for p in folder.glob("snapshots/*.npz"))
+    assert 2 <= len(killed_with) < len(read_scene(scene_file).punch.depths), "the kill came too late"
+    mtimes = {name: (folder / "snapshots" / name).stat().st_mtime_ns for name in killed_with}
+    resumed = forcechains("simulate", "--resume", str(folder))
+    _, err = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, err
+    assert [d for d, _ in read_run(folder)] == list(read_scene(scene_file).punch.depths)
+    assert all((folder / "snapshots" / name).stat().st_mtime_ns == mtimes[name] for name in killed_with)
+    steps = np.genfromtxt(folder / FORCES_FILE, delimiter=",", names=True)["step"]
+    assert (np.diff(steps) > 0).all()
+
+
+def test_existing_run_folder_is_not_overwritten(tiny_run):
+    from workflow import cli
+
+    assert cli.main(["simulate", str(TINY), "--out", str(tiny_run)]) == 2
