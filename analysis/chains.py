@@ -11,6 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
 from .geometry import periodic_lengths
 from .kernels import exact_sum, link_contacts, walk_kernel
 from .snapshot import Snapshot
@@ -171,3 +174,36 @@ def walk_chains(links: Links, order: np.ndarray, ids: np.ndarray, min_length: in
         links.start, links.target, links.cosine, links.side, links.back_side, order, ids, min_length
     )
     return Walks(chain_id=chain_id, members=members, offsets=offsets[: n_chains + 1].copy())
+
+
+def cluster_chains(links: Links, order: np.ndarray, min_length: int = 3) -> Walks:
+    """Branching chains: every connected cluster of linked particles is one chain.
+
+    The ``branching="all"`` reading (as the Force-Chain Finder of Ejtehadi et
+    al., Comput. Phys. Commun. 297, 109070 (2024), does): no walk, no
+    far-side rule, branches and loops included; a cluster of at least
+    `min_length` particles is a chain. Chains are numbered, and their
+    members listed, in the start order (|sigma3| descending, ties by id).
+
+    Parameters
+    ----------
+    links : Links
+    order : (S,) int64
+        The linked particles in start order (`start_order`).
+    min_length : int
+    """
+    n = links.start.shape[0] - 1
+    graph = csr_matrix((np.ones(links.target.shape[0], dtype=np.int8), links.target, links.start), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    size = np.bincount(labels)
+    kept = order[size[labels[order]] >= min_length]
+    clusters, first_seen = np.unique(labels[kept], return_index=True)
+    rank = np.empty(labels.max() + 1 if n else 0, dtype=np.int64)
+    rank[clusters[np.argsort(first_seen)]] = np.arange(clusters.size)
+    chain_of_kept = rank[labels[kept]]
+    members = kept[np.argsort(chain_of_kept, kind="stable")]
+    chain_id = np.full(n, -1, dtype=np.int64)
+    chain_id[kept] = chain_of_kept
+    offsets = np.zeros(clusters.size + 1, dtype=np.int64)
+    np.cumsum(np.bincount(chain_of_kept, minlength=clusters.size), out=offsets[1:])
+    return Walks(chain_id=chain_id, members=members, offsets=offsets)

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from .finder import ForceChains, find_force_chains
+from .finder import BRANCHING, ForceChains, find_force_chains
 from .io.csvfile import read_csv
-from .run_folder import read_run, read_run_scene
+from .run_folder import SNAPSHOT_GLOB, read_run, read_run_scene
 
 SUMMARY_KEYS = (
     "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
@@ -41,6 +41,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="2D disk thickness in m for V = pi r^2 t (default: the scene's for a run folder, "
         "else 1: stress per unit thickness)",
     )
+    parser.add_argument(
+        "--branching",
+        choices=BRANCHING,
+        default="paper",
+        help="paper: one branch per chain, the walks of Section V (default); all: every connected "
+        "cluster of linked particles is one chain, branches included",
+    )
     parser.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result here (CSV input)")
     parser.set_defaults(run=run, parser=parser)
 
@@ -60,18 +67,19 @@ def run(args: argparse.Namespace) -> int:
     if args.run_folder is not None:
         if args.particles or args.contacts or args.json:
             args.parser.error("give either RUN or --particles/--contacts [--json], not both")
-        return analyze_run(args.run_folder, args.alpha, args.thickness)
+        return analyze_run(args.run_folder, args.alpha, args.thickness, args.branching)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
     snapshot = read_csv(args.particles, args.contacts)
-    result = find_force_chains(snapshot, alpha=args.alpha, thickness=1.0 if args.thickness is None else args.thickness)
+    thickness = 1.0 if args.thickness is None else args.thickness
+    result = find_force_chains(snapshot, alpha=args.alpha, thickness=thickness, branching=args.branching)
     if args.json:
         write_atomically(args.json, json.dumps(result.to_json()))
     print(summary(result))
     return 0
 
 
-def analyze_run(folder: Path, alpha: float, thickness: float | None) -> int:
+def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: str = "paper") -> int:
     """Analyse every snapshot of a run folder into ``RUN/analysis/``.
 
     Writes ``depth-0.0300.json`` per snapshot (the JSON of the CSV route plus
@@ -83,8 +91,9 @@ def analyze_run(folder: Path, alpha: float, thickness: float | None) -> int:
     out = folder / "analysis"
     out.mkdir(exist_ok=True)
     rows = []
-    for depth, snapshot in tqdm(read_run(folder), desc="analyse", unit="snapshot"):
-        result = find_force_chains(snapshot, alpha=alpha, thickness=thickness)
+    total = len(list(folder.glob(SNAPSHOT_GLOB)))
+    for depth, snapshot in tqdm(read_run(folder), desc="analyse", unit="snapshot", total=total):
+        result = find_force_chains(snapshot, alpha=alpha, thickness=thickness, branching=branching)
         document = {"depth": depth, **result.to_json()}
         write_atomically(out / f"depth-{depth:.4f}.json", json.dumps(document))
         rows.append({"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}})

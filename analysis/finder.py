@@ -7,7 +7,9 @@ from functools import cached_property
 
 import numpy as np
 
-from .chains import find_links, start_order, strong_network, walk_chains
+from .chains import cluster_chains, find_links, start_order, strong_network, walk_chains
+
+BRANCHING = ("paper", "all")
 from .snapshot import Snapshot
 from .stats import chain_statistics
 from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
@@ -88,6 +90,7 @@ def find_force_chains(
     thickness: float = 1.0,
     isotropic_tol: float = ISOTROPIC_TOL,
     min_length: int = 3,
+    branching: str = "paper",
 ) -> ForceChains:
     """Particle stress, principal stress, strong network, links and chains.
 
@@ -103,6 +106,11 @@ def find_force_chains(
         Relative eigenvalue gap below which sigma3 has no direction.
     min_length : int
         Fewest particles in a chain (3, Section IV).
+    branching : {"paper", "all"}
+        ``"paper"``: the walks of Section V, one branch per chain (README,
+        "How chains are found"); ``"all"``: every connected cluster of
+        linked particles is a chain, branches included
+        (`analysis.chains.cluster_chains`).
 
     Returns
     -------
@@ -113,7 +121,13 @@ def find_force_chains(
     high = strong_network(principal.sigma3)
     candidate = high & principal.defined
     links = find_links(snapshot, principal.direction, candidate, alpha)
-    walks = walk_chains(links, start_order(principal.sigma3, snapshot.ids, links), snapshot.ids, min_length)
+    order = start_order(principal.sigma3, snapshot.ids, links)
+    if branching == "paper":
+        walks = walk_chains(links, order, snapshot.ids, min_length)
+    elif branching == "all":
+        walks = cluster_chains(links, order, min_length)
+    else:
+        raise ValueError(f"branching must be one of {BRANCHING}, got {branching!r}")
     stats = chain_statistics(
         principal.sigma3,
         high,
@@ -122,6 +136,7 @@ def find_force_chains(
         n_contacts=snapshot.pairs.shape[0],
         n_wall_contacts=snapshot.wall_particles.shape[0],
         n_links=links.count,
+        min_length=min_length,
     )
     return ForceChains(
         alpha=float(alpha),

@@ -50,6 +50,7 @@ def chain_statistics(
     n_contacts: int,
     n_wall_contacts: int,
     n_links: int,
+    min_length: int = 3,
 ) -> dict:
     """The statistics of one analysed snapshot, as JSON-ready Python numbers.
 
@@ -62,6 +63,8 @@ def chain_statistics(
     lengths : (n_chains,) int
         Length of each chain, in particles.
     n_contacts, n_wall_contacts, n_links : int
+    min_length : int
+        Shortest chain length, the origin of the exponential fit.
 
     Returns
     -------
@@ -79,7 +82,7 @@ def chain_statistics(
     n_high = int(high_stress.sum())
     n_in = int(lengths.sum())
     values, counts = np.unique(lengths, return_counts=True)
-    decay, decay_err = exponential_fit(lengths)
+    decay, decay_err = exponential_fit(lengths, min_length)
     return {
         "n_particles": n,
         "n_contacts": n_contacts,

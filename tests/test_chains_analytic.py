@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from analysis import find_force_chains
 from builders import chain_pairs, line, normal_contacts
 
 
@@ -187,3 +188,28 @@ def test_three_d_column_is_one_chain(finder):
     result = finder(normal_contacts(positions, np.ones(n), chain_pairs(range(n)), np.full(n - 1, 2.0), spectators=n))
     assert chain_sets(result) == [list(range(1, n + 1))]
     assert np.allclose(result.direction[:n], [0.0, 0.0, 1.0])
+
+
+def test_branching_all_keeps_a_branch_point_in_one_cluster():
+    # X with a straight and a tilted candidate above: the paper's walk takes one
+    # branch (the other stays out, a walk of one); branching="all" keeps all four.
+    x, below, straight = [0.0, 0.0], [0.0, -2.0], [0.0, 2.0]
+    tilt = [2.0 * math.sin(math.radians(10)), 2.0 * math.cos(math.radians(10))]
+    snap = normal_contacts(np.array([x, below, straight, tilt]), np.ones(4), [[0, 1], [0, 2], [0, 3]],
+                           [5.0, 2.0, 2.0], spectators=20)
+    assert chain_sets(find_force_chains(snap)) == [[1, 2, 3]]
+    clustered = find_force_chains(snap, branching="all")
+    assert chain_sets(clustered) == [[1, 2, 3, 4]]
+    assert clustered.stats["n_in_chains"] == 4
+    with pytest.raises(ValueError):
+        find_force_chains(snap, branching="some")
+
+
+def test_branching_all_counts_a_loop_once():
+    k = 8
+    angles = 2 * np.pi * np.arange(k) / k
+    positions = (1.0 / math.sin(math.pi / k)) * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    snap = normal_contacts(positions, np.ones(k), chain_pairs(list(range(k)) + [0]), np.full(k, 3.0), spectators=k)
+    result = find_force_chains(snap, branching="all")
+    assert [sorted(c.tolist()) for c in result.chains] == [list(range(1, k + 1))]
+    assert result.stats["n_in_chains"] == k

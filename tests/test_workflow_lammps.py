@@ -69,13 +69,30 @@ def test_run_folder_has_every_depth_in_order(tiny_run):
     assert (tiny_run / "in.lammps").read_text() == li.input_script(scene)
 
 
-def test_settled_bed_is_carried_by_the_walls(tiny_run):
+def test_settled_bed_is_carried_by_the_walls(tiny_run, tmp_path, monkeypatch):
+    """Bottom and side walls carry the bed's weight: within 1% on average, 5% at the depth-0 snapshot.
+
+    At the paper's 1e-9 J per disk the low-friction bed still creeps, and
+    its wall load fluctuates by a few per cent from one instant to the next.
+    """
     scene = read_scene(TINY)
     _, bed = next(read_run(tiny_run))
-    weight = masses(scene, bed.radii) * scene.gravity
-    carried = bed.wall_forces[:, 1].sum()
-    assert carried == pytest.approx(weight.sum(), rel=0.01)
+    weight = (masses(scene, bed.radii) * scene.gravity).sum()
+    assert bed.wall_forces[:, 1].sum() == pytest.approx(weight, rel=0.05)
     assert bed.wall_forces[bed.wall_ids == -2, 1].sum() != 0.0  # side walls carry part by friction
+    lmp = lammps_session(tmp_path)
+    monkeypatch.chdir(tiny_run)
+    try:
+        for command in li.resume(scene, "restart/settle_level.restart") + li.interactions(scene):
+            lmp.command(command)
+        lmp.command("run 0 pre yes post no")
+        loads = []
+        for _ in range(40):
+            lmp.command("run 500 pre no post no")
+            loads.append(sum(np.array(lmp.numpy.extract_compute(f"{w}_force", 0, 1))[1] for w in ("bottom", "sides")))
+    finally:
+        lmp.close()
+    assert np.mean(loads) == pytest.approx(weight, rel=0.01)
 
 
 @pytest.mark.parametrize("index", [0, 5, 10])
