@@ -32,20 +32,25 @@ def cos_alpha(alpha: float) -> float:
     return 0.0 if alpha == 90.0 else math.cos(math.radians(alpha))
 
 
-def strong_network(sigma3: np.ndarray) -> np.ndarray:
+def strong_network(sigma3: np.ndarray, region: np.ndarray | None = None) -> np.ndarray:
     """Highly stressed particles, eq. (5): |sigma3_i| > mean over all N of |sigma3| (strict).
 
     Parameters
     ----------
     sigma3 : (N,) float64
         Minor principal stress, tension positive.
+    region : (N,) bool, optional
+        Take the mean over these particles only; the others are never
+        highly stressed.
 
     Returns
     -------
     (N,) bool
     """
     magnitude = np.abs(sigma3)
-    return magnitude > mean_magnitude(sigma3)
+    if region is None:
+        return magnitude > mean_magnitude(sigma3)
+    return region & (magnitude > mean_magnitude(sigma3[region]))
 
 
 def mean_magnitude(sigma3: np.ndarray) -> float:

@@ -8,11 +8,11 @@ from functools import cached_property
 import numpy as np
 
 from .chains import cluster_chains, find_links, start_order, strong_network, walk_chains
-
-BRANCHING = ("paper", "all")
 from .snapshot import Snapshot
 from .stats import chain_statistics
 from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
+
+BRANCHING = ("paper", "all")
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,7 @@ def find_force_chains(
     isotropic_tol: float = ISOTROPIC_TOL,
     min_length: int = 3,
     branching: str = "paper",
+    region: np.ndarray | None = None,
 ) -> ForceChains:
     """Particle stress, principal stress, strong network, links and chains.
 
@@ -111,6 +112,11 @@ def find_force_chains(
         "How chains are found"); ``"all"``: every connected cluster of
         linked particles is a chain, branches included
         (`analysis.chains.cluster_chains`).
+    region : (N,) bool, optional
+        Analyse only these particles (`analysis.region`): their stresses
+        still sum all their contacts, but the eq. (5) mean is taken over the
+        region, only region particles are highly stressed or in chains, and
+        the statistics count the region (contacts: both ends inside).
 
     Returns
     -------
@@ -118,7 +124,10 @@ def find_force_chains(
     """
     sigma = particle_stress(snapshot, volume, thickness)
     principal = principal_stresses(sigma, isotropic_tol)
-    high = strong_network(principal.sigma3)
+    inside = np.ones(snapshot.n_particles, dtype=bool) if region is None else np.asarray(region, dtype=bool)
+    if inside.shape != (snapshot.n_particles,) or not inside.any():
+        raise ValueError("region must be a non-empty boolean mask over the particles")
+    high = strong_network(principal.sigma3, inside)
     candidate = high & principal.defined
     links = find_links(snapshot, principal.direction, candidate, alpha)
     order = start_order(principal.sigma3, snapshot.ids, links)
@@ -129,12 +138,12 @@ def find_force_chains(
     else:
         raise ValueError(f"branching must be one of {BRANCHING}, got {branching!r}")
     stats = chain_statistics(
-        principal.sigma3,
-        high,
-        principal.defined,
+        principal.sigma3[inside],
+        high[inside],
+        principal.defined[inside],
         np.diff(walks.offsets),
-        n_contacts=snapshot.pairs.shape[0],
-        n_wall_contacts=snapshot.wall_particles.shape[0],
+        n_contacts=int(np.count_nonzero(inside[snapshot.pairs].all(axis=1))),
+        n_wall_contacts=int(np.count_nonzero(inside[snapshot.wall_particles])),
         n_links=links.count,
         min_length=min_length,
     )

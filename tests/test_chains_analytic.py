@@ -213,3 +213,22 @@ def test_branching_all_counts_a_loop_once():
     result = find_force_chains(snap, branching="all")
     assert [sorted(c.tolist()) for c in result.chains] == [list(range(1, k + 1))]
     assert result.stats["n_in_chains"] == k
+
+
+def test_region_takes_the_mean_over_its_own_particles():
+    from analysis.region import box_region
+
+    # Two columns: a strong one at x = 0 and a weak one at x = 20. Over the whole
+    # packing only the strong one is above the mean; in a region around the weak
+    # one, the weak one is the strong network of its region.
+    strong = line([0.0, 0.0], [0.0, 2.0], 5)
+    weak = line([20.0, 0.0], [0.0, 2.0], 5)
+    snap = normal_contacts(np.vstack([strong, weak]), np.ones(10), chain_pairs(range(5)) + chain_pairs(range(5, 10)),
+                           [9.0] * 4 + [1.0] * 4, spectators=10)
+    assert chain_sets(find_force_chains(snap)) == [[1, 2, 3, 4, 5]]
+    region = box_region(snap, [15.0, -5.0], [25.0, 40.0]) | (np.arange(20) >= 10)  # weak column + spectators
+    inside = find_force_chains(snap, region=region)
+    assert chain_sets(inside) == [[6, 7, 8, 9, 10]]
+    assert inside.stats["n_particles"] == 15 and inside.stats["n_contacts"] == 4
+    moved = box_region(snap, [-5.0, -5.0], [5.0, 40.0], velocity=[4.0, 0.0], time=5.0)
+    assert np.array_equal(np.flatnonzero(moved), np.arange(5, 10))
