@@ -87,8 +87,8 @@ def test_settled_bed_is_carried_by_the_walls(tiny_run, tmp_path, monkeypatch):
             lmp.command(command)
         lmp.command("run 0 pre yes post no")
         loads = []
-        for _ in range(40):
-            lmp.command("run 500 pre no post no")
+        for _ in range(400):  # the bed breathes with a period of a few hundred steps
+            lmp.command("run 37 pre no post no")
             loads.append(sum(np.array(lmp.numpy.extract_compute(f"{w}_force", 0, 1))[1] for w in ("bottom", "sides")))
     finally:
         lmp.close()

@@ -1,0 +1,215 @@
+"""`forcechains compare A B`: two analyses of the same scene side by side.
+
+A and B are each a run folder analysed by `forcechains analyze RUN` (its
+``analysis/depth-*.json``) or one JSON file written by `forcechains analyze
+--json`. Run folders are matched depth by depth; two JSON files make one
+pair. For every pair: the chain statistics side by side, a two-sample test
+of the chain-length distributions, and, where particle ids match, the
+per-particle agreement (Jaccard index) of the strong network and of chain
+membership.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy import stats as scipy_stats
+
+from .errors import InputError
+
+STATISTICS = (
+    ("fraction_high_stress", "highly stressed"),
+    ("fraction_in_chains", "in chains"),
+    ("chains_per_particle", "chains per particle"),
+    ("mean_length", "mean length"),
+    ("decay_length", "decay length"),
+)
+
+
+def load_analyses(path: Path) -> dict[str, dict]:
+    """Analysis documents by label: the depth in % for a run folder, the file name for a JSON file."""
+    if path.is_dir():
+        files = sorted((path / "analysis").glob("depth-*.json"))
+        if not files:
+            raise InputError(f"{path}: no analysis/depth-*.json; run `forcechains analyze {path}` first")
+        documents = [_read(file) for file in files]
+        return {f"{100 * doc['depth']:.2f}%": doc for doc in documents}
+    return {path.name: _read(path)}
+
+
+def _read(file: Path) -> dict:
+    try:
+        document = json.loads(file.read_text())
+    except OSError as error:
+        raise InputError(f"{file}: cannot read: {error.strerror}") from None
+    except json.JSONDecodeError as error:
+        raise InputError(f"{file}: not JSON: {error}") from None
+    if not {"stats", "chains", "particles"} <= set(document):
+        raise InputError(f"{file}: not an analysis of forcechains analyze (needs stats, chains, particles)")
+    return document
+
+
+def jaccard(a: set, b: set) -> float | None:
+    """|A & B| / |A | B|, None when both are empty."""
+    union = len(a | b)
+    return len(a & b) / union if union else None
+
+
+def compare_pair(a: dict, b: dict) -> dict:
+    """Statistics of two analyses, the length-distribution tests and the Jaccard indices.
+
+    Returns
+    -------
+    dict
+        ``a`` and ``b`` (the statistics of `STATISTICS`, plus
+        ``decay_length_stderr``), ``ks_statistic`` and ``ks_pvalue``
+        (two-sample Kolmogorov-Smirnov on the chain lengths; conservative for
+        integer lengths), ``chi2_pvalue`` (chi-square on the length
+        histograms, lengths pooled from the longest down until every expected
+        count is at least 5), and ``jaccard_high_stress``,
+        ``jaccard_in_chains`` where both have the same particle ids (else None).
+    """
+    lengths_a = [len(chain) for chain in a["chains"]]
+    lengths_b = [len(chain) for chain in b["chains"]]
+    result = {"a": _statistics(a), "b": _statistics(b)}
+    if lengths_a and lengths_b:
+        ks = scipy_stats.ks_2samp(lengths_a, lengths_b)
+        result["ks_statistic"], result["ks_pvalue"] = float(ks.statistic), float(ks.pvalue)
+    else:
+        result["ks_statistic"] = result["ks_pvalue"] = None
+    result["chi2_pvalue"] = _chi2_pvalue(lengths_a, lengths_b)
+    ids_a, ids_b = a["particles"]["id"], b["particles"]["id"]
+    if sorted(ids_a) == sorted(ids_b):
+        result["jaccard_high_stress"] = jaccard(_members(a, "high_stress"), _members(b, "high_stress"))
+        result["jaccard_in_chains"] = jaccard(_members(a, "chain"), _members(b, "chain"))
+    else:
+        result["jaccard_high_stress"] = result["jaccard_in_chains"] = None
+    return result
+
+
+def _statistics(document: dict) -> dict:
+    stats = document["stats"]
+    values = {key: stats.get(key) for key, _ in STATISTICS if key != "chains_per_particle"}
+    values["chains_per_particle"] = stats["n_chains"] / stats["n_particles"]
+    values["decay_length_stderr"] = stats.get("decay_length_stderr")
+    return values
+
+
+def _members(document: dict, key: str) -> set:
+    particles = document["particles"]
+    if key == "chain":
+        return {i for i, chain in zip(particles["id"], particles["chain"]) if chain >= 0}
+    return {i for i, flag in zip(particles["id"], particles[key]) if flag}
+
+
+def _chi2_pvalue(lengths_a: list[int], lengths_b: list[int]) -> float | None:
+    if not lengths_a or not lengths_b:
+        return None
+    top = max(max(lengths_a), max(lengths_b))
+    table = np.array([np.bincount(lengths_a, minlength=top + 1), np.bincount(lengths_b, minlength=top + 1)])[:, 3:]
+    # Pool the tail into its neighbour until every expected count is >= 5.
+    while table.shape[1] > 1:
+        expected = table.sum(axis=1, keepdims=True) * table.sum(axis=0) / table.sum()
+        if expected[:, -1].min() >= 5:
+            break
+        table = np.column_stack([table[:, :-2], table[:, -2:].sum(axis=1)])
+    table = table[:, table.sum(axis=0) > 0]
+    if table.shape[1] < 2:
+        return None
+    return float(scipy_stats.chi2_contingency(table).pvalue)
+
+
+def compare(a_path: Path, b_path: Path) -> dict:
+    """Compare two analyses (run folders or JSON files); pairs keyed by depth or file names."""
+    a, b = load_analyses(a_path), load_analyses(b_path)
+    if len(a) == 1 and len(b) == 1:
+        (label_a, doc_a), (label_b, doc_b) = next(iter(a.items())), next(iter(b.items()))
+        return {"a": str(a_path), "b": str(b_path), "pairs": {f"{label_a} / {label_b}": compare_pair(doc_a, doc_b)}}
+    common = [label for label in a if label in b]
+    if not common:
+        raise InputError(f"{a_path} and {b_path} have no snapshot depth in common")
+    return {"a": str(a_path), "b": str(b_path), "pairs": {label: compare_pair(a[label], b[label]) for label in common}}
+
+
+def _number(value: float | None, digits: int = 3) -> str:
+    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}g}"
+
+
+def markdown(comparison: dict) -> str:
+    """The comparison as Markdown tables, one row per pair."""
+    lines = [f"# Comparison: A = `{comparison['a']}`, B = `{comparison['b']}`", ""]
+    header = "| snapshot | " + " | ".join(f"{name} A | {name} B" for _, name in STATISTICS) + " |"
+    lines += [header, "|" + "---|" * (1 + 2 * len(STATISTICS))]
+    for label, pair in comparison["pairs"].items():
+        cells = []
+        for key, _ in STATISTICS:
+            for side in ("a", "b"):
+                text = _number(pair[side][key])
+                if key == "decay_length" and pair[side]["decay_length_stderr"] is not None:
+                    text += f" +- {_number(pair[side]['decay_length_stderr'], 2)}"
+                cells.append(text)
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", "| snapshot | KS statistic | KS p | chi-square p | Jaccard strong network | Jaccard in chains |",
+              "|---|---|---|---|---|---|"]
+    for label, pair in comparison["pairs"].items():
+        lines.append(
+            f"| {label} | {_number(pair['ks_statistic'])} | {_number(pair['ks_pvalue'])} | "
+            f"{_number(pair['chi2_pvalue'])} | {_number(pair['jaccard_high_stress'])} | {_number(pair['jaccard_in_chains'])} |"
+        )
+    lines += ["", "KS: two-sample Kolmogorov-Smirnov test of the chain-length distributions (conservative for "
+              "integer lengths); chi-square: the length histograms, tail pooled to expected counts >= 5. "
+              "Jaccard: |A & B| / |A | B| of the particle ids, where both analyses have the same particles."]
+    return "\n".join(lines) + "\n"
+
+
+def plot(comparison: dict, path: Path) -> None:
+    """One panel per statistic, A and B against the snapshot label."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(comparison["pairs"])
+    figure, axes = plt.subplots(1, len(STATISTICS), figsize=(4 * len(STATISTICS), 3.6), constrained_layout=True)
+    for axis, (key, name) in zip(axes, STATISTICS):
+        for side, marker in (("a", "o-"), ("b", "s--")):
+            values = [comparison["pairs"][label][side][key] for label in labels]
+            values = [np.nan if v is None else v for v in values]
+            axis.plot(range(len(labels)), values, marker, label=f"{side.upper()}: {Path(comparison[side]).name}")
+        axis.set_xticks(range(len(labels)), labels, rotation=45, ha="right", fontsize=8)
+        axis.set_title(name)
+        axis.set_xlabel("snapshot (indentation depth)")
+    axes[0].legend(fontsize=8)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "compare",
+        help="compare two analyses side by side",
+        description="Compare two analyses of the same scene (run folders analysed by `forcechains analyze "
+        "RUN`, or JSON files of `forcechains analyze --json`): chain statistics side by side, a "
+        "two-sample test of the chain lengths, and the per-particle Jaccard agreement where ids match.",
+    )
+    parser.add_argument("a", type=Path, metavar="A", help="run folder or analysis JSON")
+    parser.add_argument("b", type=Path, metavar="B", help="run folder or analysis JSON")
+    parser.add_argument("--out", type=Path, default=Path("compare.md"), help="Markdown report (default compare.md)")
+    parser.add_argument("--plot", type=Path, help="PNG plot (default: the --out name with .png)")
+    parser.add_argument("--json", type=Path, help="the comparison as JSON, for machines")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    comparison = compare(args.a, args.b)
+    text = markdown(comparison)
+    args.out.write_text(text)
+    plot(comparison, args.plot or args.out.with_suffix(".png"))
+    if args.json:
+        args.json.write_text(json.dumps(comparison, indent=1))
+    print(text)
+    return 0
