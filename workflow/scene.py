@@ -18,6 +18,8 @@ from typing import Any
 
 from analysis.errors import InputError
 
+from .restitution import lammps_coefficient
+
 
 @dataclass(frozen=True)
 class Box:
@@ -50,7 +52,11 @@ class Particles:
 
 @dataclass(frozen=True)
 class Contact:
-    """Linear spring-dashpot contacts with Coulomb friction (pair and walls)."""
+    """Linear spring-dashpot contacts with Coulomb friction (pair and walls).
+
+    ``restitution`` is the rebound a collision has, dashpot clipping
+    included (`workflow.restitution`).
+    """
 
     kn: float
     kt: float
@@ -274,6 +280,10 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         wall_friction=contact_t.number("wall_friction", positive=False),
     )
     contact_t.done()
+    try:
+        lammps_coefficient(contact.restitution)
+    except ValueError as error:
+        raise InputError(f"{where}: [contact] {error}") from None
 
     rolling = None
     if "rolling" in data:

@@ -1,0 +1,272 @@
+"""Scene -> LAMMPS commands, and the standalone ``in.lammps`` of a run.
+
+The driver (`workflow.lammps_run`) and the input script written into the run
+folder use the same command blocks, so a LAMMPS user can rerun a scene with
+the plain ``lmp -in in.lammps`` and get the same physics. Only the
+ingredients a scene switches on are emitted: no rolling friction without
+``[rolling]``, no gravity fix without ``[gravity]``, no side walls (x then
+periodic) without ``[walls] sides``, no punch without ``[punch]``.
+
+Contact model (``pair_style granular``, the same on the walls):
+``hooke kn e_c damping coeff_restitution limit_damping`` is a linear normal
+spring whose dashpot never pulls; e_c is chosen so that the rebound has the
+scene's restitution e despite the clipping (`workflow.restitution`);
+``tangential linear_history kt x_t mu`` a tangential spring with a Coulomb
+slider; ``rolling sds k_roll gamma mu_roll`` the rolling spring, k_roll =
+K_rot / R_eff^2 (see `workflow.scene.Rolling`). Disks: ``set density/disc``
+with density x thickness gives m = rho t pi r^2 and ``fix nve/sphere disc``
+the disk inertia m r^2 / 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .restitution import lammps_coefficient
+from .scene import Scene
+
+WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
+"""Fix ID of each wall -> its (negative) id in snapshots."""
+
+DATA_FILE = "fill.data"
+SNAPSHOT_DIR = "snapshots"
+
+
+@dataclass(frozen=True)
+class Names:
+    """Compute, fix and variable names shared by the driver and the script."""
+
+    pair_force: str = "pair_force"
+    pair_atoms: str = "pair_atoms"
+    ke: str = "ke"
+    rot: str = "rot"
+    top: str = "top"
+
+
+NAMES = Names()
+
+
+def _g(value: float) -> str:
+    return repr(float(value))
+
+
+def granular_model(scene: Scene, friction: float) -> str:
+    """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction."""
+    c = scene.contact
+    model = (
+        f"hooke {_g(c.kn)} {_g(lammps_coefficient(c.restitution))} damping coeff_restitution limit_damping "
+        f"tangential linear_history {_g(c.kt)} {_g(c.tangential_damping)} {_g(friction)}"
+    )
+    if scene.rolling is not None:
+        r = scene.rolling
+        model += f" rolling sds {_g(r.k_roll(scene.particles))} {_g(r.damping)} {_g(r.friction)}"
+    return model
+
+
+def fixed_walls(scene: Scene) -> list[str]:
+    """Fix IDs of the walls that exist before the punch."""
+    return [name for name, on in (("bottom", scene.walls.bottom), ("sides", scene.walls.sides)) if on]
+
+
+def header(scene: Scene) -> list[str]:
+    """Settings needed before the box exists."""
+    x_boundary = "f" if scene.walls.sides else "p"
+    return [
+        "units si",
+        "dimension 2",
+        f"boundary {x_boundary} f p",
+        "atom_style sphere",
+        f"processors {scene.numerics.processors}",
+        "comm_modify vel yes",
+    ]
+
+
+def create(scene: Scene) -> list[str]:
+    """Read the initial disks and give them disk masses."""
+    areal = scene.particles.density * scene.particles.thickness
+    return [
+        f"read_data {DATA_FILE}",
+        f"set group all density/disc {_g(areal)}  # rho x thickness, kg/m^2",
+    ]
+
+
+def resume(scene: Scene, restart: str) -> list[str]:
+    """Settings before, and the reading of, a restart file."""
+    return [f"processors {scene.numerics.processors}", f"read_restart {restart}", "comm_modify vel yes"]
+
+
+def interactions(scene: Scene) -> list[str]:
+    """Pair style, integrator, walls, gravity and the computes snapshots read."""
+    n = NAMES
+    cmds = [
+        "pair_style granular",
+        f"pair_coeff * * {granular_model(scene, scene.contact.friction)}",
+        f"neighbor {_g(scene.numerics.skin)} bin",
+        "neigh_modify delay 0 every 1 check yes",
+        f"timestep {_g(scene.numerics.timestep)}",
+        "fix integrate all nve/sphere disc",
+    ]
+    if scene.gravity is not None:
+        cmds.append(f"fix gravity all gravity {_g(scene.gravity)} vector 0 -1 0")
+    wall_model = granular_model(scene, scene.contact.wall_friction)
+    if scene.walls.bottom:
+        cmds.append(f"fix bottom all wall/gran granular {wall_model} yplane 0 NULL contacts")
+    if scene.walls.sides:
+        cmds.append(f"fix sides all wall/gran granular {wall_model} xplane 0 {_g(scene.box.width)} contacts")
+    cmds += [
+        "fix planar all enforce2d",
+        f"compute {n.ke} all ke",
+        f"compute {n.rot} all erotate/sphere",
+        f"variable ke_mean equal (c_{n.ke}+c_{n.rot})/atoms",
+        f"compute {n.pair_force} all pair/local fx fy p1 p2 cutoff radius",
+        f"compute {n.pair_atoms} all property/local patom1 patom2 cutoff radius",
+    ]
+    thermo = ["step", "time", "atoms", f"c_{n.ke}", f"c_{n.rot}", "v_ke_mean"]
+    for wall in fixed_walls(scene):
+        cmds.append(f"compute {wall}_force all reduce sum f_{wall}[2] f_{wall}[3]")
+        thermo += [f"c_{wall}_force[1]", f"c_{wall}_force[2]"]
+    if scene.punch is not None:
+        half = 0.5 * scene.punch.width
+        centre = 0.5 * scene.box.width
+        cmds += [
+            f"variable {n.top} atom (abs(x-{_g(centre)})<({_g(half)}+radius))*(y+radius)",
+            f"compute {n.top} all reduce max v_{n.top}",
+        ]
+        thermo.append(f"c_{n.top}")
+    return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo)]
+
+
+def thermo_style(columns: list[str]) -> list[str]:
+    """``thermo_style custom`` and the ``thermo_modify`` it resets (lost atoms are an error)."""
+    return ["thermo_style custom " + " ".join(columns), "thermo_modify lost error norm no flush yes"]
+
+
+def level(scene: Scene) -> list[str]:
+    """Delete the disks reaching above the bed height.
+
+    The box keeps its fill height: shrinking it would save nothing (the
+    domain is split along x) and LAMMPS refuses ``change_box`` after
+    ``read_restart``, which a resumed run would need.
+    """
+    return [
+        f"variable above atom (y+radius)>{_g(scene.box.bed_height)}",
+        "group above variable above",
+        "delete_atoms group above compress no",
+        "group above delete",
+        "variable above delete",
+    ]
+
+
+def punch(scene: Scene, y0: str, step0: str) -> list[str]:
+    """The punch: a block region moving down at constant speed, as a granular wall.
+
+    Parameters
+    ----------
+    y0, step0 : str
+        Height of the punch face at first contact, m, and the step it starts
+        at: literal numbers, or LAMMPS immediate variables in the script.
+    """
+    p = scene.punch
+    assert p is not None
+    centre, half = 0.5 * scene.box.width, 0.5 * p.width
+    return [
+        f"variable punch_y0 equal {y0}",
+        f"variable punch_step0 equal {step0}",
+        f"variable punch_dy equal -{_g(p.velocity)}*(step-v_punch_step0)*dt",
+        f"variable depth equal -v_punch_dy/{_g(scene.box.bed_height)}",
+        f"region punch block {_g(centre - half)} {_g(centre + half)} ${{punch_y0}} $(v_punch_y0+{_g(p.height)}) "
+        "INF INF side out move NULL v_punch_dy NULL units box",
+        f"fix punch all wall/gran/region granular {granular_model(scene, scene.contact.wall_friction)} "
+        "region punch contacts",
+        "unfix planar",
+        "fix planar all enforce2d",
+        "compute punch_force all reduce sum f_punch[2] f_punch[3]",
+        f"thermo {p.log_every}",
+        *thermo_style(
+            ["step", "time", "atoms", "c_ke", "c_rot", "v_ke_mean", "v_depth", "c_punch_force[1]", "c_punch_force[2]"]
+            + [f"c_{w}_force[{k}]" for w in fixed_walls(scene) for k in (1, 2)]
+        ),
+    ]
+
+
+def depth_steps(scene: Scene) -> list[int]:
+    """Steps after the punch start at which each snapshot depth is reached."""
+    p = scene.punch
+    assert p is not None
+    per_step = p.velocity * scene.numerics.timestep
+    return [round(d * scene.box.bed_height / per_step) for d in p.depths]
+
+
+def snapshot_stem(depth: float) -> str:
+    """File stem of the snapshot at ``depth`` (fraction of the bed height)."""
+    return f"{SNAPSHOT_DIR}/depth-{depth:.4f}"
+
+
+def dumps(scene: Scene, stem: str) -> list[str]:
+    """LAMMPS' own per-atom and contact dumps of the current step."""
+    n = NAMES
+    walls = fixed_walls(scene) + (["punch"] if scene.punch is not None else [])
+    wall_columns = "".join(f" f_{w}[1] f_{w}[2] f_{w}[3] f_{w}[5] f_{w}[6]" for w in walls)
+    return [
+        f"write_dump all custom {stem}.atoms.dump id type radius mass x y vx vy omegaz fx fy{wall_columns} "
+        "modify sort id",
+        f"write_dump all local {stem}.contacts.dump c_{n.pair_atoms}[1] c_{n.pair_atoms}[2] "
+        f"c_{n.pair_force}[1] c_{n.pair_force}[2] c_{n.pair_force}[3] c_{n.pair_force}[4]",
+    ]
+
+
+def run(steps: int, pre: bool) -> str:
+    """A ``run`` command; ``pre no`` skips the setup (never after a new fix)."""
+    return f"run {steps} pre {'yes' if pre else 'no'} post no"
+
+
+def settle_loop(scene: Scene, label: str) -> list[str]:
+    """A LAMMPS loop: run in chunks until the mean kinetic energy is low enough."""
+    s = scene.settle
+    chunks = max(1, round(s.max_time / (s.chunk * scene.numerics.timestep)))
+    return [
+        f"variable {label} loop {chunks}",
+        f"label {label}_next",
+        run(s.chunk, pre=True),
+        f'if "${{ke_mean}} < {_g(s.mean_ke)}" then "jump SELF {label}_done"',
+        f"next {label}",
+        f"jump SELF {label}_next",
+        f"label {label}_done",
+        f"variable {label} delete",
+    ]
+
+
+def input_script(scene: Scene) -> str:
+    """The whole run as one LAMMPS input: fill, settle, level, settle, indent."""
+    lines = [
+        f"# forcechains scene '{scene.name}': 2D flat punch after Peters et al., PRE 72, 041307 (2005).",
+        "# Generated by `forcechains simulate`; run it in the run folder: lmp -in in.lammps",
+        "",
+        *header(scene),
+        *create(scene),
+        *interactions(scene),
+        "",
+        "# fill and settle under gravity",
+        *settle_loop(scene, "settle_fill"),
+        "",
+        "# level the surface, settle again",
+        *level(scene),
+        *settle_loop(scene, "settle_level"),
+        "write_restart settled.restart",
+    ]
+    if scene.punch is not None:
+        lines += [
+            "",
+            "# indent: the punch starts on the highest disk under its face",
+            *thermo_style(["step", f"c_{NAMES.top}"]),
+            run(0, pre=True),
+            *punch(scene, f"$(c_{NAMES.top})", "$(step)"),
+            "# note: at the end of a run compute pair/local evaluates the damping from full-step velocities;",
+            "# forcechains simulate evaluates contacts (NPZ and its contact dumps) from the step's half-step ones",
+        ]
+        done = 0
+        for depth, step in zip(scene.punch.depths, depth_steps(scene)):
+            lines += [run(step - done, pre=True), *dumps(scene, snapshot_stem(depth))]
+            done = step
+    lines.append("")
+    return "\n".join(lines)

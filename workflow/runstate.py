@@ -1,0 +1,81 @@
+"""Where a run stands, kept in ``state.json`` of its folder so that it can resume.
+
+The state names the phase, the restart file to continue from and what the
+driver must know beyond LAMMPS' restart: settle chunks done, the energy
+budget of the stability guard, the punch's start. It is rewritten
+atomically, only after the restart file it names is complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from analysis.errors import InputError
+
+STATE_FILE = "state.json"
+PHASES = ("settle_fill", "settle_level", "indent", "done")
+
+
+@dataclass
+class RunState:
+    """Progress of one run.
+
+    Attributes
+    ----------
+    phase : str
+        One of `PHASES`: the phase to run (or continue) next.
+    restart : str or None
+        Restart file, relative to the run folder, that the phase continues from.
+    step : int
+        Step of that restart file.
+    chunks : int
+        Settle chunks already run in the current settle phase.
+    energy_budget : float, J
+        Kinetic energy the run can never exceed: twice the initial
+        potential plus kinetic energy plus the punch work so far.
+    punch_y0, punch_step0 : float, int
+        Height of the punch face at first contact and the step the punch started.
+    particles : int
+        Number of disks (after levelling).
+    wall_seconds : dict
+        Wall time spent in each phase, s.
+    """
+
+    phase: str = "settle_fill"
+    restart: str | None = None
+    step: int = 0
+    chunks: int = 0
+    energy_budget: float = 0.0
+    punch_y0: float | None = None
+    punch_step0: int | None = None
+    particles: int = 0
+    wall_seconds: dict[str, float] = field(default_factory=dict)
+
+    def save(self, folder: Path) -> None:
+        """Write ``state.json`` atomically."""
+        temporary = folder / (STATE_FILE + ".tmp")
+        temporary.write_text(json.dumps(asdict(self), indent=2) + "\n")
+        os.replace(temporary, folder / STATE_FILE)
+
+    @classmethod
+    def load(cls, folder: Path) -> "RunState":
+        """Read ``state.json`` of a run folder.
+
+        Raises
+        ------
+        InputError
+            When the folder is not a run folder of this project.
+        """
+        path = folder / STATE_FILE
+        try:
+            state = cls(**json.loads(path.read_text()))
+        except FileNotFoundError:
+            raise InputError(f"{folder}: not a run folder (no {STATE_FILE})") from None
+        except (json.JSONDecodeError, TypeError) as error:
+            raise InputError(f"{path}: unreadable run state: {error}") from None
+        if state.phase not in PHASES:
+            raise InputError(f"{path}: unknown phase {state.phase!r}")
+        return state

@@ -1,0 +1,115 @@
+"""Time-step guards: collision times and the rolling-spring period against dt.
+
+For the linear (Hooke) normal spring with the dashpot LAMMPS' ``damping
+coeff_restitution`` chooses for the coefficient it is given
+(`workflow.restitution`), a contact of effective mass m and stiffness k is
+a damped oscillator of damping ratio zeta and t_c = pi / (omega_0
+sqrt(1 - zeta^2)), omega_0 = sqrt(k / m), is its collision time.
+The stiffest cases are the two smallest disks (m = m_min / 2) and the
+smallest disk on a wall (m = m_min). The rolling spring turns the smallest
+disk (moment of inertia m_min r_min^2 / 2) with stiffness K_rot at
+omega = sqrt(K_rot / I); velocity Verlet needs omega dt < 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from analysis.errors import InputError
+
+from .restitution import damping_ratio, lammps_coefficient
+from .scene import Scene
+
+VERLET_LIMIT = 2.0
+"""omega dt beyond which velocity Verlet diverges for a harmonic spring."""
+
+
+@dataclass(frozen=True)
+class Stability:
+    """dt over the fastest time scales of a scene.
+
+    Attributes
+    ----------
+    pair : float
+        dt / t_c for the two smallest disks.
+    wall : float or None
+        dt / t_c for the smallest disk on a wall (None without walls).
+    rolling : float or None
+        omega dt of the rolling spring on the smallest disk (None without rolling).
+    """
+
+    pair: float
+    wall: float | None
+    rolling: float | None
+
+    def lines(self) -> list[str]:
+        """Human-readable report, one line per time scale."""
+        out = [f"dt/t_c, two smallest disks:      {self.pair:.3f}"]
+        if self.wall is not None:
+            out.append(f"dt/t_c, smallest disk on wall:  {self.wall:.3f}")
+        if self.rolling is not None:
+            out.append(
+                f"rolling spring, smallest disk:  omega dt = {self.rolling:.3f} "
+                f"(dt/T = {self.rolling / (2 * math.pi):.3f}; Verlet limit omega dt = {VERLET_LIMIT:g})"
+            )
+        return out
+
+    @property
+    def worst(self) -> float:
+        """The largest dt / t_c over pair and wall contacts."""
+        return max(self.pair, self.wall or 0.0)
+
+
+def collision_time(mass: float, stiffness: float, coefficient: float) -> float:
+    """pi / omega_d, s, of a linear-spring contact of effective ``mass``.
+
+    ``coefficient`` is the restitution given to LAMMPS' ``coeff_restitution``
+    damping, which sets the damping ratio.
+    """
+    omega0 = math.sqrt(stiffness / mass)
+    return math.pi / (omega0 * math.sqrt(1.0 - damping_ratio(coefficient) ** 2))
+
+
+def stability(scene: Scene) -> Stability:
+    """dt against the collision times and rolling period of ``scene``."""
+    dt, p, c = scene.numerics.timestep, scene.particles, scene.contact
+    coefficient = lammps_coefficient(c.restitution)
+    pair = dt / collision_time(0.5 * p.mass_min, c.kn, coefficient)
+    wall = dt / collision_time(p.mass_min, c.kn, coefficient) if scene.walls.bottom or scene.walls.sides else None
+    rolling = None
+    if scene.rolling is not None:
+        inertia = 0.5 * p.mass_min * p.radius_min**2
+        rolling = dt * math.sqrt(scene.rolling.stiffness / inertia)
+    return Stability(pair, wall, rolling)
+
+
+def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
+    """Refuse a time step that is too large; return the report otherwise.
+
+    Parameters
+    ----------
+    scene : Scene
+    max_ratio : float, optional
+        Bound on dt / t_c; the scene's ``[numerics] max_dt_ratio`` by default.
+
+    Raises
+    ------
+    InputError
+        When dt / t_c exceeds the bound, or the rolling spring is beyond the
+        Verlet limit, with the numbers and what to change.
+    """
+    report = stability(scene)
+    bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
+    if report.worst > bound:
+        raise InputError(
+            f"time step {scene.numerics.timestep:.4g} s is {report.worst:.3f} of the shortest collision "
+            f"time, above the safe bound {bound:g}: lower [numerics] timestep, raise [particles] "
+            f"thickness or density, or override with --max-dt-ratio ({'; '.join(report.lines())})"
+        )
+    if report.rolling is not None and report.rolling >= VERLET_LIMIT:
+        raise InputError(
+            f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
+            "(velocity Verlet diverges): lower [numerics] timestep or [rolling] stiffness"
+        )
+    return report
