@@ -13,6 +13,7 @@ from tqdm import tqdm
 from .finder import BRANCHING, ForceChains, find_force_chains
 from .io.csvfile import read_csv
 from .run_folder import SNAPSHOT_GLOB, read_run, read_run_scene
+from .viewers import write_chains_vtp, write_ovito_dump
 
 SUMMARY_KEYS = (
     "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
@@ -49,6 +50,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "cluster of linked particles is one chain, branches included",
     )
     parser.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result here (CSV input)")
+    parser.add_argument("--dump", type=Path, metavar="OUT.dump", help="per-particle results as a LAMMPS dump for OVITO")
+    parser.add_argument("--vtp", type=Path, metavar="OUT.vtp", help="chains as VTK PolyData for ParaView (needs vtk)")
+    parser.add_argument(
+        "--viewers", action="store_true", help="with RUN: write depth-*.dump and depth-*.vtp beside each JSON"
+    )
     parser.set_defaults(run=run, parser=parser)
 
 
@@ -65,9 +71,9 @@ def alpha_degrees(text: str) -> float:
 
 def run(args: argparse.Namespace) -> int:
     if args.run_folder is not None:
-        if args.particles or args.contacts or args.json:
-            args.parser.error("give either RUN or --particles/--contacts [--json], not both")
-        return analyze_run(args.run_folder, args.alpha, args.thickness, args.branching)
+        if args.particles or args.contacts or args.json or args.dump or args.vtp:
+            args.parser.error("give either RUN or --particles/--contacts [--json/--dump/--vtp], not both")
+        return analyze_run(args.run_folder, args.alpha, args.thickness, args.branching, args.viewers)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
     snapshot = read_csv(args.particles, args.contacts)
@@ -75,16 +81,22 @@ def run(args: argparse.Namespace) -> int:
     result = find_force_chains(snapshot, alpha=args.alpha, thickness=thickness, branching=args.branching)
     if args.json:
         write_atomically(args.json, json.dumps(result.to_json()))
+    if args.dump:
+        write_ovito_dump(args.dump, snapshot, result)
+    if args.vtp:
+        write_chains_vtp(args.vtp, snapshot, result)
     print(summary(result))
     return 0
 
 
-def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: str = "paper") -> int:
+def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: str = "paper",
+                viewers: bool = False) -> int:
     """Analyse every snapshot of a run folder into ``RUN/analysis/``.
 
     Writes ``depth-0.0300.json`` per snapshot (the JSON of the CSV route plus
     ``depth``, a fraction of the bed height) and ``summary.csv``, one row per
-    depth (``depth_percent`` and the scalar statistics).
+    depth (``depth_percent`` and the scalar statistics); with `viewers`, also
+    ``depth-0.0300.dump`` (OVITO) and ``depth-0.0300.vtp`` (ParaView).
     """
     if thickness is None:
         thickness = float(read_run_scene(folder)["particles"]["thickness"])
@@ -95,7 +107,11 @@ def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: 
     for depth, snapshot in tqdm(read_run(folder), desc="analyse", unit="snapshot", total=total):
         result = find_force_chains(snapshot, alpha=alpha, thickness=thickness, branching=branching)
         document = {"depth": depth, **result.to_json()}
-        write_atomically(out / f"depth-{depth:.4f}.json", json.dumps(document))
+        stem = f"depth-{depth:.4f}"
+        write_atomically(out / f"{stem}.json", json.dumps(document))
+        if viewers:
+            write_ovito_dump(out / f"{stem}.dump", snapshot, result)
+            write_chains_vtp(out / f"{stem}.vtp", snapshot, result)
         rows.append({"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}})
         tqdm.write(f"depth {100 * depth:5.2f}%: " + summary(result).replace("\n", "; "))
     table = io.StringIO()

@@ -23,6 +23,8 @@ class ForceChains:
     ----------
     alpha : float, degrees
         Search angle used.
+    branching : {"paper", "all"}
+        Chain rule used (see `find_force_chains`).
     ids : (N,) int64
         Particle ids.
     sigma : (N, d, d) float64, Pa (N/m per unit thickness in 2D)
@@ -50,6 +52,7 @@ class ForceChains:
     """
 
     alpha: float
+    branching: str
     ids: np.ndarray
     sigma: np.ndarray
     sigma1: np.ndarray
@@ -149,6 +152,7 @@ def find_force_chains(
     )
     return ForceChains(
         alpha=float(alpha),
+        branching=branching,
         ids=snapshot.ids,
         sigma=sigma,
         sigma1=principal.sigma1,

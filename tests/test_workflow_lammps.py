@@ -221,7 +221,8 @@ def test_two_ranks_complete_with_valid_snapshots(tmp_path):
     depth, last = snapshots[-1]
     lammps_force = read_dump(Path(f"{tmp_path / 'run' / li.snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
     weight = masses(scene, last.radii) * scene.gravity
-    assert np.abs(net_forces(last, weight) - lammps_force).max() < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()
+    error = np.abs(net_forces(last, weight) - lammps_force).max()
+    assert error < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()
 
 
 def test_resume_after_kill_completes_the_same_depths(tmp_path):
@@ -253,3 +254,12 @@ def test_existing_run_folder_is_not_overwritten(tiny_run):
     from workflow import cli
 
     assert cli.main(["simulate", str(TINY), "--out", str(tiny_run)]) == 2
+
+
+def test_unstable_time_step_stops_with_a_clear_message(tmp_path):
+    """Forced past the guard (dt/t_c ~ 1), the run stops on the energy budget or lost atoms."""
+    from workflow.lammps_run import SimulationError
+
+    scene = read_scene(variant(tmp_path / "s.toml", drop=("rolling",), particles={"thickness": 0.0005}))
+    with pytest.raises(SimulationError, match=r"(energy budget|Lost atoms).*step \d+|step \d+.*(Lost atoms|energy)"):
+        simulate(scene, tmp_path / "run", options=Options(max_dt_ratio=10.0, progress=False))

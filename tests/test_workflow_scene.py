@@ -160,3 +160,37 @@ def test_cli_refuses_unsafe_time_step(tmp_path, capsys):
     assert cli.main(["simulate", "--dry-run", str(scene)]) == 2
     assert "--max-dt-ratio" in capsys.readouterr().err
     assert cli.main(["simulate", "--dry-run", "--max-dt-ratio", "5", str(scene)]) == 0
+
+
+def test_read_run_refuses_a_folder_without_snapshots(tmp_path):
+    from analysis.run_folder import read_run, read_run_scene
+
+    with pytest.raises(InputError, match="no snapshots"):
+        list(read_run(tmp_path))
+    with pytest.raises(InputError, match="scene.toml: missing"):
+        read_run_scene(tmp_path)
+
+
+def test_read_run_orders_snapshots_by_depth(tmp_path):
+    from analysis.run_folder import read_run
+    from analysis.snapshot import Snapshot
+    from workflow.snapshots import snapshot_path, write_npz
+
+    (tmp_path / "snapshots").mkdir()
+    for depth in (0.1, 0.0, 0.05):
+        snapshot = Snapshot(
+            ids=[1, 2],
+            positions=[[0.0, 0.0], [0.002, 0.0]],
+            radii=[0.001, 0.0011],
+            pairs=[[0, 1]],
+            forces=[[-1.0, 0.0]],
+            wall_particles=[0],
+            wall_ids=[-1],
+            wall_forces=[[0.0, 2.0]],
+            wall_points=[[0.0, -0.001]],
+        )
+        write_npz(snapshot_path(tmp_path, depth), snapshot, depth, step=int(depth * 1000), time=depth)
+    assert not list(tmp_path.glob("snapshots/*.tmp"))
+    runs = list(read_run(tmp_path))
+    assert [d for d, _ in runs] == [0.0, 0.05, 0.1]
+    assert runs[0][1].wall_ids.tolist() == [-1] and runs[0][1].forces.tolist() == [[-1.0, 0.0]]
