@@ -1,0 +1,51 @@
+"""`forcechains analyze RUN` on a run folder (built here, no engine needed)."""
+
+import csv
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from analysis import find_force_chains
+from analysis.run_folder import read_run
+from builders import random_packing
+
+
+@pytest.fixture
+def run_folder(tmp_path):
+    (tmp_path / "snapshots").mkdir()
+    (tmp_path / "scene.toml").write_text("[particles]\nthickness = 0.0254\n")
+    for k, depth in enumerate((0.02, 0.0, 0.01)):
+        snap = random_packing(np.random.default_rng(k), 9, 9)
+        arrays = {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap) if getattr(snap, f.name) is not None}
+        np.savez(tmp_path / "snapshots" / f"depth-{depth:.4f}.npz", depth=depth, step=k, time=0.1 * k, **arrays)
+    return tmp_path
+
+
+def test_read_run_in_depth_order(run_folder):
+    assert [depth for depth, _ in read_run(run_folder)] == [0.0, 0.01, 0.02]
+
+
+def test_analyze_run_writes_json_per_depth_and_summary(run_folder):
+    done = subprocess.run([sys.executable, "-m", "workflow.cli", "analyze", str(run_folder), "--viewers"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    out = run_folder / "analysis"
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    assert [row["depth_percent"] for row in rows] == ["0.0", "1.0", "2.0"]
+    for (depth, snap), row in zip(read_run(run_folder), rows):
+        document = json.loads((out / f"depth-{depth:.4f}.json").read_text())
+        expected = find_force_chains(snap, thickness=0.0254)
+        assert document["depth"] == depth and document["stats"]["n_chains"] == expected.stats["n_chains"]
+        assert int(row["n_in_chains"]) == expected.stats["n_in_chains"]
+        assert np.allclose(document["particles"]["sigma3"], expected.sigma3)
+        assert (out / f"depth-{depth:.4f}.dump").exists() and (out / f"depth-{depth:.4f}.vtp").exists()
+
+
+def test_analyze_empty_folder_is_a_clear_error(tmp_path):
+    (tmp_path / "scene.toml").write_text("[particles]\nthickness = 1.0\n")
+    done = subprocess.run([sys.executable, "-m", "workflow.cli", "analyze", str(tmp_path)], capture_output=True, text=True)
+    assert done.returncode == 2 and "no snapshots" in done.stderr and "Traceback" not in done.stderr
