@@ -14,11 +14,11 @@ import sys
 from typing import Sequence
 
 from analysis import cli as analysis_cli
-from analysis import compare
+from analysis import compare, report
 from analysis.errors import InputError
 from workflow import simulate
 
-SUBCOMMANDS = (analysis_cli, simulate, compare)
+SUBCOMMANDS = (analysis_cli, simulate, compare, report)
 
 
 def build_parser() -> argparse.ArgumentParser:

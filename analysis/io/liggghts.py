@@ -1,0 +1,231 @@
+"""LIGGGHTS contact dumps: ``compute pair/gran/local`` and ``compute wall/gran/local``.
+
+LIGGGHTS writes these computes through ``dump local`` with columns named
+after the compute (``c_3[1] c_3[2] ...``), so the meaning of a column is
+given by its position alone. LIGGGHTS 3.8 (``src/compute_pair_gran_local.cpp``)
+writes the requested keywords in a fixed order, whatever order they were
+asked in, with these sizes:
+
+==================  ====  ==============================  ==============================
+keyword             size  pair columns                    wall columns
+==================  ====  ==============================  ==============================
+pos                 6     p1x p1y p1z p2x p2y p2z         cx cy cz px py pz (contact point, particle)
+vel                 6     v1x v1y v1z v2x v2y v2z         wvx wvy wvz vx vy vz
+id                  3     id1 id2 periodic                mesh tri id1 (mesh id, triangle, particle)
+force               3     fx fy fz                        fx fy fz
+force_normal        3     fnx fny fnz                     fnx fny fnz
+force_tangential    3     ftx fty ftz                     ftx fty ftz
+torque              3     tx ty tz                        tx ty tz
+torque_normal       3     tnx tny tnz                     tnx tny tnz
+torque_tangential   3     ttx tty ttz                     ttx tty ttz
+history             n     h1 ... hn (n: the pair style's) h1 ... hn
+contactArea         1     area                            area
+delta               1     overlap                         overlap
+contactPoint        3     cx cy cz                        (not written for walls)
+ms_id               2     ms1 ms2                         ms1 ms2
+heatFlux            1     heat (always the last column)   heat
+==================  ====  ==============================  ==============================
+
+The LIGGGHTS documentation lists ``heatFlux`` before ``contactPoint``, but
+the source writes the heat flux into the last column; this module follows
+the source. With no keyword at all LIGGGHTS writes its default set, ``pos
+vel id force torque history contactArea`` (`LIGGGHTS_DEFAULT`).
+
+The force (``force``, or ``force_normal`` plus ``force_tangential``) is the
+one on particle ``id1`` due to ``id2`` (pairs) or due to the wall (walls).
+The pair ``periodic`` flag (1: the pair touches across a periodic boundary)
+is checked against the minimum image of the particle positions: a mismatch
+is an `InputError` (see `analysis.io.lammps.check_periodic_flags`). The
+particle positions and radii come from the per-atom dump beside the contact
+dumps (LIGGGHTS per-atom dumps are LAMMPS dumps); the ``pos`` columns are
+not used for the geometry. Wall contacts need ``id``, ``force`` and ``pos``
+(the contact point); mesh ``m`` (0-based, the order of the meshes in ``fix
+wall/gran``) becomes wall id ``-(m + 1)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Generator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import InputError
+from ..snapshot import Snapshot
+from .lammps import Frame, FrameHeader, Source, first_snapshot, iter_lammps_frames
+
+_XYZ = ("x", "y", "z")
+ORDER: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
+    ("pos", ("p1x", "p1y", "p1z", "p2x", "p2y", "p2z"), ("cx", "cy", "cz", "px", "py", "pz")),
+    ("vel", ("v1x", "v1y", "v1z", "v2x", "v2y", "v2z"), ("wvx", "wvy", "wvz", "vx", "vy", "vz")),
+    ("id", ("id1", "id2", "periodic"), ("mesh", "tri", "id1")),
+    *((key, names, names) for key, names in (
+        ("force", ("fx", "fy", "fz")),
+        ("force_normal", ("fnx", "fny", "fnz")),
+        ("force_tangential", ("ftx", "fty", "ftz")),
+        ("torque", ("tx", "ty", "tz")),
+        ("torque_normal", ("tnx", "tny", "tnz")),
+        ("torque_tangential", ("ttx", "tty", "ttz")),
+    )),
+    ("history", (), ()),
+    ("contactArea", ("area",), ("area",)),
+    ("delta", ("overlap",), ("overlap",)),
+    ("contactPoint", ("cx", "cy", "cz"), ("cpx", "cpy", "cpz")),
+    ("ms_id", ("ms1", "ms2"), ("ms1", "ms2")),
+    ("heatFlux", ("heat",), ("heat",)),
+)
+"""(keyword, pair column names, wall column names) in the order LIGGGHTS 3.8 writes them."""
+KEYWORDS = tuple(key for key, _, _ in ORDER)
+DEFAULT_KEYWORDS = ("id", "pos", "delta", "force")
+LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactArea")
+
+
+def liggghts_columns(keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0, wall: bool = False) -> tuple[str, ...]:
+    """Names of the columns LIGGGHTS writes for `keywords`, in file order.
+
+    Parameters
+    ----------
+    keywords : sequence of str
+        The keywords of ``compute pair/gran/local`` (or ``wall/gran/local``),
+        any order; empty: LIGGGHTS' default set.
+    history : int
+        Number of history values of the pair (or wall) style, for ``history``.
+    wall : bool
+        Names of ``compute wall/gran/local`` instead of ``pair/gran/local``.
+
+    Raises
+    ------
+    InputError
+        For an unknown keyword, or ``history`` without a positive size.
+    """
+    chosen = set(keywords or LIGGGHTS_DEFAULT)
+    unknown = sorted(chosen - set(KEYWORDS))
+    if unknown:
+        raise InputError(f"unknown LIGGGHTS keyword(s) {', '.join(unknown)} (known: {' '.join(KEYWORDS)})")
+    if "history" in chosen and history <= 0:
+        raise InputError("keyword 'history' needs the number of history values of the pair style (history=N)")
+    names: list[str] = []
+    for key, pair_names, wall_names in ORDER:
+        if key in chosen:
+            names += [f"h{k + 1}" for k in range(history)] if key == "history" else list(wall_names if wall else pair_names)
+    return tuple(names)
+
+
+@dataclass(frozen=True)
+class LiggghtsLayout:
+    """Column mapping of a LIGGGHTS local dump, from its keywords (a `ColumnSource`).
+
+    Attributes
+    ----------
+    keywords : tuple of str
+    history : int
+        History values per contact (``history`` keyword).
+    wall : bool
+        A ``wall/gran/local`` dump.
+    """
+
+    keywords: tuple[str, ...] = DEFAULT_KEYWORDS
+    history: int = 0
+    wall: bool = False
+
+    def resolve(self, header: FrameHeader) -> dict[str, Source]:
+        """Where each contact field is, by position in the ``ITEM: ENTRIES`` line of `header`.
+
+        Raises
+        ------
+        InputError
+            When the file has another number of columns than the keywords give.
+        """
+        names = liggghts_columns(self.keywords, self.history, self.wall)
+        needed = {"id", "pos"} if self.wall else {"id"}
+        if not needed <= set(self.keywords or LIGGGHTS_DEFAULT) or not _has_force(self.keywords or LIGGGHTS_DEFAULT):
+            raise InputError(
+                f"{header.path}: {'wall' if self.wall else 'pair'}/gran/local needs the keywords "
+                f"{' '.join(sorted(needed))} and force (or force_normal and force_tangential), got {' '.join(self.keywords)}"
+            )
+        if len(header.columns) != len(names):
+            raise InputError(
+                f"{header.path}: ITEM: {header.kind} has {len(header.columns)} columns, but "
+                f"{'wall' if self.wall else 'pair'}/gran/local {' '.join(self.keywords) or '(no keywords)'} "
+                f"writes {len(names)}: {' '.join(names)}"
+            )
+        column = dict(zip(names, header.columns))
+        sources = {name: Source((column[name],)) for name in ("id1", "id2", "periodic", "cx", "cy", "cz") if name in column}
+        for axis in _XYZ:
+            parts = [f"f{axis}"] if f"f{axis}" in column else [f"fn{axis}", f"ft{axis}"]
+            if all(part in column for part in parts):
+                sources[f"f{axis}"] = Source(tuple(column[part] for part in parts))
+        if self.wall and "mesh" in column:
+            sources["wall"] = Source((column["mesh"],), scale=-1.0, offset=-1.0)
+        return sources
+
+
+def _has_force(keywords: Sequence[str]) -> bool:
+    return "force" in keywords or {"force_normal", "force_tangential"} <= set(keywords)
+
+
+def iter_liggghts_frames(
+    particles: str | Path,
+    pairs: str | Path | None,
+    walls: str | Path | None = None,
+    keywords: Sequence[str] = DEFAULT_KEYWORDS,
+    wall_keywords: Sequence[str] = DEFAULT_KEYWORDS,
+    history: int = 0,
+    wall_history: int | None = None,
+    timesteps: Collection[int] | None = None,
+) -> Generator[Frame, None, None]:
+    """Frames of a LIGGGHTS per-atom dump with its pair and wall contact dumps, lazily.
+
+    Parameters
+    ----------
+    particles : path
+        Per-atom dump (LAMMPS format, see `analysis.io.lammps`).
+    pairs : path or None
+        ``compute pair/gran/local`` dump, same timesteps.
+    walls : path, optional
+        ``compute wall/gran/local`` dump, same timesteps.
+    keywords, wall_keywords : sequence of str
+        Keywords the computes were defined with (any order; empty: LIGGGHTS'
+        default set).
+    history, wall_history : int
+        History values per contact, where ``history`` is among the keywords;
+        `wall_history` defaults to `history`.
+    timesteps : collection of int, optional
+        Only these timesteps.
+
+    Yields
+    ------
+    Frame
+        ``(timestep, snapshot)``, validated, periodic flags checked.
+    """
+    yield from iter_lammps_frames(
+        particles,
+        pairs,
+        LiggghtsLayout(tuple(keywords), history),
+        walls,
+        LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True),
+        timesteps,
+    )
+
+
+def read_liggghts(
+    particles: str | Path,
+    pairs: str | Path | None,
+    walls: str | Path | None = None,
+    keywords: Sequence[str] = DEFAULT_KEYWORDS,
+    wall_keywords: Sequence[str] = DEFAULT_KEYWORDS,
+    history: int = 0,
+    wall_history: int | None = None,
+    timestep: int | None = None,
+) -> Snapshot:
+    """One validated `Snapshot`: the first frame, or the one at `timestep`.
+
+    Parameters as `iter_liggghts_frames`.
+
+    Raises
+    ------
+    InputError
+        Naming the file, the line and the problem, or when no frame has `timestep`.
+    """
+    wanted = None if timestep is None else {timestep}
+    frames = iter_liggghts_frames(particles, pairs, walls, keywords, wall_keywords, history, wall_history, wanted)
+    return first_snapshot(frames, particles, timestep)

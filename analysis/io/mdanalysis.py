@@ -1,0 +1,135 @@
+"""Particles from an MDAnalysis `Universe` over a LAMMPS dump; contacts from our own reader.
+
+Many users already hold an MDAnalysis ``Universe`` of their per-atom dump
+(``format="LAMMPSDUMP"``). This adapter takes the particle side from it and
+the contacts from ``dump local`` files through `analysis.io.lammps` (MDAnalysis
+cannot read ``dump local``). It is a convenience, not the fast path: MDAnalysis
+parses dumps line by line in Python, several times slower than
+`analysis.io.lammps.read_lammps`, and needs a constant atom count.
+
+What MDAnalysis changes, and how it is undone
+---------------------------------------------
+* **Origin.** MDAnalysis subtracts the lower box bounds (``xlo ylo zlo``) from
+  every position and keeps only the box lengths. The adapter reads the bounds
+  of the same frame from the dump header and adds them back, so positions,
+  ``box`` and the contact points of the contact files share one frame.
+* **Precision.** MDAnalysis stores positions (and velocities) as float32 and
+  subtracts the origin in float32: positions carry a relative error of about
+  6e-8 of their magnitude (a few nm in a 0.1 m box), which shows in overlaps
+  and branch vectors at that level. Radii and the contact data keep the
+  file's float64 values. Use `read_lammps` where that matters.
+* **Dimension.** MDAnalysis always has x, y, z; the snapshot is 3D (use
+  `analysis.projection.project_to_plane` for quasi-2D data). Periodic flags
+  come from the dump header's boundary flags.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..snapshot import Snapshot
+from .lammps import ColumnSource, DumpFile, FrameHeader, with_contacts
+
+SIZE_COLUMNS = ("radius", "diameter")
+
+
+def universe_from_dump(path: str | Path) -> Any:
+    """An MDAnalysis ``Universe`` of a LAMMPS per-atom dump, with its radius (or diameter) column.
+
+    Raises
+    ------
+    ImportError
+        When MDAnalysis is not installed.
+    InputError
+        When the dump has neither a ``radius`` nor a ``diameter`` column.
+    """
+    import MDAnalysis
+
+    with DumpFile(path) as dump:
+        header = next(dump.headers())
+    size = next((name for name in SIZE_COLUMNS if name in header.columns), None)
+    if size is None:
+        raise InputError(f"{path}: no radius or diameter column (ITEM: ATOMS has: {' '.join(header.columns)})")
+    return MDAnalysis.Universe(str(path), format="LAMMPSDUMP", additional_columns=[size])
+
+
+def read_mdanalysis(
+    universe: Any,
+    contacts: str | Path | None = None,
+    columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    walls: str | Path | None = None,
+    wall_columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    frame: int | None = None,
+) -> Snapshot:
+    """A validated 3D `Snapshot` of one frame of an MDAnalysis ``Universe`` and its contact files.
+
+    Parameters
+    ----------
+    universe : MDAnalysis.Universe, str or Path
+        A Universe over a LAMMPS per-atom dump (``format="LAMMPSDUMP"``,
+        built with ``additional_columns=["radius"]`` or ``["diameter"]``), or
+        the path of such a dump (see `universe_from_dump`).
+    contacts, columns, walls, wall_columns
+        Contact files and their column mappings, as in
+        `analysis.io.lammps.iter_lammps_frames`; the frame with the
+        Universe's current timestep is used.
+    frame : int, optional
+        Trajectory frame to move the Universe to; None: its current frame.
+
+    Returns
+    -------
+    Snapshot
+        Positions (N, 3) in m with the box origin restored (float32
+        precision, see the module docstring), ``box`` (3, 2) and ``periodic``
+        (3,) from the dump header.
+
+    Raises
+    ------
+    InputError
+        When the Universe is not over a LAMMPS dump or has no radius column,
+        or as `analysis.io.lammps.iter_lammps_frames`.
+    """
+    if isinstance(universe, (str, Path)):
+        universe = universe_from_dump(universe)
+    trajectory = universe.trajectory
+    if frame is not None:
+        trajectory[frame]
+    ts = trajectory.ts
+    header = _frame_header(trajectory)
+    size = next((name for name in SIZE_COLUMNS if name in ts.data), None)
+    if size is None:
+        raise InputError(
+            f"{trajectory.filename}: the Universe has no radius: build it with "
+            "additional_columns=['radius'] (or ['diameter'])"
+        )
+    fields = {
+        "ids": np.asarray(universe.atoms.ids, dtype=np.int64),
+        "positions": ts.positions.astype(np.float64) + header.box[:, 0],
+        "radii": np.asarray(ts.data[size], dtype=np.float64) * (0.5 if size == "diameter" else 1.0),
+        "velocities": ts.velocities.astype(np.float64) if ts.has_velocities else None,
+        "box": header.box,
+        "periodic": header.periodic,
+    }
+    label = lambda k: f"{trajectory.filename}, frame {ts.frame}, atom id {fields['ids'][k]}"  # noqa: E731
+    return with_contacts(fields, label, header.timestep, contacts, columns, walls, wall_columns)
+
+
+def _frame_header(trajectory: Any) -> FrameHeader:
+    """The header of the trajectory's current frame in its dump file (box bounds, flags, timestep)."""
+    if getattr(trajectory, "format", None) != "LAMMPSDUMP":
+        raise InputError(
+            f"{getattr(trajectory, 'filename', trajectory)}: the Universe must read a LAMMPS dump "
+            "(format='LAMMPSDUMP'); its box origin is needed and only the dump header has it"
+        )
+    with DumpFile(trajectory.filename) as dump:
+        for index, header in enumerate(dump.headers()):
+            if index == trajectory.ts.frame:
+                break
+    if header.timestep != trajectory.ts.data["step"]:
+        raise InputError(f"{trajectory.filename}: frame {trajectory.ts.frame} is not at timestep {trajectory.ts.data['step']}")
+    return header

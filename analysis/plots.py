@@ -1,0 +1,205 @@
+"""The paper's figures (Figs. 2, 4, 5, 10-15) and the punch force curve, with matplotlib.
+
+Every function draws one figure into a PNG file and returns nothing; inputs
+are a `Snapshot`, its `ForceChains` and a plotting window, or the per-depth
+statistics of a run. Lengths on the axes in mm, forces in N, stresses in Pa
+(N/m per unit thickness in 2D), tension positive (|sigma3| is plotted).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
+from matplotlib.colors import LogNorm, Normalize  # noqa: E402
+
+from .finder import ForceChains  # noqa: E402
+from .snapshot import Snapshot  # noqa: E402
+
+MM = 1e3
+DPI = 130
+
+
+@dataclass(frozen=True)
+class Window:
+    """A rectangle of the bed to draw, in m: [x0, x1] x [y0, y1]."""
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+    name: str = "whole bed"
+
+    @classmethod
+    def around(cls, snapshot: Snapshot) -> "Window":
+        """The particles' bounding box."""
+        x, r = snapshot.positions, snapshot.radii[:, None]
+        low, high = (x - r).min(axis=0), (x + r).max(axis=0)
+        return cls(low[0], high[0], low[1], high[1])
+
+    def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        return (
+            (points[:, 0] >= self.x0 - margin) & (points[:, 0] <= self.x1 + margin)
+            & (points[:, 1] >= self.y0 - margin) & (points[:, 1] <= self.y1 + margin)
+        )
+
+
+def _axes(window: Window, title: str, figsize=(9.0, 5.0)):
+    aspect = (window.y1 - window.y0) / max(window.x1 - window.x0, 1e-300)
+    width = figsize[0]
+    figure, axis = plt.subplots(figsize=(width, min(max(2.5, width * aspect * 0.85), 9.0)), constrained_layout=True)
+    axis.set_xlim(window.x0 * MM, window.x1 * MM)
+    axis.set_ylim(window.y0 * MM, window.y1 * MM)
+    axis.set_aspect("equal")
+    axis.set_xlabel("x (mm)")
+    axis.set_ylabel("y (mm)")
+    axis.set_title(title, fontsize=10)
+    return figure, axis
+
+
+def _disks(axis, snapshot: Snapshot, mask: np.ndarray, **style) -> EllipseCollection:
+    x = snapshot.positions[mask] * MM
+    diameter = 2 * snapshot.radii[mask] * MM
+    disks = EllipseCollection(diameter, diameter, np.zeros(mask.sum()), units="xy", offsets=x,
+                              offset_transform=axis.transData, **style)
+    axis.add_collection(disks)
+    return disks
+
+
+def _save(figure, path: Path) -> None:
+    figure.savefig(path, dpi=DPI)
+    plt.close(figure)
+
+
+def contact_network(path: Path, snapshot: Snapshot, window: Window, title: str) -> None:
+    """Fig. 2: each particle-particle contact a line between the centres, colour and width by |f|."""
+    figure, axis = _axes(window, title)
+    x = snapshot.positions
+    i, j = snapshot.pairs[:, 0], snapshot.pairs[:, 1]
+    visible = window.contains(x[i], 0.005) | window.contains(x[j], 0.005)
+    magnitude = np.linalg.norm(snapshot.forces[visible], axis=1)
+    segments = np.stack([x[i[visible]], x[j[visible]]], axis=1) * MM
+    order = np.argsort(magnitude)  # strongest on top
+    top = magnitude.max() if magnitude.size and magnitude.max() > 0 else 1.0
+    lines = LineCollection(segments[order], array=magnitude[order], cmap="jet", norm=Normalize(0, top),
+                           linewidths=0.3 + 2.5 * magnitude[order] / top)
+    axis.add_collection(lines)
+    figure.colorbar(lines, ax=axis, label="contact force |f| (N)", shrink=0.8)
+    _save(figure, path)
+
+
+def sigma3_field(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:
+    """Fig. 4: every particle coloured by |sigma3|."""
+    figure, axis = _axes(window, title)
+    mask = window.contains(snapshot.positions, 0.005)
+    magnitude = np.abs(result.sigma3[mask])
+    positive = magnitude[magnitude > 0]
+    norm = LogNorm(positive.min(), positive.max()) if positive.size > 1 else Normalize()
+    disks = _disks(axis, snapshot, mask, array=np.maximum(magnitude, positive.min() if positive.size else 1.0),
+                   cmap="viridis", norm=norm)
+    figure.colorbar(disks, ax=axis, label="|sigma3| (Pa, per unit thickness in 2D)", shrink=0.8)
+    _save(figure, path)
+
+
+def sigma3_directions(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:
+    """Fig. 5: the sigma3 axis of each highly stressed particle as a bar, coloured by |sigma3|."""
+    figure, axis = _axes(window, title)
+    mask = window.contains(snapshot.positions, 0.005)
+    _disks(axis, snapshot, mask, facecolors="none", edgecolors="0.85", linewidths=0.3)
+    show = mask & result.high_stress & result.direction_defined
+    centre = snapshot.positions[show]
+    half = result.direction[show, :2] * snapshot.radii[show, None]
+    magnitude = np.abs(result.sigma3[show])
+    bars = LineCollection(np.stack([centre - half, centre + half], axis=1) * MM, array=magnitude, cmap="jet",
+                          linewidths=1.4)
+    axis.add_collection(bars)
+    figure.colorbar(bars, ax=axis, label="|sigma3| (Pa), highly stressed only", shrink=0.8)
+    _save(figure, path)
+
+
+def chain_particles(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:
+    """Figs. 10-11: particles in chains in red, the others in blue, chains as polylines."""
+    figure, axis = _axes(window, title)
+    mask = window.contains(snapshot.positions, 0.005)
+    in_chain = result.chain_id >= 0
+    _disks(axis, snapshot, mask & ~in_chain, facecolors="#9bb7d4", edgecolors="none")
+    _disks(axis, snapshot, mask & in_chain, facecolors="#d62728", edgecolors="none")
+    index = np.empty(result.ids.max() + 1 if result.ids.size else 0, dtype=np.int64)
+    index[result.ids] = np.arange(result.ids.size)
+    if result.branching == "paper":
+        polylines = [snapshot.positions[index[chain]] * MM for chain in result.chains]
+        axis.add_collection(LineCollection(polylines, colors="k", linewidths=0.6))
+    axis.plot([], [], "o", color="#d62728", label="in a chain")
+    axis.plot([], [], "o", color="#9bb7d4", label="not in a chain")
+    axis.legend(loc="lower right", fontsize=8, framealpha=0.8)
+    _save(figure, path)
+
+
+def evolution(path: Path, depth_percent, rows: dict[str, np.ndarray], errors: dict[str, np.ndarray] | None = None) -> None:
+    """Figs. 12-14: % highly stressed and % in chains, number of chains, mean length against depth."""
+    errors = errors or {}
+    figure, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
+    panels = (
+        (axes[0], ("fraction_high_stress", "highly stressed"), ("fraction_in_chains", "in chains"), 100, "particles (%)"),
+        (axes[1], ("n_chains", "chains"), None, 1, "number of chains"),
+        (axes[2], ("mean_length", "mean length"), None, 1, "mean chain length (particles)"),
+    )
+    for axis, first, second, scale, label in panels:
+        for key, name in [first] + ([second] if second else []):
+            axis.errorbar(depth_percent, scale * rows[key], yerr=None if key not in errors else scale * errors[key],
+                          marker="o", capsize=3, label=name)
+        axis.set_xlabel("indentation depth (% of bed height)")
+        axis.set_ylabel(label)
+        axis.grid(alpha=0.3)
+        if second:
+            axis.legend(fontsize=8)
+    axes[0].set_title("Fig. 12: strong network and chains")
+    axes[1].set_title("Fig. 13: number of chains")
+    axes[2].set_title("Fig. 14: mean chain length")
+    _save(figure, path)
+
+
+def length_distribution(path: Path, histograms: list[tuple[float, dict[int, int], float | None]]) -> None:
+    """Fig. 15: chain-length distributions at a few depths, log-scale inset with the exponential fits.
+
+    `histograms` holds (depth %, {length: count}, decay length or None).
+    """
+    figure, axis = plt.subplots(figsize=(7.5, 4.8), constrained_layout=True)
+    inset = axis.inset_axes([0.55, 0.45, 0.42, 0.5])
+    for depth, histogram, decay in histograms:
+        lengths = np.array(sorted(histogram))
+        counts = np.array([histogram[k] for k in lengths])
+        line, = axis.plot(lengths, counts, "o-", label=f"{depth:.0f}%")
+        inset.semilogy(lengths, counts, "o", color=line.get_color(), markersize=3)
+        if decay:
+            k = np.arange(3, lengths.max() + 1)
+            q = np.exp(-1.0 / decay)
+            inset.semilogy(k, counts.sum() * (1 - q) * q ** (k - 3), "-", color=line.get_color(), linewidth=0.8)
+    axis.set_xlabel("chain length (particles)")
+    axis.set_ylabel("number of chains")
+    axis.set_title("Fig. 15: chain-length distribution by indentation depth")
+    axis.legend(title="depth", fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    inset.set_title("log scale, exponential fit", fontsize=8)
+    inset.tick_params(labelsize=7)
+    _save(figure, path)
+
+
+def punch_force(path: Path, displacement: np.ndarray, force: np.ndarray, snapshot_displacement=None) -> None:
+    """The punch reaction force (vertical, on the punch, N) against its displacement (mm)."""
+    figure, axis = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    axis.plot(displacement * MM, force, "-", linewidth=1)
+    if snapshot_displacement is not None:
+        for value in snapshot_displacement:
+            axis.axvline(value * MM, color="0.85", linewidth=0.6, zorder=0)
+    axis.set_xlabel("punch displacement (mm)")
+    axis.set_ylabel("punch reaction force (N)")
+    axis.set_title("Punch reaction force against displacement (grey: snapshots)")
+    axis.grid(alpha=0.3)
+    _save(figure, path)

@@ -1,0 +1,299 @@
+"""`forcechains report RUN [RUN ...]`: the paper's Section VI from analysed run folders.
+
+One run folder gives the figures and a table per depth; several (seeds of
+one scene) add mean +- standard deviation of every statistic and error bars
+on the evolution figures. Writes ``report.md`` and ``report.html`` (PNGs
+embedded) with the figures, into ``RUN/report/`` unless ``--out`` says
+otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import csv
+import html
+import importlib.metadata
+import json
+import platform
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import plots
+from .errors import InputError
+from .finder import find_force_chains
+from .run_folder import read_run, read_run_scene
+
+PAPER = {
+    "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
+    "mean_length": "4.55 to 4.75, no pattern with depth (Fig. 14)",
+    "n_chains": "falls as the punch advances (Fig. 13)",
+    "decay_length": "exponential distribution for lengths up to about 11 (Fig. 15)",
+}
+TABLE = (
+    ("n_particles", "particles", "{:.0f}"),
+    ("fraction_high_stress", "highly stressed %", "{:.1%}"),
+    ("fraction_in_chains", "in chains %", "{:.1%}"),
+    ("chain_fraction_of_high_stress", "in chains / highly stressed", "{:.3f}"),
+    ("n_chains", "chains", "{:.1f}"),
+    ("mean_length", "mean length", "{:.2f}"),
+    ("decay_length", "decay length", "{:.2f}"),
+    ("punch_force", "punch force (N)", "{:.3g}"),
+)
+
+
+def _run_statistics(folder: Path) -> dict[float, dict]:
+    """Stats of each analysed depth (fraction of bed height), from RUN/analysis/depth-*.json."""
+    files = sorted((folder / "analysis").glob("depth-*.json"))
+    if not files:
+        raise InputError(f"{folder}: not analysed yet; run `forcechains analyze {folder}` first")
+    out = {}
+    for file in files:
+        document = json.loads(file.read_text())
+        out[round(document["depth"], 6)] = {**document["stats"], "lengths": [len(c) for c in document["chains"]]}
+    return out
+
+
+def _force_curve(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(depth fraction, punch vertical force on the punch in N, time) from RUN/forces.csv; empty if absent."""
+    file = folder / "forces.csv"
+    if not file.exists():
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    rows = list(csv.DictReader(open(file)))
+    depth = np.array([float(r["depth"]) for r in rows])
+    force = np.array([float(r["punch_force_y"]) for r in rows])
+    return depth, force, np.array([float(r["time"]) for r in rows])
+
+
+def _window_under_punch(scene: dict) -> plots.Window:
+    width, bed = scene["box"]["width"], scene["box"]["bed_height"]
+    punch = scene.get("punch", {}).get("width", 0.2 * width)
+    half = min(1.5 * punch, width / 2)
+    return plots.Window(width / 2 - half, width / 2 + half, max(0.0, bed - 2 * half), bed + 0.05 * bed, "under the punch")
+
+
+def _expected_depths(scene: dict) -> list[float]:
+    return [round(d, 6) for d in scene.get("punch", {}).get("depths", [])]
+
+
+def _cell(format_: str, values: list) -> str:
+    values = [v for v in values if v is not None and not (isinstance(v, float) and np.isnan(v))]
+    if not values:
+        return "-"
+    if len(values) == 1:
+        return format_.format(values[0])
+    return f"{format_.format(np.mean(values))} +- {format_.format(np.std(values, ddof=1))}"
+
+
+def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
+    """Write the figures, ``report.md`` and ``report.html`` into `out`; return the Markdown path."""
+    started = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    main = folders[0]
+    scene = read_run_scene(main)
+    bed = scene["box"]["bed_height"]
+    runs = [_run_statistics(folder) for folder in folders]
+    depths = sorted(set().union(*runs))
+    notes = []
+    expected = _expected_depths(scene)
+    for folder, run in zip(folders, runs):
+        missing = [d for d in expected if d not in run]
+        if missing:
+            notes.append(f"{folder}: no snapshot (or no analysis) at depth "
+                         + ", ".join(f"{100 * d:g}%" for d in missing) + "; the report shows the others.")
+    curves = [_force_curve(folder) for folder in folders]
+    for run, (curve_depth, curve_force, _) in zip(runs, curves):
+        for depth, stats in run.items():
+            stats["punch_force"] = float(np.interp(depth, curve_depth, curve_force)) if curve_depth.size else None
+
+    figures = []
+    snapshots = dict(read_run(main))
+    deepest = max(d for d in snapshots)
+    snapshot = snapshots[deepest]
+    result = find_force_chains(snapshot, alpha=alpha, thickness=scene["particles"]["thickness"])
+    whole, under = plots.Window.around(snapshot), _window_under_punch(scene)
+    label = f"{100 * deepest:.0f}% indentation"
+    for name, draw, window in (
+        ("contacts-under-punch", "contacts", under), ("contacts-bed", "contacts", whole),
+        ("sigma3", "sigma3", under), ("directions", "directions", under),
+        ("chains-under-punch", "chains", under), ("chains-bed", "chains", whole),
+    ):
+        path = out / f"{name}.png"
+        title = f"{window.name}, {label}"
+        if draw == "contacts":
+            plots.contact_network(path, snapshot, window, f"Contact forces (Fig. 2), {title}")
+        elif draw == "sigma3":
+            plots.sigma3_field(path, snapshot, result, window, f"Particles by |sigma3| (Fig. 4), {title}")
+        elif draw == "directions":
+            plots.sigma3_directions(path, snapshot, result, window, f"sigma3 directions (Fig. 5), {title}")
+        else:
+            plots.chain_particles(path, snapshot, result, window, f"Force chains (Figs. 10-11), {title}")
+        figures.append(path)
+
+    depth_percent = 100 * np.array(depths)
+    keys = ("fraction_high_stress", "fraction_in_chains", "n_chains", "mean_length")
+
+    def values(key):
+        return np.array([[run.get(d, {}).get(key, np.nan) if run.get(d, {}).get(key) is not None else np.nan
+                          for d in depths] for run in runs], dtype=float)
+
+    means = {key: np.nanmean(values(key), axis=0) for key in keys}
+    errors = {key: np.nanstd(values(key), axis=0, ddof=1) for key in keys} if len(runs) > 1 else None
+    plots.evolution(out / "evolution.png", depth_percent, means, errors)
+    figures.append(out / "evolution.png")
+    picks = [depths[int(round(k))] for k in np.linspace(0, len(depths) - 1, min(5, len(depths)))]
+    histograms = []
+    for depth in picks:
+        lengths = runs[0][depth]["lengths"]
+        histograms.append((100 * depth, {int(k): int(c) for k, c in zip(*np.unique(lengths, return_counts=True))},
+                           runs[0][depth]["decay_length"]))
+    plots.length_distribution(out / "lengths.png", histograms)
+    figures.append(out / "lengths.png")
+    curve_depth, curve_force, _ = curves[0]
+    if curve_depth.size:
+        plots.punch_force(out / "punch-force.png", curve_depth * bed, curve_force, np.array(depths) * bed)
+        figures.append(out / "punch-force.png")
+
+    markdown = _markdown(folders, scene, runs, depths, figures, notes, alpha, time.perf_counter() - started)
+    (out / "report.md").write_text(markdown)
+    (out / "report.html").write_text(_html(markdown, figures))
+    return out / "report.md"
+
+
+def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_seconds) -> str:
+    seeds = len(runs)
+    lines = [f"# Force chains under a flat punch: {scene.get('scene', {}).get('name', folders[0].name)}", ""]
+    lines += [f"Run folder{'s' if seeds > 1 else ''}: " + ", ".join(f"`{f}`" for f in folders)
+              + (f" ({seeds} seeds: mean +- standard deviation)" if seeds > 1 else "") + f"; alpha = {alpha:g} deg.", ""]
+    for note in notes:
+        lines.append(f"**Missing:** {note}")
+    lines += ["", "## Statistics by indentation depth", ""]
+    lines.append("| depth % | " + " | ".join(name for _, name, _ in TABLE) + " |")
+    lines.append("|---:|" + "---:|" * len(TABLE))
+    for depth in depths:
+        cells = []
+        for key, _, format_ in TABLE:
+            if key == "decay_length":
+                value = _cell(format_, [run[depth][key] for run in runs if depth in run])
+                stderr = [run[depth]["decay_length_stderr"] for run in runs if depth in run]
+                if seeds == 1 and stderr[0] is not None:
+                    value += f" +- {stderr[0]:.2f}"
+                cells.append(value)
+            else:
+                cells.append(_cell(format_, [run[depth].get(key) for run in runs if depth in run]))
+        lines.append(f"| {100 * depth:.1f} | " + " | ".join(cells) + " |")
+    lines += ["", "Decay length: maximum-likelihood exponential fit of the chain lengths (particles), +- its "
+              "standard error (one run) or the seed-to-seed standard deviation (several).", ""]
+    lines += ["## Against the paper (Peters et al. 2005, Section VI)", "",
+              "| quantity | paper | this run |", "|---|---|---|"]
+    final = [run[max(run)] for run in runs]
+    first = [run[min(run)] for run in runs]
+    ratio = [r["chain_fraction_of_high_stress"] for run in runs for r in run.values() if r["chain_fraction_of_high_stress"]]
+    mean_length = [r["mean_length"] for run in runs for r in run.values() if r["mean_length"]]
+    decay = [r["decay_length"] for run in runs for r in run.values() if r["decay_length"]]
+    lines.append(f"| in chains / highly stressed | {PAPER['chain_fraction_of_high_stress']} | "
+                 f"{min(ratio):.2f} to {max(ratio):.2f} over depths |" if ratio else "| in chains / highly stressed | - | - |")
+    lines.append(f"| mean chain length | {PAPER['mean_length']} | {min(mean_length):.2f} to {max(mean_length):.2f} |"
+                 if mean_length else "| mean chain length | - | - |")
+    lines.append(f"| number of chains | {PAPER['n_chains']} | {np.mean([r['n_chains'] for r in first]):.1f} at "
+                 f"{100 * min(runs[0]):.0f}%, {np.mean([r['n_chains'] for r in final]):.1f} at {100 * max(runs[0]):.0f}% |")
+    lines.append(f"| length distribution | {PAPER['decay_length']} | decay lengths {min(decay):.2f} to {max(decay):.2f}, "
+                 f"longest chain {max(r['max_length'] for run in runs for r in run.values())} |" if decay else
+                 "| length distribution | - | - |")
+    particles = first[0]["n_particles"]
+    lines += ["", "Where and why this run differs from the paper:", "",
+              f"* Scene size: {particles:,} particles against the paper's 38,849; a smaller bed has relatively more "
+              "particles near walls and the punch, and fewer, noisier chains.",
+              "* Contact model: LAMMPS `pair granular` with a restitution coefficient stands in for the paper's "
+              "Walton-Braun loading/unloading hysteresis (ratio 0.1 taken as restitution e = sqrt(0.1)): energy is "
+              "lost as in the paper, but no permanent plastic overlap builds up.",
+              "* Table I is inconsistent: 2 s at 0.0127 m/s is 0.0254 m of punch travel, 5% of the 0.508 m bed, "
+              "not the 10% of Section II; this project indents to the depths of the scene file "
+              "(10% by default) at the Table I speed.",
+              "* The paper leaves the walk order and branch choice open; this project's exact rules are in the "
+              "README ('How chains are found').", ""]
+    lines += ["## Figures", ""]
+    lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
+    lines += ["", "## Scene", "", "```toml", (folders[0] / "scene.toml").read_text().strip(), "```", ""]
+    lines += ["## Software and timing", ""]
+    for package in ("forcechains", "lammps", "numpy", "scipy", "numba", "matplotlib"):
+        try:
+            lines.append(f"* {package} {importlib.metadata.version(package)}")
+        except importlib.metadata.PackageNotFoundError:
+            pass
+    lines.append(f"* Python {platform.python_version()} on {platform.machine()}")
+    for folder in folders:
+        state = folder / "state.json"
+        if state.exists():
+            seconds = json.loads(state.read_text()).get("wall_seconds", {})
+            if seconds:
+                lines.append(f"* wall time of `{folder.name}`: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
+    lines.append(f"* this report: {report_seconds:.1f} s")
+    return "\n".join(lines) + "\n"
+
+
+def _html(markdown: str, figures: list[Path]) -> str:
+    """A self-contained HTML page of the Markdown report, PNGs embedded as data URIs."""
+    embedded = {f.name: base64.b64encode(f.read_bytes()).decode() for f in figures}
+    body, table, code = [], [], False
+    for line in markdown.splitlines():
+        if line.startswith("```"):
+            body.append("</pre>" if code else "<pre>")
+            code = not code
+            continue
+        if code:
+            body.append(html.escape(line))
+            continue
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if not all(re.fullmatch(r"-+:?", c) for c in cells):
+                tag = "th" if not table else "td"
+                table.append("<tr>" + "".join(f"<{tag}>{_inline(c)}</{tag}>" for c in cells) + "</tr>")
+            continue
+        if table:
+            body.append("<table>" + "".join(table) + "</table>")
+            table = []
+        image = re.fullmatch(r"!\[(.*)\]\((.*)\)", line)
+        if image:
+            body.append(f'<p><img alt="{html.escape(image.group(1))}" src="data:image/png;base64,{embedded[image.group(2)]}"></p>')
+        elif line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            body.append(f"<h{level}>{_inline(line.lstrip('#').strip())}</h{level}>")
+        elif line.startswith("* "):
+            body.append(f"<li>{_inline(line[2:])}</li>")
+        elif line.strip():
+            body.append(f"<p>{_inline(line)}</p>")
+    if table:
+        body.append("<table>" + "".join(table) + "</table>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}"
+             "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}")
+    return f"<!doctype html><html><head><meta charset='utf-8'><style>{style}</style></head><body>{''.join(body)}</body></html>\n"
+
+
+def _inline(text: str) -> str:
+    text = html.escape(text)
+    text = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", text)
+    return re.sub(r"`(.+?)`", r"<code>\1</code>", text)
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "report",
+        help="figures and a report of analysed run folders",
+        description="The paper's Section VI from run folders of `forcechains simulate` analysed by "
+        "`forcechains analyze RUN`: figures (PNG), report.md and report.html. Several RUNs (seeds of one "
+        "scene) give mean +- standard deviation and error bars.",
+    )
+    parser.add_argument("runs", nargs="+", type=Path, metavar="RUN", help="analysed run folder(s)")
+    parser.add_argument("--out", type=Path, help="output folder (default: RUN/report of the first RUN)")
+    parser.add_argument("--alpha", type=float, default=45.0, help="search angle for the maps, degrees (default 45)")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    path = build_report(args.runs, args.out or args.runs[0] / "report", args.alpha)
+    print(f"report: {path} (and {path.with_suffix('.html')})")
+    return 0

@@ -1,0 +1,91 @@
+"""`forcechains report` on built run folders: every figure, numbers equal to the analysis JSON."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from builders import random_packing
+
+SCENE = """[scene]
+name = "built"
+[box]
+width = 20.0
+bed_height = 20.0
+[particles]
+thickness = 1.0
+[punch]
+width = 4.0
+depths = [0.0, 0.01, 0.02]
+"""
+FIGURES = ("contacts-under-punch", "contacts-bed", "sigma3", "directions", "chains-under-punch", "chains-bed",
+           "evolution", "lengths", "punch-force")
+
+
+def build_run(folder, depths=(0.0, 0.01, 0.02), seed=0):
+    (folder / "snapshots").mkdir(parents=True)
+    (folder / "scene.toml").write_text(SCENE)
+    rows = ["step,time,depth,punch_force_x,punch_force_y"]
+    for k, depth in enumerate(depths):
+        snap = random_packing(np.random.default_rng(seed + k), 10, 10)
+        arrays = {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap) if getattr(snap, f.name) is not None}
+        np.savez(folder / "snapshots" / f"depth-{depth:.4f}.npz", depth=depth, step=k, time=k, **arrays)
+    for step in range(30):
+        rows.append(f"{step},{step * 0.1},{step * 0.001},0.0,{2.0 * step}")
+    (folder / "forces.csv").write_text("\n".join(rows) + "\n")
+    return folder
+
+
+def forcechains(*args):
+    return subprocess.run([sys.executable, "-m", "workflow.cli", *args], capture_output=True, text=True)
+
+
+def test_report_has_every_figure_and_the_analysis_numbers(tmp_path):
+    run = build_run(tmp_path / "run")
+    assert forcechains("analyze", str(run)).returncode == 0
+    done = forcechains("report", str(run))
+    assert done.returncode == 0, done.stderr
+    out = run / "report"
+    for name in FIGURES:
+        assert (out / f"{name}.png").stat().st_size > 5000, name
+    text = (out / "report.md").read_text()
+    for depth in (0.0, 0.01, 0.02):
+        stats = json.loads((run / "analysis" / f"depth-{depth:.4f}.json").read_text())["stats"]
+        row = next(line for line in text.splitlines() if line.startswith(f"| {100 * depth:.1f} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[1] == f"{stats['n_particles']}"
+        assert cells[2] == f"{stats['fraction_high_stress']:.1%}" and cells[3] == f"{stats['fraction_in_chains']:.1%}"
+        assert cells[5] == f"{stats['n_chains']:.1f}" and cells[6] == f"{stats['mean_length']:.2f}"
+        assert cells[8] == f"{np.interp(depth, np.arange(30) * 0.001, 2.0 * np.arange(30)):.3g}"
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == len(FIGURES)
+    assert "Table I is inconsistent" in text and "numpy" in text
+
+
+def test_report_says_which_snapshot_is_missing_and_renders_the_rest(tmp_path):
+    run = build_run(tmp_path / "run", depths=(0.0, 0.02))
+    forcechains("analyze", str(run))
+    done = forcechains("report", str(run))
+    assert done.returncode == 0, done.stderr
+    text = (run / "report" / "report.md").read_text()
+    assert "no snapshot (or no analysis) at depth 1%" in text
+    assert "| 2.0 |" in text and (run / "report" / "evolution.png").exists()
+
+
+def test_report_of_seeds_gives_mean_and_spread(tmp_path):
+    runs = [build_run(tmp_path / f"seed{k}", seed=10 * k) for k in range(3)]
+    for run in runs:
+        forcechains("analyze", str(run))
+    done = forcechains("report", *map(str, runs), "--out", str(tmp_path / "seeds"))
+    assert done.returncode == 0, done.stderr
+    text = (tmp_path / "seeds" / "report.md").read_text()
+    assert "3 seeds: mean +- standard deviation" in text and " +- " in text.split("| 0.0 |")[1].splitlines()[0]
+
+
+def test_report_before_analysis_is_a_clear_error(tmp_path):
+    run = build_run(tmp_path / "run")
+    done = forcechains("report", str(run))
+    assert done.returncode == 2 and "run `forcechains analyze" in done.stderr
