@@ -8,11 +8,10 @@ import io
 import json
 from pathlib import Path
 
-from tqdm import tqdm
-
 from .finder import BRANCHING, ForceChains, find_force_chains
 from .io.csvfile import read_csv
-from .run_folder import SNAPSHOT_GLOB, read_run, read_run_scene
+from .parallel import map_frames
+from .run_folder import read_run_scene, read_snapshot_file, snapshot_files
 from .viewers import write_chains_vtp, write_ovito_dump
 
 SUMMARY_KEYS = (
@@ -55,6 +54,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--viewers", action="store_true", help="with RUN: write depth-*.dump and depth-*.vtp beside each JSON"
     )
+    parser.add_argument("--workers", type=int, default=1, help="with RUN: local processes analysing snapshots (default 1)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="with RUN: a running dask.distributed scheduler to use")
     parser.set_defaults(run=run, parser=parser)
 
 
@@ -73,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if args.run_folder is not None:
         if args.particles or args.contacts or args.json or args.dump or args.vtp:
             args.parser.error("give either RUN or --particles/--contacts [--json/--dump/--vtp], not both")
-        return analyze_run(args.run_folder, args.alpha, args.thickness, args.branching, args.viewers)
+        return analyze_run(args.run_folder, args.alpha, args.thickness, args.branching, args.viewers,
+                           args.workers, args.scheduler)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
     snapshot = read_csv(args.particles, args.contacts)
@@ -90,37 +92,46 @@ def run(args: argparse.Namespace) -> int:
 
 
 def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: str = "paper",
-                viewers: bool = False) -> int:
+                viewers: bool = False, workers: int = 1, scheduler: str | None = None) -> int:
     """Analyse every snapshot of a run folder into ``RUN/analysis/``.
 
     Writes ``depth-0.0300.json`` per snapshot (the JSON of the CSV route plus
     ``depth``, a fraction of the bed height) and ``summary.csv``, one row per
     depth (``depth_percent`` and the scalar statistics); with `viewers`, also
     ``depth-0.0300.dump`` (OVITO) and ``depth-0.0300.vtp`` (ParaView).
+    Snapshots are analysed by `workers` local processes, or on the Dask
+    cluster at `scheduler`; the files are the same as a serial run's.
     """
     if thickness is None:
         thickness = float(read_run_scene(folder)["particles"]["thickness"])
     out = folder / "analysis"
     out.mkdir(exist_ok=True)
-    rows = []
-    total = len(list(folder.glob(SNAPSHOT_GLOB)))
-    for depth, snapshot in tqdm(read_run(folder), desc="analyse", unit="snapshot", total=total):
-        result = find_force_chains(snapshot, alpha=alpha, thickness=thickness, branching=branching)
-        document = {"depth": depth, **result.to_json()}
-        stem = f"depth-{depth:.4f}"
-        write_atomically(out / f"{stem}.json", json.dumps(document))
-        if viewers:
-            write_ovito_dump(out / f"{stem}.dump", snapshot, result)
-            write_chains_vtp(out / f"{stem}.vtp", snapshot, result)
-        rows.append({"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}})
-        tqdm.write(f"depth {100 * depth:5.2f}%: " + summary(result).replace("\n", "; "))
+    jobs = [(file, alpha, thickness, branching, viewers, out) for file in snapshot_files(folder)]
+    rows = map_frames(_analyze_snapshot_file, jobs, workers, scheduler, description="analyse")
     table = io.StringIO()
     writer = csv.DictWriter(table, fieldnames=["depth_percent", *SUMMARY_KEYS], lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
     write_atomically(out / "summary.csv", table.getvalue())
+    for row in rows:
+        mean = "-" if row["mean_length"] is None else f"{row['mean_length']:.2f}"
+        print(f"depth {row['depth_percent']:6.2f}%: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
+              f"in chains {100 * row['fraction_in_chains']:.1f}%, {row['n_chains']} chains, mean length {mean}")
     print(f"{len(rows)} snapshots analysed: {out}/summary.csv")
     return 0
+
+
+def _analyze_snapshot_file(job: tuple) -> dict:
+    """Analyse one snapshot file of a run folder and write its outputs; return its summary row."""
+    file, alpha, thickness, branching, viewers, out = job
+    depth, snapshot = read_snapshot_file(file)
+    result = find_force_chains(snapshot, alpha=alpha, thickness=thickness, branching=branching)
+    stem = f"depth-{depth:.4f}"
+    write_atomically(out / f"{stem}.json", json.dumps({"depth": depth, **result.to_json()}))
+    if viewers:
+        write_ovito_dump(out / f"{stem}.dump", snapshot, result)
+        write_chains_vtp(out / f"{stem}.vtp", snapshot, result)
+    return {"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}}
 
 
 def write_atomically(path: Path, text: str) -> None:

@@ -43,7 +43,7 @@ _FIELDS = (
 
 
 def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
-    """Yield ``(depth, snapshot)`` for every snapshot of a run folder, by increasing depth.
+    """Yield ``(depth, snapshot)`` for every snapshot of a run folder, by increasing depth, lazily.
 
     Parameters
     ----------
@@ -62,13 +62,23 @@ def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
     InputError
         When the folder has no snapshots or one cannot be read.
     """
+    for file in snapshot_files(path):
+        yield read_snapshot_file(file)
+
+
+def snapshot_files(path: str | Path) -> list[Path]:
+    """The snapshot files of a run folder in depth order (their names sort by depth).
+
+    Raises
+    ------
+    InputError
+        When the folder has no snapshots.
+    """
     folder = Path(path)
     files = sorted(folder.glob(SNAPSHOT_GLOB))
     if not files:
         raise InputError(f"{folder}: no snapshots ({SNAPSHOT_GLOB}); is it a run folder of forcechains simulate?")
-    loaded = [_read_snapshot(file) for file in files]
-    for depth, snapshot in sorted(loaded, key=lambda item: item[0]):
-        yield depth, snapshot
+    return files
 
 
 def read_run_scene(path: str | Path) -> dict[str, Any]:
@@ -88,7 +98,8 @@ def read_run_scene(path: str | Path) -> dict[str, Any]:
         raise InputError(f"{file}: not valid TOML: {error}") from None
 
 
-def _read_snapshot(file: Path) -> tuple[float, Snapshot]:
+def read_snapshot_file(file: Path) -> tuple[float, Snapshot]:
+    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot)."""
     try:
         with np.load(file) as data:
             fields = {name: data[name] for name in _FIELDS if name in data.files}

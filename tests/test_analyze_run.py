@@ -49,3 +49,25 @@ def test_analyze_empty_folder_is_a_clear_error(tmp_path):
     (tmp_path / "scene.toml").write_text("[particles]\nthickness = 1.0\n")
     done = subprocess.run([sys.executable, "-m", "workflow.cli", "analyze", str(tmp_path)], capture_output=True, text=True)
     assert done.returncode == 2 and "no snapshots" in done.stderr and "Traceback" not in done.stderr
+
+
+def _outputs(folder):
+    out = folder / "analysis"
+    return {path.name: path.read_text() for path in sorted(out.iterdir())}
+
+
+def test_workers_and_dask_give_the_serial_result(run_folder, tmp_path):
+    import shutil
+
+    from analysis.cli import analyze_run
+
+    analyze_run(run_folder, 45.0, None)
+    serial = _outputs(run_folder)
+    shutil.rmtree(run_folder / "analysis")
+    analyze_run(run_folder, 45.0, None, workers=2)
+    assert _outputs(run_folder) == serial
+    distributed = pytest.importorskip("dask.distributed")
+    shutil.rmtree(run_folder / "analysis")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        analyze_run(run_folder, 45.0, None, scheduler=cluster.scheduler_address)
+    assert _outputs(run_folder) == serial
