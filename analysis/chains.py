@@ -15,7 +15,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .geometry import periodic_lengths
-from .kernels import exact_sum, link_contacts, walk_kernel
+from .kernels import exact_sum, link_contacts, sort_links, walk_kernel
 from .snapshot import Snapshot
 
 
@@ -67,7 +67,9 @@ class Links:
     """Linked contacts between highly stressed particles (eqs. 6-7), both ways.
 
     Every link (P, D) appears twice, once from each end, sorted by source so
-    that the links of P are ``target[start[P]:start[P + 1]]``.
+    that the links of P are ``target[start[P]:start[P + 1]]``; within them,
+    the backward side first, then the forward side from ``middle[P]`` on,
+    each best-first (|cos| descending, ties by id ascending).
 
     Attributes
     ----------
@@ -81,6 +83,8 @@ class Links:
         sign(l_PD . v_P), +1 (forward) or -1 (backward) from P.
     back_side : (2L,) int8
         sign(l_DP . v_D): the side of D on which P lies.
+    middle : (N,) int64
+        Index of the first forward link of each particle.
     """
 
     start: np.ndarray
@@ -88,6 +92,7 @@ class Links:
     cosine: np.ndarray
     side: np.ndarray
     back_side: np.ndarray
+    middle: np.ndarray
 
     @property
     def count(self) -> int:
@@ -116,7 +121,8 @@ def find_links(snapshot: Snapshot, direction: np.ndarray, candidate: np.ndarray,
     start, target, cosine, side, back_side, _ = link_contacts(
         snapshot.positions, snapshot.pairs, direction, candidate, cos_alpha(alpha), periodic_lengths(snapshot)
     )
-    return Links(start=start, target=target, cosine=cosine, side=side, back_side=back_side)
+    target, cosine, side, back_side, middle = sort_links(start, target, cosine, side, back_side, snapshot.ids)
+    return Links(start=start, target=target, cosine=cosine, side=side, back_side=back_side, middle=middle)
 
 
 def start_order(sigma3: np.ndarray, ids: np.ndarray, links: Links) -> np.ndarray:
@@ -154,7 +160,7 @@ class Walks:
     offsets: np.ndarray
 
 
-def walk_chains(links: Links, order: np.ndarray, ids: np.ndarray, min_length: int = 3) -> Walks:
+def walk_chains(links: Links, order: np.ndarray, min_length: int = 3) -> Walks:
     """Section V, step 4: grow a chain from each start particle, both ways.
 
     From the start A the walk first goes to the side l . v_A > 0 as far as
@@ -170,13 +176,11 @@ def walk_chains(links: Links, order: np.ndarray, ids: np.ndarray, min_length: in
     links : Links
     order : (S,) int64
         Start particles in visiting order (`start_order`).
-    ids : (N,) int64
-        Particle ids, for the tie-break.
     min_length : int
         Minimum number of particles in a chain (3, Section IV).
     """
     chain_id, members, offsets, n_chains = walk_kernel(
-        links.start, links.target, links.cosine, links.side, links.back_side, order, ids, min_length
+        links.start, links.middle, links.target, links.back_side, order, min_length
     )
     return Walks(chain_id=chain_id, members=members, offsets=offsets[: n_chains + 1].copy())
 

@@ -135,7 +135,7 @@ def find_force_chains(
     links = find_links(snapshot, principal.direction, candidate, alpha)
     order = start_order(principal.sigma3, snapshot.ids, links)
     if branching == "paper":
-        walks = walk_chains(links, order, snapshot.ids, min_length)
+        walks = walk_chains(links, order, min_length)
     elif branching == "all":
         walks = cluster_chains(links, order, min_length)
     else:

@@ -217,41 +217,102 @@ def link_contacts(positions, pairs, direction, candidate, cos_alpha, lengths):
     return start, target, cosine, side, back_side, total // 2
 
 
+@numba.njit(cache=True, inline="always")
+def _before(k, j, side, cosine, key):
+    """Link k sorts before link j: backward side first, then larger |cos|, then smaller id."""
+    if side[k] != side[j]:
+        return side[k] < side[j]
+    if cosine[k] != cosine[j]:
+        return cosine[k] > cosine[j]
+    return key[k] < key[j]
+
+
 @numba.njit(cache=True)
-def extend_walk(p, side, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, buffer, length):
-    """Append to `buffer` the particles walked from p, leaving p towards `side`."""
+def sort_links(start, target, cosine, side, back_side, ids):
+    """Sort each particle's links best-first per side; return the sorted arrays and `middle`.
+
+    Within the links of P: side -1 first, then side +1, each by |cos|
+    descending, ties by target id ascending, so that the first available
+    link of a side is the walk's choice (Section V, branch rule).
+    ``middle[P]`` is the first link of P on side +1.
+    """
+    n = start.shape[0] - 1
+    key = ids[target]
+    order = np.arange(target.shape[0])
+    middle = np.empty(n, dtype=np.int64)
+    for p in range(n):
+        lo, hi = start[p], start[p + 1]
+        if hi - lo <= 32:
+            for a in range(lo + 1, hi):  # insertion sort: degrees are small
+                k = order[a]
+                b = a - 1
+                while b >= lo and _before(k, order[b], side, cosine, key):
+                    order[b + 1] = order[b]
+                    b -= 1
+                order[b + 1] = k
+        else:  # a hub: three stable sorts, last key first
+            segment = order[lo:hi]
+            segment = segment[np.argsort(key[segment], kind="mergesort")]
+            segment = segment[np.argsort(-cosine[segment], kind="mergesort")]
+            order[lo:hi] = segment[np.argsort(side[segment], kind="mergesort")]
+        middle[p] = hi
+        for a in range(lo, hi):
+            if side[order[a]] > 0:
+                middle[p] = a
+                break
+    return target[order], cosine[order], side[order], back_side[order], middle
+
+
+@numba.njit(cache=True)
+def extend_walk(p, side, start, middle, target, back_side, chain_id, stamp, walk, free, buffer, length):
+    """Append to `buffer` the particles walked from p, leaving p towards `side`.
+
+    The links of each side are sorted best-first (`sort_links`), so the
+    first one whose particle is neither in a chain nor in this walk is the
+    choice. ``free[0 or 1, P]`` skips, for good, the leading links of P
+    whose particles are in accepted chains, so that a hub with many links
+    is not rescanned by every walk that reaches it.
+    """
     while True:
+        s = 0 if side < 0 else 1
+        hi = middle[p] if side < 0 else start[p + 1]
+        k = free[s, p]
+        while k < hi and chain_id[target[k]] >= 0:
+            k += 1
+        free[s, p] = k
         best = -1
-        best_cos = -1.0
-        best_back = 0
-        for k in range(start[p], start[p + 1]):
-            if link_side[k] != side:
-                continue
+        while k < hi:
             q = target[k]
-            if chain_id[q] >= 0 or stamp[q] == walk:
-                continue
-            c = cosine[k]
-            if c > best_cos or (c == best_cos and ids[q] < ids[best]):
-                best, best_cos, best_back = q, c, back_side[k]
+            if chain_id[q] < 0 and stamp[q] != walk:
+                best = k
+                break
+            k += 1
         if best < 0:
             return length
-        stamp[best] = walk
-        buffer[length] = best
+        q = target[best]
+        stamp[q] = walk
+        buffer[length] = q
         length += 1
-        p = best
-        side = -best_back
+        p = q
+        side = -back_side[best]
 
 
 @numba.njit(cache=True)
-def walk_kernel(start, target, cosine, link_side, back_side, order, ids, min_length):
-    """Section V step 4 for every start in `order`: chain_id, members, offsets, number of chains."""
-    n = ids.shape[0]
+def walk_kernel(start, middle, target, back_side, order, min_length):
+    """Section V step 4 for every start in `order`: chain_id, members, offsets, number of chains.
+
+    The links must be sorted by `sort_links`.
+    """
+    n = start.shape[0] - 1
     chain_id = np.full(n, -1, dtype=np.int64)
     stamp = np.full(n, -1, dtype=np.int64)
     forward = np.empty(n, dtype=np.int64)
     backward = np.empty(n, dtype=np.int64)
     members = np.empty(n, dtype=np.int64)
     offsets = np.zeros(n + 1, dtype=np.int64)
+    free = np.empty((2, n), dtype=np.int64)
+    free[0] = start[:-1]
+    free[1] = middle
     n_chains = 0
     n_members = 0
     for walk in range(order.shape[0]):
@@ -259,8 +320,8 @@ def walk_kernel(start, target, cosine, link_side, back_side, order, ids, min_len
         if chain_id[a] >= 0 or start[a] == start[a + 1]:
             continue
         stamp[a] = walk
-        n_forward = extend_walk(a, 1, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, forward, 0)
-        n_backward = extend_walk(a, -1, start, target, cosine, link_side, back_side, ids, chain_id, stamp, walk, backward, 0)
+        n_forward = extend_walk(a, 1, start, middle, target, back_side, chain_id, stamp, walk, free, forward, 0)
+        n_backward = extend_walk(a, -1, start, middle, target, back_side, chain_id, stamp, walk, free, backward, 0)
         if n_forward + n_backward + 1 < min_length:
             continue
         for k in range(n_backward - 1, -1, -1):

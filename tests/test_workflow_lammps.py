@@ -59,6 +59,7 @@ def test_run_folder_has_every_depth_in_order(tiny_run):
     assert depths == list(scene.punch.depths)
     assert read_run_scene(tiny_run)["scene"]["name"] == "punch-tiny"
     for depth, snapshot in read_run(tiny_run):
+        assert len(np.unique(np.sort(snapshot.pairs, axis=1), axis=0)) == len(snapshot.pairs)  # each pair once
         assert set(np.unique(snapshot.wall_ids)) <= {-1, -2, -3}
         assert (snapshot.wall_ids == -3).any() == (depth > 0)
         stem = tiny_run / li.snapshot_stem(depth)

@@ -88,6 +88,8 @@ def test_stiff_rolling_spring_is_refused(tmp_path):
         ({"particles": {"count": 100000}}, "fill_height"),
         ({"particles": {"radius_max": 1e-3}}, "radius_max must be >= radius_min"),
         ({"contact": {"restitution": 0.01}}, "the least a clipped dashpot reaches"),
+        ({"walls": {"bottom": False}}, "needs \\[walls\\] bottom"),
+        ({"punch": {"height": 0.001}}, "height must exceed its final depth"),
     ],
 )
 def test_bad_scenes_are_refused(tmp_path, tables, message):

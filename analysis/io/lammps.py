@@ -100,6 +100,7 @@ POSITION_STYLES = (("", False, False), ("u", False, True), ("s", True, False), (
 """(column suffix, scaled, unwrapped), in the order they are looked for."""
 FIELDS = ("id1", "id2", "fx", "fy", "fz", "cx", "cy", "cz", "wall", "periodic", "touching")
 _TRAILING = "\x00trailing"  # name of the empty field after a row's trailing space
+BLOCK_SIZE = 1 << 22  # bytes per pyarrow parsing task: 4 MiB measured fastest on 2 cores
 
 
 # --------------------------------------------------------------------------- frames
@@ -165,6 +166,7 @@ class DumpFile:
                 if handle.seek(0, 2) == 0:
                     raise InputError(f"{self.path}: empty file (expected an 'ITEM: TIMESTEP' header)")
                 self._map = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+            self._arrow = pa.memory_map(str(self.path))
         except OSError as error:
             raise InputError(f"{self.path}: cannot read: {error.strerror}") from None
 
@@ -173,6 +175,7 @@ class DumpFile:
 
     def __exit__(self, *exc) -> None:
         self._map.close()
+        self._arrow.close()
 
     def headers(self) -> Iterator[FrameHeader]:
         """The frame headers in file order, each parsed when reached."""
@@ -182,8 +185,8 @@ class DumpFile:
             yield header
             position = header.end
 
-    def read(self, header: FrameHeader, names: list[str]) -> np.ndarray:
-        """The columns `names` of the frame's rows as float64, shape (count, len(names)).
+    def read(self, header: FrameHeader, names: list[str]) -> dict[str, np.ndarray]:
+        """The columns `names` of the frame's rows, each a (count,) float64 array.
 
         Raises
         ------
@@ -192,14 +195,21 @@ class DumpFile:
             value that is not a number, or a row count other than announced.
         """
         require_columns(self.path, list(header.columns), names)
-        block = self._map[header.start : header.end]
-        table = _parse_block(header, block, names)
-        if table.shape[0] != header.count:
+        self._arrow.seek(header.start)
+        columns = _parse_block(header, self._arrow.read_buffer(header.end - header.start), names)
+        rows = columns[names[0]].shape[0]
+        if rows != header.count:
             raise InputError(
                 f"{self.path}, line {_line_number(self.path, header.count_offset) + 1}: NUMBER OF {header.kind} "
-                f"says {header.count} but {table.shape[0]} rows follow (truncated file?)"
+                f"says {header.count} but {rows} rows follow (truncated file?)"
             )
-        return table
+        return columns
+
+    def _next_item(self, position: int) -> int:
+        """Byte offset of the next line starting with ``ITEM:`` at or after `position`, else the file size."""
+        while (found := self._map.find(b"ITEM:", position)) > 0 and self._map[found - 1] != ord("\n"):
+            position = found + 1
+        return len(self._map) if found < 0 else found
 
     def _parse_header(self, position: int) -> FrameHeader:
         items: dict[str, tuple[int, str, list[bytes]]] = {}
@@ -220,8 +230,7 @@ class DumpFile:
             items[key] = (offset, name, values)
         kind, *columns = name.split()
         start = self._map.tell()
-        end = self._map.find(b"\nITEM:", start - 1)
-        return _header(self.path, items, kind, tuple(columns), start, len(self._map) if end < 0 else end + 1, offset)
+        return _header(self.path, items, kind, tuple(columns), start, self._next_item(start), offset)
 
 
 def _item_key(path: Path, offset: int, name: str) -> str:
@@ -277,30 +286,32 @@ def _bounds(path: Path, offset: int, axis: int, line: bytes) -> list[float]:
         ) from None
 
 
-def _parse_block(header: FrameHeader, block: bytes, names: list[str]) -> np.ndarray:
-    """Rows of `block` as float64, columns `names`: pyarrow, else numpy (which words errors)."""
-    if not block.strip():
-        return np.zeros((0, len(names)))
-    first = block[: block.find(b"\n")] if b"\n" in block else block
+def _parse_block(header: FrameHeader, block: pa.Buffer, names: list[str]) -> dict[str, np.ndarray]:
+    """Columns `names` of the rows in `block` (zero-copy over the mapped file), float64: pyarrow, else numpy."""
+    first = block.slice(0, min(4096, block.size)).to_pybytes().partition(b"\n")[0]
     column_names = list(header.columns) + ([_TRAILING] if first.endswith(b" ") else [])
     try:
-        table = pa_csv.read_csv(
-            pa.BufferReader(block),
-            read_options=pa_csv.ReadOptions(column_names=column_names),
-            parse_options=pa_csv.ParseOptions(delimiter=" "),
-            convert_options=pa_csv.ConvertOptions(
-                include_columns=names,
-                column_types={name: pa.float64() for name in names},
-                null_values=[],
-                strings_can_be_null=False,
-            ),
-        )
-        return np.column_stack([table.column(name).to_numpy() for name in names]).reshape(-1, len(names))
+        return _parse_block_arrow(block, column_names, names)
     except (pa.ArrowInvalid, pa.ArrowTypeError):
-        return _parse_block_numpy(header, block, names)
+        return _parse_block_numpy(header, block.to_pybytes(), names)
 
 
-def _parse_block_numpy(header: FrameHeader, block: bytes, names: list[str]) -> np.ndarray:
+def _parse_block_arrow(block: pa.Buffer, column_names: list[str], names: list[str]) -> dict[str, np.ndarray]:
+    table = pa_csv.read_csv(
+        pa.BufferReader(block),
+        read_options=pa_csv.ReadOptions(column_names=column_names, block_size=BLOCK_SIZE),
+        parse_options=pa_csv.ParseOptions(delimiter=" "),
+        convert_options=pa_csv.ConvertOptions(
+            include_columns=names,
+            column_types={name: pa.float64() for name in names},
+            null_values=[],
+            strings_can_be_null=False,
+        ),
+    )
+    return {name: table.column(name).to_numpy() for name in names}
+
+
+def _parse_block_numpy(header: FrameHeader, block: bytes, names: list[str]) -> dict[str, np.ndarray]:
     lines = block.decode("utf-8", errors="replace").splitlines()
     first_line = _line_number(header.path, header.start)
     width = len(header.columns)
@@ -319,7 +330,7 @@ def _parse_block_numpy(header: FrameHeader, block: bytes, names: list[str]) -> n
         place = header.row_label()(int(row.group(1))) if row else str(header.path)
         reason = re.sub(r"\s*at row \d+(, column \d+)?\.?", "", str(error)).split(";")[0]
         raise InputError(f"{place}: {reason}") from None
-    return data.reshape(-1, len(names))
+    return dict(zip(names, data.reshape(-1, len(names)).T))
 
 
 # --------------------------------------------------------------------------- column mappings
@@ -416,11 +427,13 @@ def _fields(dump: DumpFile, header: FrameHeader, columns: ColumnSource, required
     wanted = {name: sources[name] for name in required + optional if name in sources}
     names = list(dict.fromkeys(c for source in wanted.values() for c in source.columns))
     table = dump.read(header, names)
-    index = {name: k for k, name in enumerate(names)}
-    return {
-        name: source.scale * table[:, [index[c] for c in source.columns]].sum(axis=1) + source.offset
-        for name, source in wanted.items()
-    }
+    return {name: _evaluate(source, table, header.count) for name, source in wanted.items()}
+
+
+def _evaluate(source: Source, table: dict[str, np.ndarray], rows: int) -> np.ndarray:
+    """``scale * sum(columns) + offset`` over `rows` rows."""
+    total = sum((table[c] for c in source.columns[1:]), table[source.columns[0]]) if source.columns else np.zeros(rows)
+    return total * source.scale + source.offset if (source.scale, source.offset) != (1.0, 0.0) else total
 
 
 # --------------------------------------------------------------------------- snapshots
@@ -649,17 +662,16 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
     table = dump.read(header, names)
     box, periodic = header.box[:d], header.periodic[:d]
     lengths = box[:, 1] - box[:, 0]
-    positions = table[:, 1 : 1 + d]
+    positions = np.column_stack([table[name] for name in names[1 : 1 + d]])
     if scaled:
         positions = box[:, 0] + positions * lengths
     if unwrapped:
         positions = np.where(periodic, box[:, 0] + np.mod(positions - box[:, 0], lengths), positions)
-    label = header.row_label()
     return {
-        "ids": _whole(table[:, 0], "id", label),
+        "ids": _whole(table["id"], "id", header.row_label()),
         "positions": positions,
-        "radii": table[:, 1 + d] * (0.5 if size == "diameter" else 1.0),
-        "velocities": table[:, 2 + d :] if has_velocity else None,
+        "radii": table[size] * 0.5 if size == "diameter" else table[size],
+        "velocities": np.column_stack([table[v] for v in velocity]) if has_velocity else None,
         "box": box,
         "periodic": periodic,
     }
