@@ -6,11 +6,15 @@ import argparse
 import csv
 import io
 import json
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from .finder import BRANCHING, ForceChains, find_force_chains
 from .io.csvfile import read_csv
 from .parallel import map_frames
+from .region import box_region
 from .run_folder import read_run_scene, read_snapshot_file, snapshot_files
 from .viewers import write_chains_vtp, write_ovito_dump
 
@@ -19,6 +23,33 @@ SUMMARY_KEYS = (
     "fraction_high_stress", "fraction_in_chains", "chain_fraction_of_high_stress", "mean_length",
     "max_length", "decay_length", "decay_length_stderr", "mean_abs_sigma3",
 )
+
+
+@dataclass(frozen=True)
+class Options:
+    """How to analyse each snapshot (picklable: sent to worker processes).
+
+    region : (lower, upper) corners in m, or None for all particles.
+    follow_punch : shift the region down by the punch displacement (depth x
+        bed height) of each snapshot of a run folder.
+    """
+
+    alpha: float = 45.0
+    thickness: float | None = None
+    branching: str = "paper"
+    region: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    follow_punch: bool = False
+    viewers: bool = False
+
+    def analyse(self, snapshot, thickness: float, shift: float = 0.0) -> ForceChains:
+        """`find_force_chains` with these options; `shift` moves the region down by that many m."""
+        mask = None
+        if self.region is not None:
+            lower, upper = (np.array(corner, dtype=float) for corner in self.region)
+            lower[1] -= shift
+            upper[1] -= shift
+            mask = box_region(snapshot, lower, upper)
+        return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -48,6 +79,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="paper: one branch per chain, the walks of Section V (default); all: every connected "
         "cluster of linked particles is one chain, branches included",
     )
+    parser.add_argument(
+        "--region",
+        type=region_bounds,
+        metavar="X0,X1,Y0,Y1[,Z0,Z1]",
+        help="analyse only the particles whose centres lie in this box (m); the eq. 5 mean is then "
+        "taken over the region",
+    )
+    parser.add_argument(
+        "--follow-punch",
+        action="store_true",
+        help="with RUN and --region: move the region down with the punch (depth x bed height)",
+    )
     parser.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result here (CSV input)")
     parser.add_argument("--dump", type=Path, metavar="OUT.dump", help="per-particle results as a LAMMPS dump for OVITO")
     parser.add_argument("--vtp", type=Path, metavar="OUT.vtp", help="chains as VTK PolyData for ParaView (needs vtk)")
@@ -70,17 +113,30 @@ def alpha_degrees(text: str) -> float:
     return alpha
 
 
+def region_bounds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Parse --region: x0,x1,y0,y1[,z0,z1] in m into (lower, upper) corners."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not numbers: {text!r}") from None
+    if len(values) not in (4, 6) or any(hi <= lo for lo, hi in zip(values[::2], values[1::2])):
+        raise argparse.ArgumentTypeError(f"need x0,x1,y0,y1[,z0,z1] with each upper bound above its lower, got {text!r}")
+    return tuple(values[::2]), tuple(values[1::2])
+
+
 def run(args: argparse.Namespace) -> int:
+    options = Options(alpha=args.alpha, thickness=args.thickness, branching=args.branching, region=args.region,
+                      follow_punch=args.follow_punch, viewers=args.viewers)
+    if args.follow_punch and (args.run_folder is None or args.region is None):
+        args.parser.error("--follow-punch needs a RUN folder and a --region")
     if args.run_folder is not None:
         if args.particles or args.contacts or args.json or args.dump or args.vtp:
             args.parser.error("give either RUN or --particles/--contacts [--json/--dump/--vtp], not both")
-        return analyze_run(args.run_folder, args.alpha, args.thickness, args.branching, args.viewers,
-                           args.workers, args.scheduler)
+        return analyze_run(args.run_folder, options, args.workers, args.scheduler)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
     snapshot = read_csv(args.particles, args.contacts)
-    thickness = 1.0 if args.thickness is None else args.thickness
-    result = find_force_chains(snapshot, alpha=args.alpha, thickness=thickness, branching=args.branching)
+    result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
         write_atomically(args.json, json.dumps(result.to_json()))
     if args.dump:
@@ -91,22 +147,24 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: str = "paper",
-                viewers: bool = False, workers: int = 1, scheduler: str | None = None) -> int:
+def analyze_run(folder: Path, options: Options = Options(), workers: int = 1, scheduler: str | None = None) -> int:
     """Analyse every snapshot of a run folder into ``RUN/analysis/``.
 
     Writes ``depth-0.0300.json`` per snapshot (the JSON of the CSV route plus
     ``depth``, a fraction of the bed height) and ``summary.csv``, one row per
-    depth (``depth_percent`` and the scalar statistics); with `viewers`, also
-    ``depth-0.0300.dump`` (OVITO) and ``depth-0.0300.vtp`` (ParaView).
-    Snapshots are analysed by `workers` local processes, or on the Dask
-    cluster at `scheduler`; the files are the same as a serial run's.
+    depth (``depth_percent`` and the scalar statistics); with
+    ``options.viewers``, also ``depth-0.0300.dump`` (OVITO) and
+    ``depth-0.0300.vtp`` (ParaView). Snapshots are analysed by `workers`
+    local processes, or on the Dask cluster at `scheduler`; the files are the
+    same as a serial run's. The disk thickness is the scene's unless
+    ``options.thickness`` is set.
     """
-    if thickness is None:
-        thickness = float(read_run_scene(folder)["particles"]["thickness"])
+    scene = read_run_scene(folder)
+    thickness = options.thickness if options.thickness is not None else float(scene["particles"]["thickness"])
+    bed_height = float(scene["box"]["bed_height"]) if options.follow_punch else 0.0
     out = folder / "analysis"
     out.mkdir(exist_ok=True)
-    jobs = [(file, alpha, thickness, branching, viewers, out) for file in snapshot_files(folder)]
+    jobs = [(file, options, thickness, bed_height, out) for file in snapshot_files(folder)]
     rows = map_frames(_analyze_snapshot_file, jobs, workers, scheduler, description="analyse")
     table = io.StringIO()
     writer = csv.DictWriter(table, fieldnames=["depth_percent", *SUMMARY_KEYS], lineterminator="\n")
@@ -123,12 +181,12 @@ def analyze_run(folder: Path, alpha: float, thickness: float | None, branching: 
 
 def _analyze_snapshot_file(job: tuple) -> dict:
     """Analyse one snapshot file of a run folder and write its outputs; return its summary row."""
-    file, alpha, thickness, branching, viewers, out = job
+    file, options, thickness, bed_height, out = job
     depth, snapshot = read_snapshot_file(file)
-    result = find_force_chains(snapshot, alpha=alpha, thickness=thickness, branching=branching)
+    result = options.analyse(snapshot, thickness, shift=depth * bed_height)
     stem = f"depth-{depth:.4f}"
     write_atomically(out / f"{stem}.json", json.dumps({"depth": depth, **result.to_json()}))
-    if viewers:
+    if options.viewers:
         write_ovito_dump(out / f"{stem}.dump", snapshot, result)
         write_chains_vtp(out / f"{stem}.vtp", snapshot, result)
     return {"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}}

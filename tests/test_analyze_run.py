@@ -61,13 +61,30 @@ def test_workers_and_dask_give_the_serial_result(run_folder, tmp_path):
 
     from analysis.cli import analyze_run
 
-    analyze_run(run_folder, 45.0, None)
+    analyze_run(run_folder)
     serial = _outputs(run_folder)
     shutil.rmtree(run_folder / "analysis")
-    analyze_run(run_folder, 45.0, None, workers=2)
+    analyze_run(run_folder, workers=2)
     assert _outputs(run_folder) == serial
     distributed = pytest.importorskip("dask.distributed")
     shutil.rmtree(run_folder / "analysis")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        analyze_run(run_folder, 45.0, None, scheduler=cluster.scheduler_address)
+        analyze_run(run_folder, scheduler=cluster.scheduler_address)
     assert _outputs(run_folder) == serial
+
+
+def test_region_following_the_punch(run_folder):
+    from analysis.cli import Options, analyze_run
+
+    (run_folder / "scene.toml").write_text("[particles]\nthickness = 0.0254\n[box]\nbed_height = 100.0\n")
+    analyze_run(run_folder, Options(region=((-1.0, 4.0), (30.0, 30.0)), follow_punch=True))
+    counts = {}
+    for depth, snap in read_run(run_folder):
+        shift = 100.0 * depth
+        inside = ((snap.positions[:, 1] >= 4.0 - shift) & (snap.positions[:, 1] <= 30.0 - shift)
+                  & (snap.positions[:, 0] >= -1.0) & (snap.positions[:, 0] <= 30.0))
+        document = json.loads((run_folder / "analysis" / f"depth-{depth:.4f}.json").read_text())
+        counts[depth] = document["stats"]["n_particles"]
+        assert counts[depth] == inside.sum()
+        assert not any(h for h, keep in zip(document["particles"]["high_stress"], inside) if not keep)
+    assert counts[0.0] != counts[0.02]

@@ -127,7 +127,7 @@ def test_multi_frame_dumps_iterate_lazily_with_timesteps(run):
 
 def test_frames_of_particle_and_contact_files_must_match(run):
     folder, _ = run
-    with pytest.raises(InputError, match=r"contacts.dump, line 1: timestep 200, but the matching frame .* timestep 0"):
+    with pytest.raises(InputError, match=r"contacts.dump, line 1: frame at timestep 200, but the matching frame .* timestep 0"):
         read_lammps(folder / "multi.atoms.dump", folder / "contacts.dump", PAIR_COLUMNS)
 
 
@@ -274,6 +274,13 @@ def test_text_in_a_number(small):
     atoms.write_text("".join(atom_lines))
     with pytest.raises(InputError, match=rf"^{atoms}, line 12: .*abc"):
         _read(atoms, contacts)
+
+
+def test_mapping_from_a_toml_file(small, tmp_path):
+    atoms, contacts, _, _ = small
+    toml = tmp_path / "contacts.toml"
+    toml.write_text('id1 = "i"\nid2 = "j"\nfx = "f1"\nfy = ["f2"]\n')
+    np.testing.assert_array_equal(read_lammps(atoms, contacts, toml).forces, _read(atoms, contacts).forces)
 
 
 def test_mapping_without_a_needed_field(small):

@@ -264,3 +264,19 @@ def test_unstable_time_step_stops_with_a_clear_message(tmp_path):
     scene = read_scene(variant(tmp_path / "s.toml", drop=("rolling",), particles={"thickness": 0.0005}))
     with pytest.raises(SimulationError, match=r"(energy budget|Lost atoms).*step \d+|step \d+.*(Lost atoms|energy)"):
         simulate(scene, tmp_path / "run", options=Options(max_dt_ratio=10.0, progress=False))
+
+
+@pytest.mark.slow
+def test_default_scene_completes_on_two_ranks(tmp_path):
+    """`make run`'s scene: a few thousand disks, every depth, walls carrying the settled bed (minutes)."""
+    scene_file = INPUTS / "punch-default.toml"
+    run = forcechains("simulate", str(scene_file), "--out", str(tmp_path / "run"), ranks=2)
+    _, err = run.communicate(timeout=900)
+    assert run.returncode == 0, err
+    scene = read_scene(scene_file)
+    snapshots = list(read_run(tmp_path / "run"))
+    assert [d for d, _ in snapshots] == list(scene.punch.depths)
+    _, bed = snapshots[0]
+    assert 3000 < bed.n_particles < 5000
+    weight = (masses(scene, bed.radii) * scene.gravity).sum()
+    assert bed.wall_forces[:, 1].sum() == pytest.approx(weight, rel=0.05)

@@ -90,6 +90,7 @@ def test_stiff_rolling_spring_is_refused(tmp_path):
         ({"contact": {"restitution": 0.01}}, "the least a clipped dashpot reaches"),
         ({"walls": {"bottom": False}}, "needs \\[walls\\] bottom"),
         ({"punch": {"height": 0.001}}, "height must exceed its final depth"),
+        ({"punch": {"depths": [0.0, 0.00001, 0.1]}}, "differ by at least"),
     ],
 )
 def test_bad_scenes_are_refused(tmp_path, tables, message):

@@ -126,8 +126,9 @@ class FrameHeader:
         Column names of the ``ITEM: ATOMS`` / ``ITEM: ENTRIES`` line.
     start, end : int
         Byte range of the data rows.
-    count_offset : int
-        Byte offset of the ``NUMBER OF`` line (for messages).
+    offset, count_offset : int
+        Byte offsets of the frame's first header line and of its ``NUMBER
+        OF`` line (for messages).
     """
 
     path: Path
@@ -139,6 +140,7 @@ class FrameHeader:
     columns: tuple[str, ...]
     start: int
     end: int
+    offset: int
     count_offset: int
 
     def row_label(self) -> Labeller:
@@ -230,7 +232,7 @@ class DumpFile:
             items[key] = (offset, name, values)
         kind, *columns = name.split()
         start = self._map.tell()
-        return _header(self.path, items, kind, tuple(columns), start, self._next_item(start), offset)
+        return _header(self.path, items, kind, tuple(columns), (position, start, self._next_item(start)), offset)
 
 
 def _item_key(path: Path, offset: int, name: str) -> str:
@@ -243,8 +245,8 @@ def _item_key(path: Path, offset: int, name: str) -> str:
     raise InputError(f"{path}, line {_line_number(path, offset)}: unknown header item 'ITEM: {name}'")
 
 
-def _header(path, items, kind, columns, start, end, columns_offset) -> FrameHeader:
-    """A `FrameHeader` from the raw header items; InputError for a missing or malformed one."""
+def _header(path: Path, items: dict, kind: str, columns: tuple[str, ...], offsets: tuple[int, int, int], columns_offset: int) -> FrameHeader:
+    """A `FrameHeader` from the raw header items and the byte offsets (frame, data start, data end)."""
     for key in ("TIMESTEP", "NUMBER OF", "BOX BOUNDS"):
         if key not in items:
             raise InputError(f"{path}, line {_line_number(path, columns_offset)}: no 'ITEM: {key}' before 'ITEM: {kind}'")
@@ -257,14 +259,15 @@ def _header(path, items, kind, columns, start, end, columns_offset) -> FrameHead
         raise InputError(f"{path}, line {_line_number(path, box_offset)}: triclinic boxes are not supported ({box_name})")
     return FrameHeader(
         path=path,
-        timestep=_integer(path, items["TIMESTEP"][0] + 1, items["TIMESTEP"][2][0], "timestep"),
-        count=_integer(path, count_offset + 1, count_value[0], "row count"),
+        timestep=_integer(path, items["TIMESTEP"][0], items["TIMESTEP"][2][0], "timestep"),
+        count=_integer(path, count_offset, count_value[0], "row count"),
         box=np.array([_bounds(path, box_offset, k, line) for k, line in enumerate(box_lines)]),
         periodic=np.array([flag == "pp" for flag in flags] if len(flags) == 3 else [False] * 3),
         kind=kind,
         columns=columns,
-        start=start,
-        end=end,
+        start=offsets[1],
+        end=offsets[2],
+        offset=offsets[0],
         count_offset=count_offset,
     )
 
@@ -560,7 +563,7 @@ def with_contacts(
 
 
 def _column_source(spec: str | Path | Mapping[str, object] | ColumnSource | None) -> ColumnSource:
-    return spec if hasattr(spec, "resolve") else parse_columns(spec)
+    return parse_columns(spec) if spec is None or isinstance(spec, (str, Path, Mapping)) else spec
 
 
 def first_snapshot(frames: Generator[Frame, None, None], particles: str | Path, timestep: int | None) -> Snapshot:
@@ -577,7 +580,7 @@ def _partner(header: FrameHeader, dump: DumpFile, stream: Iterator[FrameHeader])
         raise InputError(f"{dump.path}: has no frame for timestep {header.timestep} of {header.path}")
     if other.timestep != header.timestep:
         raise InputError(
-            f"{dump.path}, line {_line_number(dump.path, other.count_offset) - 2}: timestep {other.timestep}, "
+            f"{dump.path}, line {_line_number(dump.path, other.offset)}: frame at timestep {other.timestep}, "
             f"but the matching frame of {header.path} is at timestep {header.timestep}"
         )
     return other
