@@ -40,6 +40,7 @@ class Options:
     region: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     follow_punch: bool = False
     viewers: bool = False
+    mean_filter: bool = True
 
     def analyse(self, snapshot, thickness: float, shift: float = 0.0) -> ForceChains:
         """`find_force_chains` with these options; `shift` moves the region down by that many m."""
@@ -49,7 +50,8 @@ class Options:
             lower[1] -= shift
             upper[1] -= shift
             mask = box_region(snapshot, lower, upper)
-        return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask)
+        return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask,
+                                 mean_filter=self.mean_filter)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -78,6 +80,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default="paper",
         help="paper: one branch per chain, the walks of Section V (default); all: every connected "
         "cluster of linked particles is one chain, branches included",
+    )
+    parser.add_argument(
+        "--no-mean-filter",
+        dest="mean_filter",
+        action="store_false",
+        help="let every particle with a defined sigma3 direction link, not only the highly stressed "
+        "ones (to reproduce the Force-Chain Finder; not the paper's method)",
     )
     parser.add_argument(
         "--region",
@@ -126,7 +135,7 @@ def region_bounds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
 
 def run(args: argparse.Namespace) -> int:
     options = Options(alpha=args.alpha, thickness=args.thickness, branching=args.branching, region=args.region,
-                      follow_punch=args.follow_punch, viewers=args.viewers)
+                      follow_punch=args.follow_punch, viewers=args.viewers, mean_filter=args.mean_filter)
     if args.follow_punch and (args.run_folder is None or args.region is None):
         args.parser.error("--follow-punch needs a RUN folder and a --region")
     if args.run_folder is not None:

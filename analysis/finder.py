@@ -95,6 +95,7 @@ def find_force_chains(
     min_length: int = 3,
     branching: str = "paper",
     region: np.ndarray | None = None,
+    mean_filter: bool = True,
 ) -> ForceChains:
     """Particle stress, principal stress, strong network, links and chains.
 
@@ -120,6 +121,12 @@ def find_force_chains(
         still sum all their contacts, but the eq. (5) mean is taken over the
         region, only region particles are highly stressed or in chains, and
         the statistics count the region (contacts: both ends inside).
+    mean_filter : bool
+        True (the paper, step 2 of Section V): only highly stressed particles
+        (eq. 5) can link. False: every particle with a defined direction can,
+        which is what the Force-Chain Finder of Ejtehadi et al. does in
+        practice (README, "Against the Force-Chain Finder"); `high_stress`
+        still reports eq. (5).
 
     Returns
     -------
@@ -131,7 +138,7 @@ def find_force_chains(
     if inside.shape != (snapshot.n_particles,) or not inside.any():
         raise ValueError("region must be a non-empty boolean mask over the particles")
     high = strong_network(principal.sigma3, inside)
-    candidate = high & principal.defined
+    candidate = (high if mean_filter else inside) & principal.defined
     links = find_links(snapshot, principal.direction, candidate, alpha)
     order = start_order(principal.sigma3, snapshot.ids, links)
     if branching == "paper":

@@ -49,7 +49,8 @@ small TOML file with the same keys (``fx = "c_pf[1]+c_pf[3]"``, or a list
 of column names); a ``+`` sums columns (normal plus tangential force, as
 ``compute pair/local fx fy p1 p2`` of a granular pair style gives them) and a
 number is a constant (``wall=-3``: every row of the file touches wall -3).
-Without a mapping each field is read from the column of its own name.
+A field the mapping does not name is read from a column of its own name
+(``id1``, ``fx``, ...), where the file has one.
 
 Wall contacts come from a second file and mapping: either a ``dump local``
 with a wall-id column or a constant wall id, or the per-atom ``contacts``
@@ -61,6 +62,13 @@ the boundary exactly when the separation of the two centres (as the
 particle file gives them) exceeds half the box length on a periodic axis,
 and any disagreement is an `InputError` naming the line, because then the
 particle file, the contact file and the box do not describe one state.
+
+Precision: LAMMPS writes dump values with ``%g`` (6 significant digits)
+unless told otherwise. For ids in a ``dump local`` that is wrong beyond
+999999 (``1.23457e+06``); the reader recognises such rounded ids and
+refuses them. For positions it costs the overlaps (a 6-digit position in a
+0.1 m box is good to 1e-7 m): write both dumps with ``dump_modify ID format
+float %.16g``.
 
 Each contact must appear once: ``dump local`` of a run with ``newton off``
 on several processors lists a pair straddling two processors twice, which
@@ -121,7 +129,7 @@ class FrameHeader:
     periodic : (3,) bool
         Axes with boundary flags ``pp``.
     kind : str
-        ``"ATOMS"`` or ``"ENTRIES"``.
+        ``"ATOMS"``, ``"ENTRIES"`` or the label set by ``dump_modify label``.
     columns : tuple of str
         Column names of the ``ITEM: ATOMS`` / ``ITEM: ENTRIES`` line.
     start, end : int
@@ -152,6 +160,11 @@ def _line_number(path: Path, offset: int) -> int:
     """1-based line number of the line holding byte `offset` (messages only)."""
     with open(path, "rb") as handle:
         return handle.read(offset).count(b"\n") + 1
+
+
+def _at(path: Path, offset: int, lines_after: int = 0) -> str:
+    """``"file, line L"`` for the line holding byte `offset`, or `lines_after` lines below it."""
+    return f"{path}, line {_line_number(path, offset) + lines_after}"
 
 
 class DumpFile:
@@ -202,7 +215,7 @@ class DumpFile:
         rows = columns[names[0]].shape[0]
         if rows != header.count:
             raise InputError(
-                f"{self.path}, line {_line_number(self.path, header.count_offset) + 1}: NUMBER OF {header.kind} "
+                f"{_at(self.path, header.count_offset, 1)}: NUMBER OF {header.kind} "
                 f"says {header.count} but {rows} rows follow (truncated file?)"
             )
         return columns
@@ -221,42 +234,41 @@ class DumpFile:
             text = self._map.readline().decode("utf-8", errors="replace").strip()
             if not text.startswith("ITEM:"):
                 what = f"got {text[:60]!r}" if text else "the file ends inside the header"
-                raise InputError(f"{self.path}, line {_line_number(self.path, offset)}: expected an 'ITEM:' line, {what}")
+                raise InputError(f"{_at(self.path, offset)}: expected an 'ITEM:' line, {what}")
             name = text[5:].strip()
-            if name.split()[:1] in (["ATOMS"], ["ENTRIES"]):
+            key = _item_key(name)
+            if key is None:  # the line naming the columns: ATOMS, ENTRIES or a dump_modify label
                 break
-            key = _item_key(self.path, offset, name)
             values = [self._map.readline() for _ in range(3 if key == "BOX BOUNDS" else 1)]
             if not all(v.strip() for v in values):
-                raise InputError(f"{self.path}, line {_line_number(self.path, offset)}: the file ends inside ITEM: {name}")
+                raise InputError(f"{_at(self.path, offset)}: the file ends inside ITEM: {name}")
             items[key] = (offset, name, values)
         kind, *columns = name.split()
         start = self._map.tell()
         return _header(self.path, items, kind, tuple(columns), (position, start, self._next_item(start)), offset)
 
 
-def _item_key(path: Path, offset: int, name: str) -> str:
-    for key in ("TIMESTEP", "TIME", "UNITS"):
-        if name == key:
-            return key
-    for key in ("NUMBER OF", "BOX BOUNDS"):
-        if name.startswith(key):
-            return key
-    raise InputError(f"{path}, line {_line_number(path, offset)}: unknown header item 'ITEM: {name}'")
+def _item_key(name: str) -> str | None:
+    """The header item `name` is (``"TIMESTEP"``, ``"NUMBER OF"``, ...), None for the column line."""
+    if name in ("TIMESTEP", "TIME", "UNITS"):
+        return name
+    return next((key for key in ("NUMBER OF", "BOX BOUNDS") if name.startswith(key)), None)
 
 
-def _header(path: Path, items: dict, kind: str, columns: tuple[str, ...], offsets: tuple[int, int, int], columns_offset: int) -> FrameHeader:
+def _header(
+    path: Path, items: dict, kind: str, columns: tuple[str, ...], offsets: tuple[int, int, int], columns_offset: int
+) -> FrameHeader:
     """A `FrameHeader` from the raw header items and the byte offsets (frame, data start, data end)."""
     for key in ("TIMESTEP", "NUMBER OF", "BOX BOUNDS"):
         if key not in items:
-            raise InputError(f"{path}, line {_line_number(path, columns_offset)}: no 'ITEM: {key}' before 'ITEM: {kind}'")
+            raise InputError(f"{_at(path, columns_offset)}: no 'ITEM: {key}' before 'ITEM: {kind}'")
     count_offset, count_name, count_value = items["NUMBER OF"]
     if count_name != f"NUMBER OF {kind}":
-        raise InputError(f"{path}, line {_line_number(path, count_offset)}: 'ITEM: {count_name}' but the rows are 'ITEM: {kind}'")
+        raise InputError(f"{_at(path, count_offset)}: 'ITEM: {count_name}' but the rows are 'ITEM: {kind}'")
     box_offset, box_name, box_lines = items["BOX BOUNDS"]
     flags = box_name.split()[2:]
     if {"xy", "xz", "yz"} & set(flags):
-        raise InputError(f"{path}, line {_line_number(path, box_offset)}: triclinic boxes are not supported ({box_name})")
+        raise InputError(f"{_at(path, box_offset)}: triclinic boxes are not supported ({box_name})")
     return FrameHeader(
         path=path,
         timestep=_integer(path, items["TIMESTEP"][0], items["TIMESTEP"][2][0], "timestep"),
@@ -276,7 +288,7 @@ def _integer(path: Path, offset: int, line: bytes, what: str) -> int:
     try:
         return int(line)
     except ValueError:
-        raise InputError(f"{path}, line {_line_number(path, offset) + 1}: {what} must be an integer, got {line.strip()!r}") from None
+        raise InputError(f"{_at(path, offset, 1)}: {what} must be an integer, got {line.strip()!r}") from None
 
 
 def _bounds(path: Path, offset: int, axis: int, line: bytes) -> list[float]:
@@ -285,7 +297,7 @@ def _bounds(path: Path, offset: int, axis: int, line: bytes) -> list[float]:
         return [float(fields[0]), float(fields[1])]
     except (ValueError, IndexError):
         raise InputError(
-            f"{path}, line {_line_number(path, offset) + 1 + axis}: box bounds of {AXES[axis]} must be two numbers, got {line.strip()!r}"
+            f"{_at(path, offset, 1 + axis)}: box bounds of {AXES[axis]} must be two numbers, got {line.strip()!r}"
         ) from None
 
 
@@ -361,16 +373,19 @@ class ColumnMap:
     Attributes
     ----------
     fields : dict of str to Source
-        Empty: every field from the column of its own name, where present.
+        Fields not in it are read from the column of their own name, where
+        the file has one.
     """
 
     fields: Mapping[str, Source]
 
     def resolve(self, header: FrameHeader) -> dict[str, Source]:
-        """The mapping; without one, each field that names a column of `header`."""
-        if self.fields:
-            return dict(self.fields)
-        return {name: Source((name,)) for name in FIELDS if name in header.columns}
+        """Each field's source: the mapping's, else a column of `header` with the field's name."""
+        return {name: Source((name,)) for name in FIELDS if name in header.columns} | dict(self.fields)
+
+
+ColumnSpec = str | Path | Mapping[str, object] | ColumnSource | None
+"""A column mapping as the readers accept it: string, TOML path, dict, `ColumnMap` or other `ColumnSource`."""
 
 
 def parse_columns(spec: str | Path | Mapping[str, object] | ColumnMap | None) -> ColumnMap:
@@ -408,16 +423,25 @@ def _source(field: str, value: object) -> Source:
         raise InputError(f"column mapping: unknown field {field!r} (fields: {', '.join(FIELDS)})")
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return Source(offset=float(value))
-    columns = [c.strip() for c in value.split("+")] if isinstance(value, str) else [str(c).strip() for c in value]
+    columns = [c.strip() for c in (value.split("+") if isinstance(value, str) else map(str, value))]
     if not columns or not all(columns):
         raise InputError(f"column mapping: no column given for {field!r}")
+    if len(columns) == 1 and _is_number(columns[0]):
+        return Source(offset=float(columns[0]))
+    return Source(tuple(columns))
+
+
+def _is_number(text: str) -> bool:
     try:
-        return Source(offset=float(columns[0])) if len(columns) == 1 else Source(tuple(columns))
+        float(text)
     except ValueError:
-        return Source(tuple(columns))
+        return False
+    return True
 
 
-def _fields(dump: DumpFile, header: FrameHeader, columns: ColumnSource, required: list[str], optional: list[str]) -> dict[str, np.ndarray]:
+def _fields(
+    dump: DumpFile, header: FrameHeader, columns: ColumnSource, required: list[str], optional: list[str]
+) -> dict[str, np.ndarray]:
     """The contact fields of one frame, float64 arrays of the frame's rows."""
     sources = columns.resolve(header)
     missing = [name for name in required if name not in sources]
@@ -429,14 +453,18 @@ def _fields(dump: DumpFile, header: FrameHeader, columns: ColumnSource, required
         )
     wanted = {name: sources[name] for name in required + optional if name in sources}
     names = list(dict.fromkeys(c for source in wanted.values() for c in source.columns))
+    if not names:
+        raise InputError(f"{dump.path}: the column mapping names no column of the file, only constants")
     table = dump.read(header, names)
     return {name: _evaluate(source, table, header.count) for name, source in wanted.items()}
 
 
 def _evaluate(source: Source, table: dict[str, np.ndarray], rows: int) -> np.ndarray:
     """``scale * sum(columns) + offset`` over `rows` rows."""
-    total = sum((table[c] for c in source.columns[1:]), table[source.columns[0]]) if source.columns else np.zeros(rows)
-    return total * source.scale + source.offset if (source.scale, source.offset) != (1.0, 0.0) else total
+    if not source.columns:
+        return np.full(rows, source.offset)
+    total = sum((table[c] for c in source.columns[1:]), table[source.columns[0]])
+    return total if (source.scale, source.offset) == (1.0, 0.0) else total * source.scale + source.offset
 
 
 # --------------------------------------------------------------------------- snapshots
@@ -452,9 +480,9 @@ class Frame(NamedTuple):
 def iter_lammps_frames(
     particles: str | Path,
     contacts: str | Path | None = None,
-    columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    columns: ColumnSpec = None,
     walls: str | Path | None = None,
-    wall_columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    wall_columns: ColumnSpec = None,
     timesteps: Collection[int] | None = None,
 ) -> Generator[Frame, None, None]:
     """Frames of a per-atom dump with their contacts, lazily, one validated `Snapshot` each.
@@ -491,7 +519,8 @@ def iter_lammps_frames(
     pair_map, wall_map = _column_source(columns), _column_source(wall_columns)
     with ExitStack() as stack:
         atoms = stack.enter_context(DumpFile(particles))
-        others = [(stack.enter_context(DumpFile(path)), kind) for path, kind in ((contacts, "pairs"), (walls, "walls")) if path is not None]
+        files = ((contacts, "pairs"), (walls, "walls"))
+        others = [(stack.enter_context(DumpFile(path)), kind) for path, kind in files if path is not None]
         streams = [dump.headers() for dump, _ in others]
         for header in atoms.headers():
             partners = [_partner(header, dump, stream) for (dump, _), stream in zip(others, streams)]
@@ -505,9 +534,9 @@ def iter_lammps_frames(
 def read_lammps(
     particles: str | Path,
     contacts: str | Path | None = None,
-    columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    columns: ColumnSpec = None,
     walls: str | Path | None = None,
-    wall_columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    wall_columns: ColumnSpec = None,
     timestep: int | None = None,
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame of the files, or the one at `timestep`.
@@ -520,7 +549,8 @@ def read_lammps(
         As `iter_lammps_frames`, or when no frame has `timestep`.
     """
     wanted = None if timestep is None else {timestep}
-    return first_snapshot(iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted), particles, timestep)
+    frames = iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted)
+    return first_snapshot(frames, particles, timestep)
 
 
 def with_contacts(
@@ -528,9 +558,9 @@ def with_contacts(
     particle_label: Labeller,
     timestep: int,
     contacts: str | Path | None = None,
-    columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    columns: ColumnSpec = None,
     walls: str | Path | None = None,
-    wall_columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    wall_columns: ColumnSpec = None,
 ) -> Snapshot:
     """A validated `Snapshot` of particles read elsewhere, with the contacts at `timestep`.
 
@@ -544,6 +574,10 @@ def with_contacts(
         The frame of the contact files to use (the first with this timestep).
     contacts, columns, walls, wall_columns
         As in `iter_lammps_frames`.
+
+    Returns
+    -------
+    Snapshot
 
     Raises
     ------
@@ -562,7 +596,7 @@ def with_contacts(
         return assemble(fields, particle_label, parts, _column_source(columns), _column_source(wall_columns))
 
 
-def _column_source(spec: str | Path | Mapping[str, object] | ColumnSource | None) -> ColumnSource:
+def _column_source(spec: ColumnSpec) -> ColumnSource:
     return parse_columns(spec) if spec is None or isinstance(spec, (str, Path, Mapping)) else spec
 
 
@@ -580,7 +614,7 @@ def _partner(header: FrameHeader, dump: DumpFile, stream: Iterator[FrameHeader])
         raise InputError(f"{dump.path}: has no frame for timestep {header.timestep} of {header.path}")
     if other.timestep != header.timestep:
         raise InputError(
-            f"{dump.path}, line {_line_number(dump.path, other.offset)}: frame at timestep {other.timestep}, "
+            f"{_at(dump.path, other.offset)}: frame at timestep {other.timestep}, "
             f"but the matching frame of {header.path} is at timestep {header.timestep}"
         )
     return other
@@ -597,7 +631,9 @@ class _Contacts:
         return np.column_stack([self.fields[name] for name in names])
 
 
-def assemble(fields: dict[str, np.ndarray], particle_label: Labeller, parts: dict, pair_map: ColumnSource, wall_map: ColumnSource) -> Snapshot:
+def assemble(
+    fields: dict[str, np.ndarray], particle_label: Labeller, parts: dict, pair_map: ColumnSource, wall_map: ColumnSource
+) -> Snapshot:
     """A validated `Snapshot` from particle fields and the frames of the contact files.
 
     Parameters
@@ -680,7 +716,9 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
     }
 
 
-def _contacts(dump: DumpFile, header: FrameHeader, columns: ColumnSource, required: list[str], optional: list[str]) -> _Contacts:
+def _contacts(
+    dump: DumpFile, header: FrameHeader, columns: ColumnSource, required: list[str], optional: list[str]
+) -> _Contacts:
     """Contact fields of one frame, rows with ``touching == 0`` dropped."""
     fields = _fields(dump, header, columns, required, optional + ["touching"])
     label = header.row_label()
@@ -704,6 +742,7 @@ def _indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray
     A lookup table when the ids are dense (LAMMPS numbers atoms 1..N),
     binary search otherwise.
     """
+    _refuse_rounded_ids(wanted, label)
     wanted = _whole(wanted, "particle id", label)
     high = ids.max()
     if ids.min() >= 0 and high < 4 * ids.size + 1024:
@@ -719,6 +758,27 @@ def _indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray
         k = int(unknown[0])
         raise InputError(f"{label(k)}: particle id {wanted[k]} is not in the particle file")
     return found
+
+
+def _refuse_rounded_ids(values: np.ndarray, label: Labeller, digits: int = 6, evidence: int = 20) -> None:
+    """InputError when the ids of a contact file were written with ``%g`` (6 significant digits).
+
+    LAMMPS writes ``dump local`` values with ``%g``: id 1234567 becomes
+    ``1.23457e+06``, which reads back as another particle's id. Ids of 7 or
+    more digits whose trailing digits are all zero give it away once there
+    are `evidence` of them (chance of a false alarm below 1e-20).
+    """
+    large = values[values >= 10.0**digits][:1000]
+    if large.size < evidence:
+        return
+    places = np.floor(np.log10(large)) + 1
+    if np.all(np.mod(large, 10.0 ** (places - digits)) == 0):
+        row = int(np.flatnonzero(values >= 10.0**digits)[0])
+        raise InputError(
+            f"{label(row)}: particle id {values[row]:.0f}: the first {large.size} ids of {digits + 1} or more digits in this "
+            f"column have only {digits} significant digits, so the file was written with %g (the LAMMPS default for dump local); "
+            "write it with 'dump_modify ID format float %.16g' (or 'modify format float %.16g' in write_dump)"
+        )
 
 
 def check_periodic_flags(snapshot: Snapshot, flags: np.ndarray, label: Labeller) -> None:

@@ -79,7 +79,9 @@ DEFAULT_KEYWORDS = ("id", "pos", "delta", "force")
 LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactArea")
 
 
-def liggghts_columns(keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0, wall: bool = False) -> tuple[str, ...]:
+def liggghts_columns(
+    keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0, wall: bool = False
+) -> tuple[str, ...]:
     """Names of the columns LIGGGHTS writes for `keywords`, in file order.
 
     Parameters
@@ -105,8 +107,10 @@ def liggghts_columns(keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 
         raise InputError("keyword 'history' needs the number of history values of the pair style (history=N)")
     names: list[str] = []
     for key, pair_names, wall_names in ORDER:
-        if key in chosen:
-            names += [f"h{k + 1}" for k in range(history)] if key == "history" else list(wall_names if wall else pair_names)
+        if key == "history" and key in chosen:
+            names += [f"h{k + 1}" for k in range(history)]
+        elif key in chosen:
+            names += wall_names if wall else pair_names
     return tuple(names)
 
 
@@ -136,20 +140,10 @@ class LiggghtsLayout:
             When the file has another number of columns than the keywords give.
         """
         names = liggghts_columns(self.keywords, self.history, self.wall)
-        needed = {"id", "pos"} if self.wall else {"id"}
-        if not needed <= set(self.keywords or LIGGGHTS_DEFAULT) or not _has_force(self.keywords or LIGGGHTS_DEFAULT):
-            raise InputError(
-                f"{header.path}: {'wall' if self.wall else 'pair'}/gran/local needs the keywords "
-                f"{' '.join(sorted(needed))} and force (or force_normal and force_tangential), got {' '.join(self.keywords)}"
-            )
-        if len(header.columns) != len(names):
-            raise InputError(
-                f"{header.path}: ITEM: {header.kind} has {len(header.columns)} columns, but "
-                f"{'wall' if self.wall else 'pair'}/gran/local {' '.join(self.keywords) or '(no keywords)'} "
-                f"writes {len(names)}: {' '.join(names)}"
-            )
+        self._check(header, names)
         column = dict(zip(names, header.columns))
-        sources = {name: Source((column[name],)) for name in ("id1", "id2", "periodic", "cx", "cy", "cz") if name in column}
+        direct = ("id1", "id2", "periodic", "cx", "cy", "cz")
+        sources = {name: Source((column[name],)) for name in direct if name in column}
         for axis in _XYZ:
             parts = [f"f{axis}"] if f"f{axis}" in column else [f"fn{axis}", f"ft{axis}"]
             if all(part in column for part in parts):
@@ -158,9 +152,21 @@ class LiggghtsLayout:
             sources["wall"] = Source((column["mesh"],), scale=-1.0, offset=-1.0)
         return sources
 
-
-def _has_force(keywords: Sequence[str]) -> bool:
-    return "force" in keywords or {"force_normal", "force_tangential"} <= set(keywords)
+    def _check(self, header: FrameHeader, names: tuple[str, ...]) -> None:
+        """InputError unless the keywords give what a snapshot needs and the file has their columns."""
+        chosen, style = set(self.keywords or LIGGGHTS_DEFAULT), "wall/gran/local" if self.wall else "pair/gran/local"
+        needed = {"id", "pos"} if self.wall else {"id"}
+        has_force = "force" in chosen or {"force_normal", "force_tangential"} <= chosen
+        if not needed <= chosen or not has_force:
+            raise InputError(
+                f"{header.path}: {style} needs the keywords {' '.join(sorted(needed))} and force "
+                f"(or force_normal and force_tangential), got {' '.join(self.keywords)}"
+            )
+        if len(header.columns) != len(names):
+            raise InputError(
+                f"{header.path}: ITEM: {header.kind} has {len(header.columns)} columns, but "
+                f"{style} {' '.join(self.keywords) or '(no keywords)'} writes {len(names)}: {' '.join(names)}"
+            )
 
 
 def iter_liggghts_frames(

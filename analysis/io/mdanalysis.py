@@ -25,7 +25,6 @@ What MDAnalysis changes, and how it is undone
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +32,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Snapshot
-from .lammps import ColumnSource, DumpFile, FrameHeader, with_contacts
+from .lammps import ColumnSpec, DumpFile, FrameHeader, with_contacts
 
 SIZE_COLUMNS = ("radius", "diameter")
 
@@ -61,9 +60,9 @@ def universe_from_dump(path: str | Path) -> Any:
 def read_mdanalysis(
     universe: Any,
     contacts: str | Path | None = None,
-    columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    columns: ColumnSpec = None,
     walls: str | Path | None = None,
-    wall_columns: str | Path | Mapping[str, object] | ColumnSource | None = None,
+    wall_columns: ColumnSpec = None,
     frame: int | None = None,
 ) -> Snapshot:
     """A validated 3D `Snapshot` of one frame of an MDAnalysis ``Universe`` and its contact files.
@@ -131,5 +130,6 @@ def _frame_header(trajectory: Any) -> FrameHeader:
             if index == trajectory.ts.frame:
                 break
     if header.timestep != trajectory.ts.data["step"]:
-        raise InputError(f"{trajectory.filename}: frame {trajectory.ts.frame} is not at timestep {trajectory.ts.data['step']}")
+        step = trajectory.ts.data["step"]
+        raise InputError(f"{trajectory.filename}: frame {trajectory.ts.frame} of the dump is not at timestep {step}")
     return header
