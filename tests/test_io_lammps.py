@@ -61,6 +61,7 @@ def _lammps():
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """Dumps of a small real 2D LAMMPS run and LAMMPS' own arrays of the final state."""
+    pytest.importorskip("lammps", reason="the lammps module is not installed (pip install 'forcechains[sim]')")
     from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
     folder = tmp_path_factory.mktemp("lammps")
@@ -197,6 +198,16 @@ def test_unwrapped_positions_are_wrapped_into_the_periodic_box(tmp_path):
     np.testing.assert_allclose(read_lammps(path).positions, positions, atol=1e-15)
 
 
+def test_optional_header_items_and_dump_modify_label(small):
+    atoms, contacts, atom_lines, contact_lines = small
+    atoms.write_text("ITEM: UNITS\nsi\nITEM: TIME\n0.25\n" + "".join(atom_lines))
+    contacts.write_text("".join(contact_lines).replace("ENTRIES", "BONDS"))
+    assert _read(atoms, contacts).pairs.shape == (96, 2)
+    contacts.write_text("".join(contact_lines).replace("ITEM: ENTRIES", "ITEM: BONDS"))
+    with pytest.raises(InputError, match=rf"^{contacts}, line 3: 'ITEM: NUMBER OF ENTRIES' but the rows are 'ITEM: BONDS'$"):
+        _read(atoms, contacts)
+
+
 def test_column_mapping_from_toml_string_and_constants(tmp_path):
     toml = tmp_path / "columns.toml"
     toml.write_text('id1 = "c_a[1]"\nid2 = "c_a[2]"\nfx = ["c_f[1]", "c_f[3]"]\nfy = "c_f[2]+c_f[4]"\n')
@@ -265,6 +276,19 @@ def test_contact_id_not_in_the_particle_file(small):
     contact_lines[13] = " ".join(["4711", *fields[1:]]) + " \n"
     contacts.write_text("".join(contact_lines))
     with pytest.raises(InputError, match=rf"^{contacts}, line 14: particle id 4711 is not in the particle file$"):
+        _read(atoms, contacts)
+
+
+def test_ids_rounded_by_percent_g_are_refused(tmp_path):
+    positions, pairs, forces, box = column_lattice()
+    ids = 1234567 + 1001 * np.arange(positions.shape[0])
+    atoms = write_dump(tmp_path / "atoms.dump", "ATOMS", ["id", "x", "y", "radius"],
+                       np.column_stack([ids, positions, np.full(ids.size, 2.0**-10 * 1.0625)]), box)
+    contacts = tmp_path / "contacts.dump"
+    header = write_dump(contacts, "ENTRIES", ["i", "j", "f1", "f2"], np.zeros((0, 4)), box).read_text()
+    contacts.write_text(header.replace("ENTRIES\n0", f"ENTRIES\n{len(pairs)}")
+                        + "".join(f"{a:g} {b:g} {fx:g} {fy:g} \n" for (a, b), (fx, fy) in zip(ids[pairs], forces)))
+    with pytest.raises(InputError, match=rf"^{contacts}, line 10: particle id 1234570: the first 96 ids .* written with %g"):
         _read(atoms, contacts)
 
 

@@ -98,6 +98,17 @@ def test_frames_of_a_concatenated_run(tmp_path):
     assert read_liggghts(atoms, pairs, timestep=2500).pairs.shape[0] == 295
 
 
+@needs_data
+def test_frames_are_read_lazily_up_to_a_truncated_last_frame(tmp_path):
+    atoms, pairs = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
+    atoms.write_text("".join((DATA / f"compress{s}.liggghts").read_text() for s in STEPS)[:-2000])
+    pairs.write_text("".join((DATA / f"pair{s}.txt").read_text() for s in STEPS))
+    frames = iter_liggghts_frames(atoms, pairs)
+    assert [next(frames).timestep for _ in range(8)] == list(STEPS)[:8]
+    with pytest.raises(InputError, match=rf"^{atoms}, line \d+: (NUMBER OF ATOMS says 415 but \d+ rows follow|\d+ values but)"):
+        next(frames)
+
+
 def test_columns_follow_the_liggghts_order_and_sizes():
     assert liggghts_columns() == (
         "p1x", "p1y", "p1z", "p2x", "p2y", "p2z", "id1", "id2", "periodic", "fx", "fy", "fz", "overlap",

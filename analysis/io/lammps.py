@@ -647,6 +647,12 @@ def assemble(
         matching frame of each contact file.
     pair_map, wall_map : ColumnSource
         Column mappings of the pair and wall files.
+
+    Returns
+    -------
+    Snapshot
+        Validated; a pair file with a ``periodic`` field has had its flags
+        checked (`check_periodic_flags`).
     """
     fields = dict(fields)
     ids, d = fields["ids"], fields["positions"].shape[1]
@@ -680,6 +686,13 @@ def assemble(
 def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray]:
     """Ids, positions, radii, velocities, box and periodic flags of one per-atom frame.
 
+    Parameters
+    ----------
+    dump : DumpFile
+        The open per-atom dump.
+    header : FrameHeader
+        One of its frames (``ITEM: ATOMS``).
+
     Returns
     -------
     dict
@@ -688,7 +701,7 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
         ``periodic`` (d,).
     """
     if header.kind != "ATOMS":
-        raise InputError(f"{dump.path}: a per-atom dump (ITEM: ATOMS) is needed for particles, got ITEM: {header.kind}")
+        raise InputError(f"{dump.path}: particles need a per-atom dump (ITEM: ATOMS), got ITEM: {header.kind}")
     if header.count == 0:
         raise InputError(f"{dump.path}: the frame at timestep {header.timestep} has no particles")
     columns = header.columns
@@ -775,8 +788,9 @@ def _refuse_rounded_ids(values: np.ndarray, label: Labeller, digits: int = 6, ev
     if np.all(np.mod(large, 10.0 ** (places - digits)) == 0):
         row = int(np.flatnonzero(values >= 10.0**digits)[0])
         raise InputError(
-            f"{label(row)}: particle id {values[row]:.0f}: the first {large.size} ids of {digits + 1} or more digits in this "
-            f"column have only {digits} significant digits, so the file was written with %g (the LAMMPS default for dump local); "
+            f"{label(row)}: particle id {values[row]:.0f}: the first {large.size} ids of {digits + 1} or more "
+            f"digits in this column have only {digits} significant digits, so the file was written with %g "
+            "(the LAMMPS default for dump local); "
             "write it with 'dump_modify ID format float %.16g' (or 'modify format float %.16g' in write_dump)"
         )
 

@@ -97,7 +97,7 @@ def read_mdanalysis(
         universe = universe_from_dump(universe)
     trajectory = universe.trajectory
     if frame is not None:
-        trajectory[frame]
+        trajectory[frame]  # indexing moves the Universe to that frame
     ts = trajectory.ts
     header = _frame_header(trajectory)
     size = next((name for name in SIZE_COLUMNS if name in ts.data), None)
