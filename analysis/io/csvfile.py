@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Snapshot, Where
-from .table import integer_ids, line_of_row, read_columns, read_header
+from .table import file_lines, ids_to_indices, integer_column, line_of_row, read_columns, read_header
 
 AXES = ("x", "y", "z")
 
@@ -39,7 +39,7 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     table = read_columns(particles_path, header, names)
     if table.shape[0] == 0:
         raise InputError(f"{particles_path}: no particles (header only)")
-    ids = integer_ids(particles_path, table[:, 0], "id")
+    ids = integer_column(table[:, 0], "id", file_lines(particles_path))
 
     header = read_header(contacts_path)
     names = ["i", "j", *(f"f{a}" for a in AXES[:d])]
@@ -48,8 +48,9 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     if has_points:
         names += point_names
     contacts = read_columns(contacts_path, header, names)
-    first = _indices(contacts_path, ids, integer_ids(contacts_path, contacts[:, 0], "i"), np.arange(contacts.shape[0]))
-    second = integer_ids(contacts_path, contacts[:, 1], "j")
+    contact_lines = file_lines(contacts_path)
+    first = ids_to_indices(ids, integer_column(contacts[:, 0], "i", contact_lines), contact_lines)
+    second = integer_column(contacts[:, 1], "j", contact_lines)
     wall = second < 0
     pair_rows, wall_rows = np.flatnonzero(~wall), np.flatnonzero(wall)
     if wall_rows.size and not has_points:
@@ -63,7 +64,8 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
         ids=ids,
         positions=table[:, 1 : 1 + d],
         radii=table[:, 1 + d],
-        pairs=np.stack([first[pair_rows], _indices(contacts_path, ids, second[pair_rows], pair_rows)], axis=1),
+        pairs=np.stack([first[pair_rows], ids_to_indices(ids, second[pair_rows], file_lines(contacts_path, pair_rows))],
+                       axis=1),
         forces=force[pair_rows],
         contact_points=point[pair_rows] if has_points else None,
         wall_particles=first[wall_rows],
@@ -72,19 +74,8 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
         wall_points=point[wall_rows] if has_points else np.zeros((0, d)),
     )
     where = Where(
-        particle=lambda k: f"{particles_path}, line {line_of_row(particles_path, k)}",
-        pair=lambda k: f"{contacts_path}, line {line_of_row(contacts_path, int(pair_rows[k]))}",
-        wall=lambda k: f"{contacts_path}, line {line_of_row(contacts_path, int(wall_rows[k]))}",
+        particle=file_lines(particles_path),
+        pair=file_lines(contacts_path, pair_rows),
+        wall=file_lines(contacts_path, wall_rows),
     )
     return snapshot.validate(where)
-
-
-def _indices(path: Path, ids: np.ndarray, wanted: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Indices into `ids` of the `wanted` ids; InputError at the first unknown one."""
-    order = np.argsort(ids, kind="stable")
-    position = np.searchsorted(ids[order], wanted).clip(max=ids.size - 1)
-    unknown = np.flatnonzero(ids[order][position] != wanted)
-    if unknown.size:
-        k = unknown[0]
-        raise InputError(f"{path}, line {line_of_row(path, int(rows[k]))}: particle id {wanted[k]} is not in the particle file")
-    return order[position]

@@ -101,7 +101,7 @@ import pyarrow.csv as pa_csv
 
 from ..errors import InputError
 from ..snapshot import Labeller, Snapshot, Where
-from .table import line_of_row, require_columns
+from .table import ids_to_indices, integer_column, line_of_row, require_columns
 
 AXES = ("x", "y", "z")
 POSITION_STYLES = (("", False, False), ("u", False, True), ("s", True, False), ("su", True, True))
@@ -672,7 +672,7 @@ def assemble(
         walls = _contacts(*parts["walls"], wall_map, ["id1", *force, *point, "wall"], [])
         fields.update(
             wall_particles=_indices(ids, walls.fields["id1"], walls.label),
-            wall_ids=_whole(walls.fields["wall"], "wall id", walls.label),
+            wall_ids=integer_column(walls.fields["wall"], "wall id", walls.label),
             wall_forces=walls.column(force),
             wall_points=walls.column(point),
         )
@@ -720,7 +720,7 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
     if unwrapped:
         positions = np.where(periodic, box[:, 0] + np.mod(positions - box[:, 0], lengths), positions)
     return {
-        "ids": _whole(table["id"], "id", header.row_label()),
+        "ids": integer_column(table["id"], "id", header.row_label()),
         "positions": positions,
         "radii": table[size] * 0.5 if size == "diameter" else table[size],
         "velocities": np.column_stack([table[v] for v in velocity]) if has_velocity else None,
@@ -741,36 +741,10 @@ def _contacts(
     return _Contacts({name: values[rows] for name, values in fields.items()}, lambda k: label(int(rows[k])))
 
 
-def _whole(values: np.ndarray, what: str, label: Labeller) -> np.ndarray:
-    """Integers from a float column; InputError at the first NaN or fraction."""
-    bad = np.flatnonzero(~np.isfinite(values) | (values != np.round(values)))
-    if bad.size:
-        raise InputError(f"{label(int(bad[0]))}: {what} must be an integer, got {values[bad[0]]!r}")
-    return values.astype(np.int64)
-
-
 def _indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray:
-    """Indices into `ids` of the ids `wanted`; InputError at the first unknown one.
-
-    A lookup table when the ids are dense (LAMMPS numbers atoms 1..N),
-    binary search otherwise.
-    """
+    """`ids_to_indices` after refusing ids that LAMMPS rounded to 6 digits."""
     _refuse_rounded_ids(wanted, label)
-    wanted = _whole(wanted, "particle id", label)
-    high = ids.max()
-    if ids.min() >= 0 and high < 4 * ids.size + 1024:
-        table = np.full(high + 2, -1, dtype=np.int64)
-        table[ids] = np.arange(ids.size)
-        found = table[np.where((wanted >= 0) & (wanted <= high), wanted, high + 1)]
-    else:
-        order = np.argsort(ids, kind="stable")
-        position = np.searchsorted(ids[order], wanted).clip(max=ids.size - 1)
-        found = np.where(ids[order][position] == wanted, order[position], -1)
-    unknown = np.flatnonzero(found < 0)
-    if unknown.size:
-        k = int(unknown[0])
-        raise InputError(f"{label(k)}: particle id {wanted[k]} is not in the particle file")
-    return found
+    return ids_to_indices(ids, integer_column(wanted, "particle id", label), label)
 
 
 def _refuse_rounded_ids(values: np.ndarray, label: Labeller, digits: int = 6, evidence: int = 20) -> None:

@@ -11,6 +11,7 @@ import pyarrow as pa
 import pyarrow.csv as pa_csv
 
 from ..errors import InputError
+from ..snapshot import Labeller
 
 
 def line_of_row(path: Path, row: int, header_lines: int = 1) -> int:
@@ -119,9 +120,36 @@ def _explain(path: Path, message: str) -> str:
     return f"{path}, line {line}: {text}"
 
 
-def integer_ids(path: Path, values: np.ndarray, name: str) -> np.ndarray:
-    """Integer ids from a float column, rejecting NaN and fractions with the line."""
+def integer_column(values: np.ndarray, what: str, label: Labeller) -> np.ndarray:
+    """Integers from a float column; InputError (placed by `label`) at the first NaN or fraction."""
     bad = np.flatnonzero(~np.isfinite(values) | (values != np.round(values)))
     if bad.size:
-        raise InputError(f"{path}, line {line_of_row(path, int(bad[0]))}: {name} must be an integer, got {values[bad[0]]!r}")
+        raise InputError(f"{label(int(bad[0]))}: {what} must be an integer, got {values[bad[0]]!r}")
     return values.astype(np.int64)
+
+
+def ids_to_indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray:
+    """Indices into `ids` of the integer ids `wanted`; InputError at the first unknown one.
+
+    A lookup table when the ids are dense (LAMMPS numbers atoms 1..N),
+    binary search otherwise.
+    """
+    high = ids.max()
+    if ids.min() >= 0 and high < 4 * ids.size + 1024:
+        table = np.full(high + 2, -1, dtype=np.int64)
+        table[ids] = np.arange(ids.size)
+        found = table[np.where((wanted >= 0) & (wanted <= high), wanted, high + 1)]
+    else:
+        order = np.argsort(ids, kind="stable")
+        position = np.searchsorted(ids[order], wanted).clip(max=ids.size - 1)
+        found = np.where(ids[order][position] == wanted, order[position], -1)
+    unknown = np.flatnonzero(found < 0)
+    if unknown.size:
+        k = int(unknown[0])
+        raise InputError(f"{label(k)}: particle id {wanted[k]} is not in the particle file")
+    return found
+
+
+def file_lines(path: Path, rows: np.ndarray | None = None) -> Labeller:
+    """A labeller naming the line of data row k (or of row ``rows[k]``) of a CSV file."""
+    return lambda k: f"{path}, line {line_of_row(path, int(k if rows is None else rows[k]))}"
