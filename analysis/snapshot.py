@@ -187,14 +187,15 @@ class Snapshot:
         _finite("force", self.forces, where.pair)
         if self.contact_points is not None:
             _finite("contact point", self.contact_points, where.pair)
-        bad = np.flatnonzero(np.any((self.pairs < 0) | (self.pairs >= n), axis=1))
+        first, second = self.pairs[:, 0], self.pairs[:, 1]
+        bad = np.flatnonzero((first < 0) | (first >= n) | (second < 0) | (second >= n))
         if bad.size:
             raise InputError(f"{where.pair(bad[0])}: particle index out of range 0..{n - 1}: {self.pairs[bad[0]].tolist()}")
-        bad = np.flatnonzero(self.pairs[:, 0] == self.pairs[:, 1])
+        bad = np.flatnonzero(first == second)
         if bad.size:
             raise InputError(f"{where.pair(bad[0])}: self-contact of particle id {self.ids[self.pairs[bad[0], 0]]}")
 
-        low, high = self.pairs.min(axis=1), self.pairs.max(axis=1)
+        low, high = np.minimum(first, second), np.maximum(first, second)
         key = low * n + high
         order = np.argsort(key, kind="stable")
         dup = np.flatnonzero(np.diff(key[order]) == 0)
@@ -222,7 +223,7 @@ def _shape(name: str, array: np.ndarray, expected: tuple[int, ...]) -> None:
 
 
 def _finite(what: str, array: np.ndarray, label: Labeller) -> None:
-    bad = ~np.isfinite(array)
-    if bad.any():
-        row = int(np.flatnonzero(bad.reshape(array.shape[0], -1).any(axis=1))[0])
-        raise InputError(f"{label(row)}: {what} is not finite: {array[row].tolist()}")
+    if np.isfinite(array).all():
+        return
+    row = int(np.flatnonzero((~np.isfinite(array)).reshape(array.shape[0], -1).any(axis=1))[0])
+    raise InputError(f"{label(row)}: {what} is not finite: {array[row].tolist()}")
