@@ -13,11 +13,15 @@ import numpy as np
 
 from .finder import BRANCHING, ForceChains, find_force_chains
 from .io.csvfile import read_csv
+from .io.lammps import read_lammps
+from .io.liggghts import DEFAULT_KEYWORDS, read_liggghts
 from .parallel import map_frames
+from .projection import PLANES, project_to_plane
 from .region import box_region
 from .run_folder import read_run_scene, read_snapshot_file, snapshot_files
 from .viewers import write_chains_vtp, write_ovito_dump
 
+FORMATS = ("csv", "lammps", "liggghts")
 SUMMARY_KEYS = (
     "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
     "fraction_high_stress", "fraction_in_chains", "chain_fraction_of_high_stress", "mean_length",
@@ -65,8 +69,29 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "simulate` (one JSON per snapshot and summary.csv, in RUN/analysis/). SI units, tension positive.",
     )
     parser.add_argument("run_folder", nargs="?", type=Path, metavar="RUN", help="run folder of forcechains simulate")
-    parser.add_argument("--particles", type=Path, metavar="P.csv", help="particle file")
-    parser.add_argument("--contacts", type=Path, metavar="C.csv", help="contact file")
+    parser.add_argument("--format", choices=FORMATS, default="csv", help="file format of --particles/--contacts (default csv)")
+    parser.add_argument("--particles", type=Path, metavar="P", help="particle file (CSV, or a per-atom dump)")
+    parser.add_argument("--contacts", type=Path, metavar="C", help="contact file (CSV, dump local, pair/gran/local)")
+    parser.add_argument("--walls", type=Path, metavar="W", help="wall contact dump (lammps, liggghts)")
+    parser.add_argument(
+        "--columns",
+        metavar="SPEC",
+        help="lammps: dump local column map, e.g. 'id1=c_pa[1],id2=c_pa[2],fx=c_pf[1]+c_pf[3],fy=c_pf[2]+c_pf[4]' "
+        "or a TOML file (README, 'Reading engine files')",
+    )
+    parser.add_argument("--wall-columns", metavar="SPEC", help="lammps: column map of --walls")
+    parser.add_argument(
+        "--keywords",
+        type=keyword_list,
+        default=DEFAULT_KEYWORDS,
+        metavar="K,K,...",
+        help="liggghts: the keywords of compute pair/gran/local (default id,pos,delta,force)",
+    )
+    parser.add_argument("--wall-keywords", type=keyword_list, metavar="K,K,...",
+                        help="liggghts: the keywords of compute wall/gran/local (default: --keywords)")
+    parser.add_argument("--history", type=int, default=0, help="liggghts: number of history values per contact")
+    parser.add_argument("--timestep", type=int, help="lammps, liggghts: analyse the frame of this timestep (default: the first)")
+    parser.add_argument("--plane", choices=list(PLANES), help="project 3D (quasi-2D) data onto this plane first")
     parser.add_argument("--alpha", type=alpha_degrees, default=45.0, help="search angle in degrees, 0-90 (default 45)")
     parser.add_argument(
         "--thickness",
@@ -122,6 +147,25 @@ def alpha_degrees(text: str) -> float:
     return alpha
 
 
+def keyword_list(text: str) -> tuple[str, ...]:
+    """Parse a comma-separated keyword list."""
+    return tuple(k.strip() for k in text.split(",") if k.strip())
+
+
+def read_snapshot(args: argparse.Namespace):
+    """The snapshot named by --format, --particles, --contacts and their options."""
+    if args.format == "csv":
+        snapshot = read_csv(args.particles, args.contacts)
+    elif args.format == "lammps":
+        snapshot = read_lammps(args.particles, args.contacts, columns=args.columns, walls=args.walls,
+                               wall_columns=args.wall_columns, timestep=args.timestep)
+    else:
+        snapshot = read_liggghts(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
+                                 wall_keywords=args.wall_keywords or args.keywords, history=args.history,
+                                 timestep=args.timestep)
+    return project_to_plane(snapshot, args.plane) if args.plane else snapshot
+
+
 def region_bounds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Parse --region: x0,x1,y0,y1[,z0,z1] in m into (lower, upper) corners."""
     try:
@@ -144,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
         return analyze_run(args.run_folder, options, args.workers, args.scheduler)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
-    snapshot = read_csv(args.particles, args.contacts)
+    snapshot = read_snapshot(args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
         write_atomically(args.json, json.dumps(result.to_json()))
