@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,8 +14,8 @@ import numpy as np
 
 from .finder import BRANCHING, ForceChains, find_force_chains
 from .io.csvfile import read_csv
-from .io.lammps import read_lammps
-from .io.liggghts import DEFAULT_KEYWORDS, read_liggghts
+from .io.lammps import iter_lammps_frames, read_lammps
+from .io.liggghts import DEFAULT_KEYWORDS, iter_liggghts_frames, read_liggghts
 from .parallel import map_frames
 from .projection import PLANES, project_to_plane
 from .region import box_region
@@ -91,6 +92,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="liggghts: the keywords of compute wall/gran/local (default: --keywords)")
     parser.add_argument("--history", type=int, default=0, help="liggghts: number of history values per contact")
     parser.add_argument("--timestep", type=int, help="lammps, liggghts: analyse the frame of this timestep (default: the first)")
+    parser.add_argument(
+        "--out-dir",
+        type=Path,
+        metavar="DIR",
+        help="lammps, liggghts: analyse every frame of the files into DIR (step-N.json each, summary.csv)",
+    )
     parser.add_argument("--plane", choices=list(PLANES), help="project 3D (quasi-2D) data onto this plane first")
     parser.add_argument("--alpha", type=alpha_degrees, default=45.0, help="search angle in degrees, 0-90 (default 45)")
     parser.add_argument(
@@ -129,10 +136,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--dump", type=Path, metavar="OUT.dump", help="per-particle results as a LAMMPS dump for OVITO")
     parser.add_argument("--vtp", type=Path, metavar="OUT.vtp", help="chains as VTK PolyData for ParaView (needs vtk)")
     parser.add_argument(
-        "--viewers", action="store_true", help="with RUN: write depth-*.dump and depth-*.vtp beside each JSON"
+        "--viewers", action="store_true", help="RUN or --out-dir: write a .dump and a .vtp beside each JSON"
     )
-    parser.add_argument("--workers", type=int, default=1, help="with RUN: local processes analysing snapshots (default 1)")
-    parser.add_argument("--scheduler", metavar="ADDRESS", help="with RUN: a running dask.distributed scheduler to use")
+    parser.add_argument("--workers", type=int, default=1, help="RUN or --out-dir: local processes analysing frames (default 1)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="RUN or --out-dir: a running dask.distributed scheduler to use")
     parser.set_defaults(run=run, parser=parser)
 
 
@@ -188,6 +195,10 @@ def run(args: argparse.Namespace) -> int:
         return analyze_run(args.run_folder, options, args.workers, args.scheduler)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
+    if args.out_dir is not None:
+        if args.format == "csv" or args.json or args.dump or args.vtp or args.timestep is not None:
+            args.parser.error("--out-dir (every frame) needs --format lammps or liggghts, without --json/--dump/--vtp/--timestep")
+        return analyze_frames(args, options)
     snapshot = read_snapshot(args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
@@ -216,19 +227,29 @@ def analyze_run(folder: Path, options: Options = Options(), workers: int = 1, sc
     thickness = options.thickness if options.thickness is not None else float(scene["particles"]["thickness"])
     bed_height = float(scene["box"]["bed_height"]) if options.follow_punch else 0.0
     out = folder / "analysis"
-    out.mkdir(exist_ok=True)
     jobs = [(file, options, thickness, bed_height, out) for file in snapshot_files(folder)]
-    rows = map_frames(_analyze_snapshot_file, jobs, workers, scheduler, description="analyse")
-    table = io.StringIO()
-    writer = csv.DictWriter(table, fieldnames=["depth_percent", *SUMMARY_KEYS], lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    write_atomically(out / "summary.csv", table.getvalue())
-    for row in rows:
-        mean = "-" if row["mean_length"] is None else f"{row['mean_length']:.2f}"
-        print(f"depth {row['depth_percent']:6.2f}%: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
-              f"in chains {100 * row['fraction_in_chains']:.1f}%, {row['n_chains']} chains, mean length {mean}")
-    print(f"{len(rows)} snapshots analysed: {out}/summary.csv")
+    _write_summary(out, "depth_percent", map_frames(_analyze_snapshot_file, jobs, workers, scheduler, "analyse"))
+    return 0
+
+
+def analyze_frames(args: argparse.Namespace, options: Options) -> int:
+    """Every frame of multi-frame engine files into ``--out-dir``: ``step-N.json`` each and summary.csv.
+
+    Frames are read lazily and analysed `args.workers` at a time in parallel
+    (or on the Dask cluster at `args.scheduler`).
+    """
+    if args.format == "lammps":
+        frames = iter_lammps_frames(args.particles, args.contacts, columns=args.columns, walls=args.walls,
+                                    wall_columns=args.wall_columns)
+    else:
+        frames = iter_liggghts_frames(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
+                                      wall_keywords=args.wall_keywords or args.keywords, history=args.history)
+    thickness = 1.0 if options.thickness is None else options.thickness
+    rows, batch = [], max(1, 2 * args.workers)
+    while chunk := [(step, project_to_plane(snap, args.plane) if args.plane else snap, options, thickness, args.out_dir)
+                    for step, snap in itertools.islice(frames, batch)]:
+        rows += map_frames(_analyze_frame, chunk, args.workers, args.scheduler, f"analyse (frames {len(rows) + 1}-)")
+    _write_summary(args.out_dir, "timestep", rows)
     return 0
 
 
@@ -237,12 +258,38 @@ def _analyze_snapshot_file(job: tuple) -> dict:
     file, options, thickness, bed_height, out = job
     depth, snapshot = read_snapshot_file(file)
     result = options.analyse(snapshot, thickness, shift=depth * bed_height)
-    stem = f"depth-{depth:.4f}"
-    write_atomically(out / f"{stem}.json", json.dumps({"depth": depth, **result.to_json()}))
-    if options.viewers:
-        write_ovito_dump(out / f"{stem}.dump", snapshot, result)
-        write_chains_vtp(out / f"{stem}.vtp", snapshot, result)
+    _write_result(out / f"depth-{depth:.4f}", {"depth": depth}, snapshot, result, options.viewers)
     return {"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}}
+
+
+def _analyze_frame(job: tuple) -> dict:
+    """Analyse one frame of an engine file and write its outputs; return its summary row."""
+    step, snapshot, options, thickness, out = job
+    result = options.analyse(snapshot, thickness)
+    _write_result(out / f"step-{step}", {"timestep": step}, snapshot, result, options.viewers)
+    return {"timestep": step, **{key: result.stats[key] for key in SUMMARY_KEYS}}
+
+
+def _write_result(stem: Path, label: dict, snapshot, result: ForceChains, viewers: bool) -> None:
+    """STEM.json (the analysis JSON plus `label`), and STEM.dump and STEM.vtp with `viewers`."""
+    write_atomically(stem.parent / f"{stem.name}.json", json.dumps({**label, **result.to_json()}))
+    if viewers:
+        write_ovito_dump(stem.parent / f"{stem.name}.dump", snapshot, result)
+        write_chains_vtp(stem.parent / f"{stem.name}.vtp", snapshot, result)
+
+
+def _write_summary(out: Path, key: str, rows: list[dict]) -> None:
+    """summary.csv of the rows (the first column `key`), and one printed line per row."""
+    table = io.StringIO()
+    writer = csv.DictWriter(table, fieldnames=[key, *SUMMARY_KEYS], lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomically(out / "summary.csv", table.getvalue())
+    for row in rows:
+        mean = "-" if row["mean_length"] is None else f"{row['mean_length']:.2f}"
+        print(f"{key} {row[key]:>8}: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
+              f"in chains {100 * row['fraction_in_chains']:.1f}%, {row['n_chains']} chains, mean length {mean}")
+    print(f"{len(rows)} snapshots analysed: {out}/summary.csv")
 
 
 def write_atomically(path: Path, text: str) -> None:
