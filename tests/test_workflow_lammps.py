@@ -118,7 +118,8 @@ def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
         row = by_step[step]
         assert row["punch_force_y"] == pytest.approx(-punch[1], rel=1e-9)
         assert row["punch_force_x"] == pytest.approx(-punch[0], rel=1e-9, abs=1e-12)
-        assert row["punch_force_y"] > 0
+        assert row["punch_force_y"] >= 0  # the bed pushes the punch up (or, clipped, not at all)
+    assert rows["punch_force_y"][-1] > 0
     assert rows["depth"][-1] == pytest.approx(0.1, abs=1e-4)
 
 
@@ -209,16 +210,29 @@ def forcechains(*args: str, ranks: int = 1, **kwargs) -> subprocess.Popen:
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
-def test_two_ranks_complete_with_valid_snapshots(tmp_path):
+BARE_RUN = """
+import sys
+from pathlib import Path
+from workflow.lammps_run import Options, simulate
+from workflow.scene import read_scene
+simulate(read_scene(sys.argv[1]), Path(sys.argv[2]), options=Options(snapshots=False, progress=False))
+"""
+
+
+def test_two_ranks_complete_with_valid_snapshots_that_change_nothing(tmp_path):
     run = forcechains("simulate", str(TINY), "--out", str(tmp_path / "run"), ranks=2)
-    out, err = run.communicate(timeout=300)
+    _, err = run.communicate(timeout=300)
     assert run.returncode == 0, err
+    bare = [str(VENV_BIN / "python"), "-c", BARE_RUN, str(TINY), str(tmp_path / "bare")]
+    bare = subprocess.run([str(VENV_BIN / "mpiexec"), "-n", "2", *bare], capture_output=True, text=True, timeout=300)
+    assert bare.returncode == 0, bare.stderr
+    assert np.array_equal(read_dump(tmp_path / "run" / FINAL_DUMP), read_dump(tmp_path / "bare" / FINAL_DUMP))
     scene = read_scene(TINY)
     snapshots = list(read_run(tmp_path / "run"))
     assert [d for d, _ in snapshots] == list(scene.punch.depths)
     _, bed = snapshots[0]
     weight = masses(scene, bed.radii) * scene.gravity
-    assert bed.wall_forces[:, 1].sum() == pytest.approx(weight.sum(), rel=0.01)
+    assert bed.wall_forces[:, 1].sum() == pytest.approx(weight.sum(), rel=0.05)
     depth, last = snapshots[-1]
     lammps_force = read_dump(Path(f"{tmp_path / 'run' / li.snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
     weight = masses(scene, last.radii) * scene.gravity

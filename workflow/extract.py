@@ -4,8 +4,13 @@ Each rank reads its own atoms, its pair contacts (``compute pair/local``:
 ``fx fy`` is the normal force on the first atom, ``p1 p2`` the tangential
 part, so their sum is the total) with the matching atom ids (``compute
 property/local``), and its wall contacts from the walls' ``contacts`` arrays
-(force on the particle and the contact point on the wall). Reading only
-evaluates computes; it never advances or alters the simulation.
+(force on the particle and the contact point on the wall).
+
+Reading atoms and wall contacts leaves the simulation untouched; reading
+pair contacts does not: ``compute pair/local`` calls the granular pair
+style's ``single()``, which rescales the tangential history of sliding
+contacts. `workflow.lammps_run` therefore reads pairs from a throw-away
+probe instance.
 """
 
 from __future__ import annotations

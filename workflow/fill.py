@@ -62,7 +62,8 @@ def write_data_file(path: Path, scene: Scene) -> int:
     ]
     density = scene.particles.density
     lines += [
-        f"{k + 1} 1 {2 * r:.17g} {density:.17g} {x:.17g} {y:.17g} 0" for k, (r, (x, y)) in enumerate(zip(radii, centres))
+        f"{k + 1} 1 {2 * r:.17g} {density:.17g} {x:.17g} {y:.17g} 0"
+        for k, (r, (x, y)) in enumerate(zip(radii, centres))
     ]
     path.write_text("\n".join(lines) + "\n")
     return len(radii)

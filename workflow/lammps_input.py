@@ -261,12 +261,12 @@ def input_script(scene: Scene) -> str:
             *thermo_style(["step", f"c_{NAMES.top}"]),
             run(0, pre=True),
             *punch(scene, f"$(c_{NAMES.top})", "$(step)"),
-            "# note: at the end of a run compute pair/local evaluates the damping from full-step velocities;",
-            "# forcechains simulate evaluates contacts (NPZ and its contact dumps) from the step's half-step ones",
+            "# each depth: run there, then run 0 evaluates all forces of that state for the dumps",
+            "# (forcechains simulate reads pair contacts from a copy: compute pair/local alters sliding contacts)",
         ]
         done = 0
         for depth, step in zip(scene.punch.depths, depth_steps(scene)):
-            lines += [run(step - done, pre=True), *dumps(scene, snapshot_stem(depth))]
+            lines += [run(step - done, pre=True), run(0, pre=True), *dumps(scene, snapshot_stem(depth))]
             done = step
     lines.append("")
     return "\n".join(lines)

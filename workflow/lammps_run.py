@@ -30,6 +30,7 @@ import contextlib
 import logging
 import math
 import shutil
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,7 +41,7 @@ from tqdm import tqdm
 from . import lammps_input as li
 from .fill import write_data_file
 from .mpi import world
-from .runstate import RunState
+from .runstate import SCENE_FILE, RunState
 from .scene import Scene
 from .snapshots import snapshot_path, write_dump, write_npz
 from .stability import Stability, check_stability
@@ -48,7 +49,6 @@ from .stability import Stability, check_stability
 LOG_FILE = "simulate.log"
 LAMMPS_LOG = "log.lammps"
 FORCES_FILE = "forces.csv"
-SCENE_FILE = "scene.toml"
 INPUT_FILE = "in.lammps"
 FINAL_DUMP = "final.atoms.dump"
 RESTART_DIR = "restart"
@@ -143,7 +143,7 @@ class _Driver:
         self.log = _logger(folder if self.rank == 0 else None)
         self.lmp = lammps(comm=comm, cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         self.fresh = True
-        self.forces_from_setup = True
+        self.resumed_at: int | None = None
         self.last_restart = time.monotonic()
         self.restart_slot = 0
         self.atom_steps = 0
@@ -162,7 +162,7 @@ class _Driver:
             self.lmp.command(command)
         except Exception as error:  # LAMMPS raises a bare Exception carrying its ERROR line
             raise SimulationError(
-                f"LAMMPS stopped at step {self.step} ({self.report.lines()[0].strip()}): {error} [command: {command}]"
+                f"LAMMPS stopped at step {self.step} ({'; '.join(self.report.lines())}): {error} [command: {command}]"
             ) from None
 
     @property
@@ -187,16 +187,21 @@ class _Driver:
         """All phases from the state's phase on."""
         self._lammps(f"log {LAMMPS_LOG}{' append' if resume else ''}")
         s = self.state
-        if resume:
+        if resume and s.restart is not None:
             self.log.info("resuming %s in phase %s from %s (step %d)", self.folder, s.phase, s.restart, s.step)
             self.commands(li.resume(self.scene, s.restart) + li.interactions(self.scene))
             self._truncate_forces(s.step)
+            self.resumed_at = s.step
         else:
+            if resume:
+                self.log.info("resuming %s: no restart file yet, starting from the fill", self.folder)
             for line in self.report.lines():
                 self.log.info("%s", line)
             self.commands(li.header(self.scene) + li.create(self.scene) + li.interactions(self.scene))
             s.energy_budget = 2.0 * (self._potential_energy() + self.scalar(li.NAMES.ke) + self.scalar(li.NAMES.rot))
             s.particles = self.natoms
+            if self.rank == 0:
+                s.save(self.folder)
             self.log.info("filled %d disks (%s)", s.particles, li.DATA_FILE)
         if s.phase == "settle_fill":
             self._settle("settle_fill")
@@ -227,15 +232,14 @@ class _Driver:
 
     # -- running and guarding -----------------------------------------------------------------
 
-    def advance(self, steps: int, pre: bool | None = None) -> None:
-        """Run ``steps`` steps (full setup when required), then check the guards."""
-        pre = self.fresh if pre is None else pre or self.fresh
+    def advance(self, steps: int, pre: bool = False) -> None:
+        """Run ``steps`` steps (with a full setup if asked or required), then check the guards."""
+        pre = pre or self.fresh
         started = time.monotonic()
         self._lammps(li.run(steps, pre))
         self.run_seconds += time.monotonic() - started
         self.atom_steps += steps * self.natoms
         self.fresh = False
-        self.forces_from_setup = steps == 0
         self._guard()
 
     def _guard(self) -> None:
@@ -269,7 +273,7 @@ class _Driver:
                 s.chunks += 1
                 mean = (self.scalar(li.NAMES.ke) + self.scalar(li.NAMES.rot)) / self.natoms
                 bar.update(round(settle.chunk * dt, 6))
-                bar.set_postfix_str(f"N={self.natoms} KE/N={mean:.3g} J")
+                bar.set_postfix_str(f"N={self.natoms} KE/N={mean:.2e} J")
                 if mean < settle.mean_ke:
                     break
                 self._periodic_restart()
@@ -304,29 +308,35 @@ class _Driver:
         with self._bar("indent", total=targets[-1] - s.punch_step0, unit="step") as bar:
             bar.update(self.step - s.punch_step0)
             for depth, target in zip(punch.depths, targets):
-                if target < self.step:
-                    continue
-                if target == self.step and self.fresh:
-                    self.advance(0, pre=True)
+                if target < self.step or target == self.resumed_at:
+                    continue  # done before the restart (restarts come after a depth's set-up and snapshot)
                 while self.step < target:
+                    self._periodic_restart()  # before the step, never between a depth and its snapshot
                     since = self.step - s.punch_step0
                     steps = min(punch.log_every - since % punch.log_every, target - self.step)
                     self.advance(steps)
                     bar.update(steps)
-                    bar.set_postfix_str(f"depth={100 * self._depth():.2f}% N={self.natoms}")
-                    self._log_forces(walls, steps)
-                    self._periodic_restart()
+                    mean = (self.scalar(li.NAMES.ke) + self.scalar(li.NAMES.rot)) / self.natoms
+                    t = self.step * scene.numerics.timestep
+                    depth_now = 100 * self._depth()
+                    bar.set_postfix_str(f"t={t:.4f} s depth={depth_now:.2f}% N={self.natoms} KE/N={mean:.2e} J")
+                    if self.step < target:
+                        self._log_forces(walls, steps)
+                # every depth gets its set-up, with or without a snapshot, so both runs are the same
+                self.advance(0, pre=True)
+                self._log_forces(walls, (self.step - s.punch_step0) % punch.log_every or punch.log_every)
                 if self.options.snapshots and not snapshot_path(self.folder, depth).exists():
                     self._snapshot(depth, walls)
         s.wall_seconds["indent"] = s.wall_seconds.get("indent", 0.0) + time.monotonic() - started
 
     def _depth(self) -> float:
-        punch = self.scene.punch
-        return punch.velocity * (self.step - self.state.punch_step0) * self.scene.numerics.timestep / self.scene.box.bed_height
+        travel = self.scene.punch.velocity * (self.step - self.state.punch_step0) * self.scene.numerics.timestep
+        return travel / self.scene.box.bed_height
 
     def _log_forces(self, walls: list[str], steps: int) -> None:
         forces = [-self.vector(f"{w}_force") for w in walls]
-        self.state.energy_budget += 2.0 * abs(forces[0][1]) * self.scene.punch.velocity * steps * self.scene.numerics.timestep
+        work = abs(forces[0][1]) * self.scene.punch.velocity * steps * self.scene.numerics.timestep
+        self.state.energy_budget += 2.0 * work
         if self.rank == 0:
             t = self.step * self.scene.numerics.timestep
             row = [str(self.step), repr(t), repr(self._depth())] + [repr(float(v)) for f in forces for v in f]
@@ -342,14 +352,17 @@ class _Driver:
         path.write_text("".join(kept))
 
     def _snapshot(self, depth: float, walls: list[str]) -> None:
-        """Write the snapshot of the current step; the run itself is left untouched.
+        """Write the snapshot of the current step, just after a set-up; the run is left untouched.
 
-        ``compute pair/local`` is not read-only for granular pairs: it calls
-        the pair style's ``single()``, which rescales the tangential history
-        of sliding contacts with the velocities it is given. So contacts are
-        read from a probe: a second LAMMPS instance started from a restart
-        file of this step, written with the step's own (half-step)
-        velocities, whose set-up re-evaluates exactly the step's forces.
+        The set-up (``run 0``) evaluated every force from the positions and
+        velocities of this step, and the atoms dump and the walls'
+        ``contacts`` arrays hold them. ``compute pair/local`` is not
+        read-only for granular pairs: it calls the pair style's
+        ``single()``, which rescales the tangential history of sliding
+        contacts. So pair contacts are read from a probe, a second LAMMPS
+        instance started from a restart file of this step, whose own set-up
+        evaluates the same forces (the probe would not know the punch's
+        velocity, hence the walls are read here).
         """
         from lammps import lammps
 
@@ -357,8 +370,7 @@ class _Driver:
 
         part = local_atoms(self.lmp) | local_walls(self.lmp, walls)
         write_dump(self.lmp, self.scene, self.folder, depth, "atoms", self.rank)
-        with self._step_velocities():
-            self._restart(PROBE_RESTART)
+        self._lammps(f"write_restart {PROBE_RESTART}")  # right after a set-up: moves no atom
         probe = lammps(comm=self.comm, cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         try:
             commands = li.resume(self.scene, PROBE_RESTART) + li.interactions(self.scene)
@@ -386,37 +398,6 @@ class _Driver:
                 len(snapshot.wall_ids),
             )
 
-    @contextlib.contextmanager
-    def _step_velocities(self):
-        """Within: the velocities the last force evaluation used.
-
-        In a step LAMMPS evaluates contact forces (damping included) from the
-        positions at the step and velocities half a step earlier: undoing
-        the last half kick, v - (dt/2) f/m and omega - (dt/2) torque/I
-        (I = m r^2 / 2), recovers them (to round-off). The full-step
-        velocities are put back bit for bit on leaving. After a ``run 0``
-        the forces are the set-up's, from the current velocities, and
-        nothing is undone.
-        """
-        if self.forces_from_setup:
-            yield
-            return
-        lmp = self.lmp
-        nlocal = lmp.extract_setting("nlocal")
-        half_dt = 0.5 * self.scene.numerics.timestep
-        mass = lmp.numpy.extract_atom("rmass")[:nlocal]
-        radius = lmp.numpy.extract_atom("radius")[:nlocal]
-        v, omega = lmp.numpy.extract_atom("v")[:nlocal], lmp.numpy.extract_atom("omega")[:nlocal]
-        force, torque = lmp.numpy.extract_atom("f")[:nlocal], lmp.numpy.extract_atom("torque")[:nlocal]
-        saved_v, saved_omega = v.copy(), omega.copy()
-        v -= half_dt * force / mass[:, None]
-        omega -= half_dt * torque / (0.5 * mass * radius**2)[:, None]
-        try:
-            yield
-        finally:
-            v[:] = saved_v
-            omega[:] = saved_omega
-
     # -- restarts ------------------------------------------------------------------------------
 
     def _restart(self, path: str) -> None:
@@ -428,8 +409,13 @@ class _Driver:
         match the atoms, and a ``run ... pre no`` would lose contact history.
         """
         self._lammps(f"write_restart {path}")
-        if self.comm.Get_size() > 1 or not self.scene.walls.sides:
+        if self.restart_moves_atoms:
             self.fresh = True
+
+    @property
+    def restart_moves_atoms(self) -> bool:
+        """Whether ``write_restart`` can reorder atoms: several ranks, or a periodic axis."""
+        return self.comm.Get_size() > 1 or not self.scene.walls.sides
 
     def _write_restart(self, name: str) -> str:
         path = f"{RESTART_DIR}/{name}.restart"
@@ -453,17 +439,24 @@ class _Driver:
         self.log.info("%s done at step %d: %s", phase, self.step, path)
 
     def _bar(self, phase: str, total: float, unit: str):
-        disable = True if self.rank != 0 or self.options.progress is False else None if self.options.progress is None else False
+        if self.rank != 0 or self.options.progress is False:
+            disable = True
+        else:
+            disable = None if self.options.progress is None else False  # None: only on a terminal
         return tqdm(total=total, desc=f"{self.scene.name} {phase}", unit=unit, disable=disable, leave=True)
 
 
 def _logger(folder: Path | None) -> logging.Logger:
-    """A logger writing to ``simulate.log`` in the run folder (rank 0) and to stderr."""
-    logger = logging.getLogger(f"forcechains.simulate.{id(folder)}")
+    """On rank 0 (``folder`` given): everything to ``simulate.log``, warnings also to stderr."""
+    logger = logging.getLogger("forcechains.simulate")
     logger.setLevel(logging.INFO)
     logger.propagate = False
     if folder is not None:
-        handler = logging.FileHandler(folder / LOG_FILE)
-        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
-        logger.addHandler(handler)
+        to_file = logging.FileHandler(folder / LOG_FILE)
+        to_file.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        to_stderr = logging.StreamHandler(sys.stderr)
+        to_stderr.setLevel(logging.WARNING)
+        to_stderr.setFormatter(logging.Formatter("forcechains simulate: %(levelname)s: %(message)s"))
+        logger.addHandler(to_file)
+        logger.addHandler(to_stderr)
     return logger

@@ -43,8 +43,16 @@ def preload_mpi() -> Path:
 
 
 def world():
-    """The MPI world communicator (mpi4py), after `preload_mpi`."""
+    """The MPI world communicator (mpi4py), after `preload_mpi`.
+
+    MPI is initialised for a single thread, as the plain ``lmp`` does:
+    mpi4py's default, ``MPI_THREAD_MULTIPLE``, makes MPICH lock around every
+    message.
+    """
     preload_mpi()
+    import mpi4py
+
+    mpi4py.rc.thread_level = "single"
     from mpi4py import MPI
 
     return MPI.COMM_WORLD

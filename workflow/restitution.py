@@ -57,7 +57,9 @@ def lammps_coefficient(restitution: float) -> float:
         return 1.0
     low, high = math.exp(-math.pi) * (1 + 1e-12), restitution  # zeta < 1/sqrt(2) <=> e_c > exp(-pi)
     if clipped_restitution(low) > restitution:
-        raise ValueError(f"restitution {restitution} is below {MIN_RESTITUTION:.3f}, the least a clipped dashpot reaches")
+        raise ValueError(
+            f"restitution {restitution} is below {MIN_RESTITUTION:.3f}, the least a clipped dashpot reaches"
+        )
     for _ in range(200):
         middle = 0.5 * (low + high)
         if clipped_restitution(middle) < restitution:

@@ -16,6 +16,8 @@ from pathlib import Path
 from analysis.errors import InputError
 
 STATE_FILE = "state.json"
+SCENE_FILE = "scene.toml"
+"""The run folder's copy of its scene file."""
 PHASES = ("settle_fill", "settle_level", "indent", "done")
 
 

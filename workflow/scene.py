@@ -184,10 +184,10 @@ class _Table:
             raise InputError(f"{self.where}: [{self.name}] {key} must be <= {at_most}, got {value!r}")
         return value
 
-    def integer(self, key: str, default: Any = None) -> int:
+    def integer(self, key: str, default: Any = None, minimum: int = 1) -> int:
         value = self._get(key, _REQUIRED if default is None else default, (int,), "an integer")
-        if value <= 0:
-            raise InputError(f"{self.where}: [{self.name}] {key} must be > 0, got {value!r}")
+        if value < minimum:
+            raise InputError(f"{self.where}: [{self.name}] {key} must be >= {minimum}, got {value!r}")
         return value
 
     def flag(self, key: str, default: bool) -> bool:
@@ -249,7 +249,7 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         return _Table(data.get(name, {}), name, where)
 
     scene_t = table("scene")
-    name, seed = scene_t.text("name"), scene_t._get("seed", 1, (int,), "an integer")
+    name, seed = scene_t.text("name"), scene_t.integer("seed", 1, minimum=0)
     scene_t.done()
 
     particles_t = table("particles")
@@ -265,7 +265,9 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         raise InputError(f"{where}: [particles] radius_max must be >= radius_min")
 
     box_t = table("box")
-    box = Box(width=box_t.number("width"), bed_height=box_t.number("bed_height"), fill_height=box_t.number("fill_height"))
+    box = Box(
+        width=box_t.number("width"), bed_height=box_t.number("bed_height"), fill_height=box_t.number("fill_height")
+    )
     box_t.done()
     if box.fill_height < box.bed_height:
         raise InputError(f"{where}: [box] fill_height must be >= bed_height")
@@ -304,6 +306,8 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     walls_t = table("walls")
     walls = Walls(bottom=walls_t.flag("bottom", True), sides=walls_t.flag("sides", True))
     walls_t.done()
+    if gravity is not None and not walls.bottom:
+        raise InputError(f"{where}: [gravity] needs [walls] bottom = true (the disks would fall out of the box)")
 
     punch = None
     if "punch" in data:
@@ -319,8 +323,12 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         punch_t.done()
         if any(b <= a for a, b in zip(depths, depths[1:])) or depths[0] < 0 or depths[-1] >= 1:
             raise InputError(f"{where}: [punch] depths must increase, within [0, 1) of the bed height")
+        if len({f"{d:.4f}" for d in depths}) < len(depths):
+            raise InputError(f"{where}: [punch] depths must differ by at least 1e-4 (they name the snapshot files)")
         if punch.width >= box.width:
             raise InputError(f"{where}: [punch] width must be smaller than the box width")
+        if punch.height <= punch.final_depth * box.bed_height:
+            raise InputError(f"{where}: [punch] height must exceed its final depth (disks would pass over it)")
 
     fill_t = table("fill")
     fill = Fill(spacing=fill_t.number("spacing", 1.1), jitter=fill_t.number("jitter", 0.5, positive=False, at_most=1.0))

@@ -15,7 +15,7 @@ from pathlib import Path
 from analysis.errors import InputError
 
 from .lammps_input import input_script
-from .runstate import STATE_FILE
+from .runstate import SCENE_FILE, STATE_FILE
 from .scene import read_scene
 from .stability import check_stability
 
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         if args.scene is not None or args.out is not None:
             raise InputError("--resume RUN takes its scene from RUN; give no SCENE or --out")
-        scene = read_scene(args.resume / "scene.toml")
+        scene = read_scene(args.resume / SCENE_FILE)
         folder, resume = args.resume, True
     elif args.scene is None:
         raise InputError("give a SCENE file, or --resume RUN")
