@@ -3,15 +3,22 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+RANKS  ?= 2
+MPI    := $(BIN)/mpiexec -n $(RANKS)
+RUNS   ?= runs
 
-.PHONY: setup test test-slow bench run clean
+.PHONY: setup test test-slow bench run paper seeds crosscheck clean
 
 setup: $(STAMP)
 
+# LIGGGHTS (the second engine) comes from Debian's archive; installed where we are root.
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
+	@if ! command -v liggghts >/dev/null && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null) \
+		|| echo "setup: liggghts not installed; its tests will skip"; fi
 	touch $(STAMP)
 
 test: setup
@@ -22,6 +29,25 @@ test-slow: setup
 
 bench: setup
 	$(BIN)/python -m benchmarks.run
+
+# simulate (resuming if the run folder exists), analyse and report one scene.
+define pipeline
+	@if [ -f $(2)/state.json ]; then $(MPI) $(BIN)/forcechains simulate --resume $(2); \
+	else $(MPI) $(BIN)/forcechains simulate $(1) --out $(2); fi
+	$(BIN)/forcechains analyze $(2)
+	$(BIN)/forcechains report $(2)
+endef
+
+run: setup
+	$(call pipeline,inputs/punch-default.toml,$(RUNS)/punch-default)
+	@echo "report: $(RUNS)/punch-default/report/report.md (and report.html)"
+
+paper: setup
+	$(call pipeline,inputs/punch-paper.toml,$(RUNS)/punch-paper)
+	@echo "report: $(RUNS)/punch-paper/report/report.md (and report.html)"
+
+crosscheck: setup
+	$(BIN)/pytest -q tests/test_crosscheck.py -m "slow or not slow"
 
 clean:
 	rm -rf $(VENV) build *.egg-info

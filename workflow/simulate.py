@@ -4,11 +4,13 @@
     forcechains simulate --resume runs/tiny
     forcechains simulate --dry-run inputs/punch-paper.toml
     mpiexec -n 2 forcechains simulate inputs/punch-default.toml --out runs/default
+    forcechains simulate inputs/punch-default.toml --out runs/seeds --seeds 3   # runs/seeds/seed-1, -2, -3
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -33,6 +35,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--resume", type=Path, metavar="RUN", help="continue the run in this folder")
     parser.add_argument("--dry-run", action="store_true", help="print the LAMMPS input and the time-step check")
     parser.add_argument(
+        "--seeds",
+        type=int,
+        default=1,
+        metavar="K",
+        help="run K packings of the scene (fill seeds seed, seed+1, ...) into RUN/seed-N/, for "
+        "`forcechains report RUN/seed-*` (mean +- standard deviation); --resume RUN resumes them all",
+    )
+    parser.add_argument(
         "--max-dt-ratio",
         type=float,
         metavar="R",
@@ -42,16 +52,38 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.seeds < 1:
+        raise InputError(f"--seeds must be >= 1, got {args.seeds}")
     if args.resume is not None:
         if args.scene is not None or args.out is not None:
             raise InputError("--resume RUN takes its scene from RUN; give no SCENE or --out")
-        scene = read_scene(args.resume / SCENE_FILE)
-        folder, resume = args.resume, True
-    elif args.scene is None:
+        folders = sorted(args.resume.glob("seed-*/")) or [args.resume]
+        return max(_simulate(read_scene(folder / "scene.toml"), folder, True, args) for folder in folders)
+    if args.scene is None:
         raise InputError("give a SCENE file, or --resume RUN")
-    else:
-        scene = read_scene(args.scene)
-        folder, resume = args.out or Path("runs") / scene.name, False
+    scene = read_scene(args.scene)
+    folder = args.out or Path("runs") / scene.name
+    if args.seeds == 1 or args.dry_run:
+        return _simulate(scene, folder, False, args)
+    status = 0
+    for seed in range(scene.seed, scene.seed + args.seeds):
+        variant = seed_variant(args.scene, seed, folder / f"seed-{seed}.toml")
+        status = max(status, _simulate(read_scene(variant), folder / f"seed-{seed}", False, args))
+    return status
+
+
+def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
+    """Write a copy of `scene_file` with ``[scene] seed = seed`` (comments kept) to `path`."""
+    text = scene_file.read_text()
+    variant, count = re.subn(r"(?m)^(\s*seed\s*=\s*)\d+", lambda m: f"{m.group(1)}{seed}", text, count=1)
+    if count != 1:
+        raise InputError(f"{scene_file}: no 'seed = N' line in [scene] to vary")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(variant)
+    return path
+
+
+def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> int:
     report = check_stability(scene, args.max_dt_ratio)
     if args.dry_run:
         print(input_script(scene), end="")
