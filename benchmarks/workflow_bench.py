@@ -1,6 +1,6 @@
 """Benchmark: `forcechains simulate` against the plain LAMMPS executable on the same input.
 
-    python -m workflow.bench inputs/punch-tiny.toml --ranks 1 2
+    python -m benchmarks.workflow_bench inputs/punch-default.toml --ranks 1 2
 
 `run` returns the same as Markdown lines, for ``benchmarks/run.py``.
 
@@ -23,8 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from .lammps_run import INPUT_FILE, LAMMPS_LOG, prepare_folder
-from .scene import read_scene
+from workflow.lammps_run import INPUT_FILE, LAMMPS_LOG, prepare_folder
+from workflow.scene import read_scene
 
 LOOP = re.compile(r"Loop time of \S+ on \d+ procs for (\d+) steps with (\d+) atoms")
 BIN = Path(sys.executable).parent
@@ -87,7 +87,7 @@ def run(scene_file: Path = Path("inputs/punch-tiny.toml"), ranks: tuple[int, ...
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m workflow.bench", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.workflow_bench", description=__doc__.splitlines()[0])
     parser.add_argument("scene", type=Path, nargs="?", default=Path("inputs/punch-tiny.toml"))
     parser.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     args = parser.parse_args(argv)
