@@ -15,13 +15,18 @@ scene's restitution e despite the clipping (`workflow.restitution`);
 slider; ``rolling sds k_roll gamma mu_roll`` the rolling spring, k_roll =
 K_rot / R_eff^2 (see `workflow.scene.Rolling`). Disks: ``set density/disc``
 with density x thickness gives m = rho t pi r^2 and ``fix nve/sphere disc``
-the disk inertia m r^2 / 2.
+the disk inertia m r^2 / 2. With ``[contact] model = "matched"`` the model
+is the one LIGGGHTS expresses too (`workflow.liggghts_model.lammps_model`:
+``damping mass_velocity``, no tangential or rolling dashpot, ``rolling sds``
+with k_roll = kt) and the inertia the sphere's, 2/5 m r^2 (``fix
+nve/sphere`` without ``disc``): LIGGGHTS has no disk inertia.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .liggghts_model import lammps_model, matched_model
 from .restitution import lammps_coefficient
 from .scene import Scene
 
@@ -52,6 +57,8 @@ def _g(value: float) -> str:
 
 def granular_model(scene: Scene, friction: float) -> str:
     """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction."""
+    if scene.contact.model == "matched":
+        return lammps_model(matched_model(scene), friction)
     c = scene.contact
     model = (
         f"hooke {_g(c.kn)} {_g(lammps_coefficient(c.restitution))} damping coeff_restitution limit_damping "
@@ -104,7 +111,7 @@ def interactions(scene: Scene) -> list[str]:
         f"neighbor {_g(scene.numerics.skin)} bin",
         "neigh_modify delay 0 every 1 check yes",
         f"timestep {_g(scene.numerics.timestep)}",
-        "fix integrate all nve/sphere disc",
+        "fix integrate all nve/sphere" + ("" if scene.contact.model == "matched" else " disc"),
     ]
     if scene.gravity is not None:
         cmds.append(f"fix gravity all gravity {_g(scene.gravity)} vector 0 -1 0")

@@ -55,7 +55,12 @@ class Contact:
     """Linear spring-dashpot contacts with Coulomb friction (pair and walls).
 
     ``restitution`` is the rebound a collision has, dashpot clipping
-    included (`workflow.restitution`).
+    included (`workflow.restitution`). ``model`` is ``"lammps"`` (the
+    LAMMPS route's model, the default) or ``"matched"``, the model both
+    LAMMPS and LIGGGHTS express exactly (`workflow.liggghts_model`): its
+    dashpot is proportional to the effective mass, so ``restitution`` holds
+    for two disks of mean radius; it has no tangential dashpot and its
+    rolling spring is kt R*^2.
     """
 
     kn: float
@@ -64,6 +69,7 @@ class Contact:
     tangential_damping: float
     friction: float
     wall_friction: float
+    model: str = "lammps"
 
 
 @dataclass(frozen=True)
@@ -209,6 +215,7 @@ class _Table:
 
 
 _REQUIRED = object()
+MODELS = ("lammps", "matched")
 _TABLES = ("scene", "box", "particles", "contact", "rolling", "gravity", "walls", "punch", "fill", "settle", "numerics")
 
 
@@ -273,15 +280,22 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         raise InputError(f"{where}: [box] fill_height must be >= bed_height")
 
     contact_t = table("contact")
+    model = contact_t.text("model", "lammps")
+    if model not in MODELS:
+        raise InputError(f"{where}: [contact] model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
+    matched = model == "matched"
     contact = Contact(
         kn=contact_t.number("kn"),
         kt=contact_t.number("kt"),
         restitution=contact_t.number("restitution", at_most=1.0),
-        tangential_damping=contact_t.number("tangential_damping", positive=False),
+        tangential_damping=contact_t.number("tangential_damping", 0.0 if matched else None, positive=False),
         friction=contact_t.number("friction", positive=False),
         wall_friction=contact_t.number("wall_friction", positive=False),
+        model=model,
     )
     contact_t.done()
+    if matched and contact.tangential_damping != 0:
+        raise InputError(f"{where}: [contact] tangential_damping must be 0 (or absent) with model = \"matched\"")
     try:
         lammps_coefficient(contact.restitution)
     except ValueError as error:
@@ -290,11 +304,18 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     rolling = None
     if "rolling" in data:
         rolling_t = table("rolling")
-        rolling = Rolling(
-            stiffness=rolling_t.number("stiffness"),
-            friction=rolling_t.number("friction", positive=False),
-            damping=rolling_t.number("damping", positive=False),
-        )
+        if matched:
+            for key in ("stiffness", "damping"):
+                if key in rolling_t.data:
+                    raise InputError(
+                        f"{where}: [rolling] {key} is not a key of model = \"matched\" (its rolling spring is "
+                        "kt R*^2, undamped); give only friction"
+                    )
+            # the torque stiffness of two mean disks, so that Rolling.k_roll is kt
+            stiffness, damping = contact.kt * (0.5 * particles.radius_mean) ** 2, 0.0
+        else:
+            stiffness, damping = rolling_t.number("stiffness"), rolling_t.number("damping", positive=False)
+        rolling = Rolling(stiffness=stiffness, friction=rolling_t.number("friction", positive=False), damping=damping)
         rolling_t.done()
 
     gravity = None

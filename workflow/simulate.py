@@ -5,18 +5,22 @@
     forcechains simulate --dry-run inputs/punch-paper.toml
     mpiexec -n 2 forcechains simulate inputs/punch-default.toml --out runs/default
     forcechains simulate inputs/punch-default.toml --out runs/seeds --seeds 3   # runs/seeds/seed-1, -2, -3
+    forcechains simulate --engine liggghts --ranks 2 SCENE.toml --out runs/lig   # [contact] model = "matched"
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
 
 from analysis.errors import InputError
 
+from . import liggghts_input, liggghts_model
 from .lammps_input import input_script
+from .liggghts_run import INPUT_FILE as LIGGGHTS_INPUT
 from .runstate import SCENE_FILE, STATE_FILE
 from .scene import read_scene
 from .stability import check_stability
@@ -48,6 +52,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         metavar="R",
         help="accept dt/t_c up to R (default: the scene's [numerics] max_dt_ratio, 0.2)",
     )
+    parser.add_argument(
+        "--engine",
+        choices=("lammps", "liggghts"),
+        default="lammps",
+        help="LAMMPS (in this process, on its MPI ranks) or LIGGGHTS (a subprocess; needs [contact] "
+        'model = "matched"); --resume takes it from the run folder',
+    )
+    parser.add_argument("--ranks", type=int, default=1, metavar="K", help="LIGGGHTS only: run it on K MPI ranks")
     parser.set_defaults(run=run)
 
 
@@ -79,28 +91,46 @@ def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
     if count != 1:
         raise InputError(f"{scene_file}: no 'seed = N' line in [scene] to vary")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(variant)
+    # Every MPI rank writes the same text: through a file of its own and a rename,
+    # so that no rank ever reads another's half-written file.
+    temporary = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    temporary.write_text(variant)
+    os.replace(temporary, path)
     return path
 
 
 def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> int:
-    report = check_stability(scene, args.max_dt_ratio)
+    """Run (or resume, or with --dry-run print) one scene in one folder with the chosen engine."""
+    liggghts = args.engine == "liggghts" or (resume and (folder / LIGGGHTS_INPUT).exists())
+    if liggghts:
+        matched = liggghts_model.matched_model(scene)
+        report = liggghts_model.check_stability(scene, matched, args.max_dt_ratio)
+    else:
+        report = check_stability(scene, args.max_dt_ratio)
     if args.dry_run:
-        print(input_script(scene), end="")
+        print(liggghts_input.input_script(scene, matched) if liggghts else input_script(scene), end="")
         print("# " + "\n# ".join(report.lines()))
         return 0
     if not resume and (folder / STATE_FILE).exists():
         raise InputError(f"{folder} already holds a run: resume it with --resume {folder}, or choose another --out")
 
-    from .lammps_run import Options, SimulationError, simulate
-    from .mpi import world
+    if liggghts:  # a subprocess: this process is rank 0
+        from . import liggghts_run as engine
 
-    rank = world().Get_rank()
+        rank, run = 0, lambda: engine.simulate(
+            scene, matched, folder, resume=resume,
+            options=engine.Options(max_dt_ratio=args.max_dt_ratio, ranks=args.ranks))
+    else:
+        from . import lammps_run as engine
+        from .mpi import world
+
+        rank, run = world().Get_rank(), lambda: engine.simulate(
+            scene, folder, resume=resume, options=engine.Options(max_dt_ratio=args.max_dt_ratio))
     if rank == 0:
         print("\n".join(report.lines()), file=sys.stderr)
     try:
-        state = simulate(scene, folder, resume=resume, options=Options(max_dt_ratio=args.max_dt_ratio))
-    except SimulationError as error:
+        state = run()
+    except engine.SimulationError as error:
         print(f"forcechains simulate: error: {error}", file=sys.stderr)
         return 1
     if rank == 0:

@@ -99,6 +99,10 @@ def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
         When dt / t_c exceeds the bound, or the rolling spring is beyond the
         Verlet limit, with the numbers and what to change.
     """
+    if scene.contact.model == "matched":
+        from . import liggghts_model  # it imports this module
+
+        return liggghts_model.check_stability(scene, liggghts_model.matched_model(scene), max_ratio)
     report = stability(scene)
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
     if report.worst > bound:

@@ -1,0 +1,299 @@
+"""Cross-checks of the two engines on the engine-matched contact model (issue 5).
+
+1. Same state, same forces: one compressed bed of 200 disks (a jittered
+   square grid whose pitch is below the largest diameters: about half the
+   neighbours, the walls and the punch overlap), at rest, loaded into
+   LAMMPS and LIGGGHTS; after ``run 0`` every contact must be in both, with
+   the same force to 1e-9 relative (kn delta: nothing else acts at rest).
+   After one step (dashpot, tangential and rolling springs at work) the
+   forces must still agree closely.
+3. The dumps of a LIGGGHTS run read through the generic readers
+   (`analysis.io.liggghts`, `analysis.io.lammps`) give the run folder's snapshot.
+
+2. Same scene, same statistics (slow): `workflow.crosscheck` on the
+   default scene with the matched model, 3 seeds per engine.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.snapshot import Snapshot
+from workflow import lammps_input as li
+from workflow import liggghts_input as gi
+from workflow.liggghts_model import lammps_model, read_matched_scene
+from workflow.liggghts_run import SCREEN_FILE
+from workflow.liggghts_snapshots import read_snapshot
+
+from workflow_fixtures import lammps_session, variant
+
+pytestmark = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)")
+
+COLUMNS, ROWS = 20, 10
+RADII = (1.8e-3, 2.0e-3)
+PITCH = 3.75e-3  # below 2 x 2.0e-3: pairs of large disks overlap, pairs of small ones do not
+STATIC_TOLERANCE = 1e-9
+ONE_STEP_TOLERANCE = 1e-6
+MATCHED_TABLES = {"contact": {"model": "matched", "tangential_damping": 0.0}, "rolling": {"friction": 0.1}}
+
+
+def matched_scene(folder: Path, **tables):
+    """The tiny scene on the matched model, in a box of `COLUMNS` x `PITCH`."""
+    base = {
+        **{table: dict(values) for table, values in MATCHED_TABLES.items()},
+        "box": {"width": COLUMNS * PITCH},
+        "particles": {"radius_min": RADII[0], "radius_max": RADII[1], "count": COLUMNS * ROWS},
+    }
+    for table, values in tables.items():
+        base.setdefault(table, {}).update(values)
+    path = variant(folder / "scene.toml", drop=("rolling",), **base)
+    return read_matched_scene(path)
+
+
+def compressed_bed(seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (N, 2) and radii (N,) of a jittered square grid tighter than the disks."""
+    rng = np.random.default_rng(seed)
+    radii = rng.uniform(*RADII, COLUMNS * ROWS)
+    k = np.arange(COLUMNS * ROWS)
+    centres = np.column_stack([(k % COLUMNS + 0.5) * PITCH, (k // COLUMNS + 0.5) * PITCH])
+    centres += rng.uniform(-0.05, 0.05, centres.shape) * PITCH
+    return centres, radii
+
+
+def punch_face(scene, centres: np.ndarray, radii: np.ndarray) -> float:
+    """A punch face low enough to overlap the top disks under it."""
+    under = np.abs(centres[:, 0] - 0.5 * scene.box.width) < 0.5 * scene.punch.width + radii
+    return float(np.max((centres[:, 1] + radii)[under])) - 0.3 * RADII[0]
+
+
+def liggghts_snapshot(scene, matched, folder: Path, centres, radii, y0: float, steps: int) -> Snapshot:
+    """The bed in LIGGGHTS after `steps` steps from rest: its snapshot dumps, read back."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / gi.RESTART_DIR).mkdir(exist_ok=True)
+    gi.write_data_file(folder / gi.DATA_FILE, scene, centres, radii)
+    gi.write_punch_stl(folder / gi.PUNCH_STL, scene)
+    lines = [*gi.fresh(scene, matched), f"variable punch_y0 equal {y0!r}", *gi.punch(scene, matched, "${punch_y0}")]
+    lines += [f"run {steps}", "run 0", *gi.dumps(scene, "bed")]  # the set-up: every force from the full-step velocities
+    (folder / "in.liggghts").write_text("\n".join(lines) + "\n")
+    result = subprocess.run(
+        ["stdbuf", "-oL", "liggghts", "-in", "in.liggghts", "-screen", SCREEN_FILE, "-log", "log.liggghts"],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, (folder / SCREEN_FILE).read_text()[-2000:]
+    return read_snapshot(scene, folder / "bed")[1]
+
+
+def lammps_snapshot(scene, matched, folder: Path, centres, radii, y0: float, steps: int) -> Snapshot:
+    """The bed in LAMMPS (the matched model as `lammps_model` writes it) after `steps` steps from rest."""
+    from workflow.extract import box_of, local_atoms, local_pairs, local_walls, merge
+
+    folder.mkdir(parents=True, exist_ok=True)
+    data = folder / li.DATA_FILE
+    lines = ["bed", "", f"{len(radii)} atoms", "1 atom types", "", f"0 {scene.box.width!r} xlo xhi"]
+    lines += [f"0 {scene.box.fill_height!r} ylo yhi", "-0.01 0.01 zlo zhi", "", "Atoms # sphere", ""]
+    lines += [f"{k + 1} 1 {2 * r:.17g} 1.0 {x:.17g} {y:.17g} 0" for k, (r, (x, y)) in enumerate(zip(radii, centres))]
+    data.write_text("\n".join(lines) + "\n")
+    frictions = (scene.contact.friction, scene.contact.wall_friction)
+    swaps = {li.granular_model(scene, mu): lammps_model(matched, mu) for mu in frictions}
+
+    def matched_commands(commands: list[str]) -> list[str]:
+        out = []
+        for command in commands:
+            for old, new in swaps.items():
+                command = command.replace(old, new)
+            out.append(command.replace("nve/sphere disc", "nve/sphere"))
+        return out
+
+    lmp = lammps_session(folder)
+    try:
+        with contextlib.chdir(folder):
+            commands = li.header(scene) + li.create(scene) + li.interactions(scene) + li.punch(scene, repr(y0), "0")
+            for command in matched_commands(commands) + [li.run(steps, pre=True), li.run(0, pre=True)]:
+                lmp.command(command)
+            walls = ["punch", *li.fixed_walls(scene)]
+            part = local_atoms(lmp) | local_walls(lmp, walls) | local_pairs(lmp)
+            box, periodic = box_of(lmp)
+    finally:
+        lmp.close()
+    return merge([part], box, periodic).validate()
+
+
+def keyed_pairs(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
+    """Pair contact (lower id, higher id) -> force on the lower-id disk."""
+    out = {}
+    for (a, b), force in zip(snapshot.ids[snapshot.pairs], snapshot.forces):
+        out[(a, b) if a < b else (b, a)] = force if a < b else -force
+    return out
+
+
+def keyed_walls(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
+    """Wall contact (disk id, wall id) -> force on the disk (summed over a mesh's triangles)."""
+    out: dict[tuple[int, int], np.ndarray] = {}
+    for particle, wall, force in zip(snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces):
+        out[(int(particle), int(wall))] = out.get((int(particle), int(wall)), 0.0) + force
+    return out
+
+
+def relative_difference(a: dict, b: dict) -> float:
+    """Largest |a - b| / |a| over the keys of `a`."""
+    return max(np.linalg.norm(a[k] - b[k]) / np.linalg.norm(a[k]) for k in a)
+
+
+@pytest.fixture(scope="module")
+def engines(tmp_path_factory):
+    """The compressed bed in both engines: snapshots after 0 and 1 steps."""
+    root = tmp_path_factory.mktemp("crosscheck")
+    scene, matched = matched_scene(root)
+    centres, radii = compressed_bed()
+    y0 = punch_face(scene, centres, radii)
+    return {
+        steps: (
+            lammps_snapshot(scene, matched, root / f"lammps-{steps}", centres, radii, y0, steps),
+            liggghts_snapshot(scene, matched, root / f"liggghts-{steps}", centres, radii, y0, steps),
+        )
+        for steps in (0, 1)
+    }
+
+
+def test_bed_has_every_kind_of_contact(engines):
+    lammps, _ = engines[0]
+    assert len(lammps.pairs) > 150
+    assert {-1, -2, -3} <= set(lammps.wall_ids.tolist())
+
+
+def test_same_state_same_pair_contacts_and_forces(engines):
+    lammps, liggghts = engines[0]
+    a, b = keyed_pairs(lammps), keyed_pairs(liggghts)
+    assert sorted(a) == sorted(b)
+    assert relative_difference(a, b) < STATIC_TOLERANCE
+
+
+def test_same_state_same_wall_contacts_and_forces(engines):
+    lammps, liggghts = engines[0]
+    a, b = keyed_walls(lammps), keyed_walls(liggghts)
+    assert sorted(a) == sorted(b)
+    assert relative_difference(a, b) < STATIC_TOLERANCE
+
+
+def test_static_forces_are_kn_delta(engines):
+    """At rest each contact force is kn x overlap along the line of centres."""
+    _, liggghts = engines[0]
+    i, j = liggghts.pairs.T
+    branch = liggghts.positions[i] - liggghts.positions[j]
+    distance = np.linalg.norm(branch, axis=1)
+    expected = 5.25e5 * (liggghts.radii[i] + liggghts.radii[j] - distance)[:, None] * branch / distance[:, None]
+    assert np.allclose(liggghts.forces, expected, rtol=1e-9, atol=0)
+
+
+def test_one_step_forces_agree(engines):
+    """After one step (then a set-up in both) the dashpot and the tangential spring act: same forces.
+
+    Disks hit by 200 N in one step move at 2 m/s, so the dashpots are a
+    fifth of the forces here: the set-up (``run 0``) makes both engines
+    evaluate every contact, walls included, from the same full-step
+    velocities (and both evaluate the moving punch as if at rest there).
+    """
+    lammps, liggghts = engines[1]
+    a, b = keyed_pairs(lammps), keyed_pairs(liggghts)
+    assert sorted(a) == sorted(b)
+    assert relative_difference(a, b) < ONE_STEP_TOLERANCE
+    a, b = keyed_walls(lammps), keyed_walls(liggghts)
+    assert sorted(a) == sorted(b)
+    assert relative_difference(a, b) < ONE_STEP_TOLERANCE
+
+
+# -- cross-check 3: the run folder against the generic readers -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory) -> tuple[Path, object]:
+    """A LIGGGHTS run of the tiny matched scene to 2% depth."""
+    from workflow.liggghts_run import Options, simulate
+
+    root = tmp_path_factory.mktemp("short-run")
+    path = variant(root / "scene.toml", drop=("rolling",), **MATCHED_TABLES, punch={"depths": [0.0, 0.01, 0.02]})
+    scene, matched = read_matched_scene(path)
+    simulate(scene, matched, root / "run", options=Options(progress=False))
+    return root / "run", scene
+
+
+def generic_snapshot(scene, stem: Path) -> Snapshot:
+    """The dumps of one depth through `analysis.io.liggghts` (pairs, punch) and `analysis.io.lammps` (planes)."""
+    from analysis.io.lammps import read_lammps
+    from analysis.io.liggghts import read_liggghts
+
+    atoms, pairs, walls = (stem.with_name(f"{stem.name}.{kind}.dump") for kind in ("atoms", "pairs", "walls"))
+    snapshot = read_liggghts(atoms, pairs, walls, keywords=gi.PAIR_KEYWORDS, wall_keywords=gi.WALL_KEYWORDS)
+    snapshot.wall_ids = np.where(snapshot.wall_ids == -1, gi.PUNCH_ID, snapshot.wall_ids)  # mesh 0 is the punch here
+    parts = [snapshot]
+    for name, position in gi.primitive_walls(scene).items():
+        style, wall_id = gi.PRIMITIVE_WALLS[name]
+        point = f"cx={position!r},cy=y" if style == "xplane" else f"cx=x,cy={position!r}"
+        mapping = f"id1=id,touching=v_touch_{name},fx=f_force_{name}[1],fy=f_force_{name}[2],{point},wall={wall_id}"
+        parts.append(read_lammps(atoms, walls=atoms, wall_columns=mapping))
+    return Snapshot(
+        ids=snapshot.ids,
+        positions=snapshot.positions,
+        radii=snapshot.radii,
+        pairs=snapshot.pairs,
+        forces=snapshot.forces,
+        contact_points=snapshot.contact_points,
+        wall_particles=np.concatenate([p.wall_particles for p in parts]),
+        wall_ids=np.concatenate([p.wall_ids for p in parts]),
+        wall_forces=np.concatenate([p.wall_forces for p in parts]),
+        wall_points=np.concatenate([p.wall_points for p in parts]),
+        box=snapshot.box,
+        periodic=snapshot.periodic,
+        velocities=snapshot.velocities,
+    ).validate()
+
+
+def test_run_folder_equals_the_generic_readers(short_run):
+    from analysis.run_folder import read_run
+
+    folder, scene = short_run
+    for depth, stored in read_run(folder):
+        generic = generic_snapshot(scene, folder / li.snapshot_stem(depth))
+        for name in ("ids", "positions", "radii", "velocities", "box", "periodic"):
+            np.testing.assert_array_equal(getattr(generic, name), getattr(stored, name), err_msg=name)
+        assert keyed_pairs(generic).keys() == keyed_pairs(stored).keys()
+        assert all(np.array_equal(keyed_pairs(generic)[k], f) for k, f in keyed_pairs(stored).items())
+        assert keyed_walls(generic).keys() == keyed_walls(stored).keys()
+        assert all(np.array_equal(keyed_walls(generic)[k], f) for k, f in keyed_walls(stored).items())
+        points = lambda s: sorted(map(tuple, np.column_stack([s.ids[s.wall_particles], s.wall_ids, s.wall_points])))
+        assert points(generic) == points(stored)
+
+
+# -- cross-check 2: the same scene, the same statistics (slow) ----------------------------------
+
+
+@pytest.mark.slow
+def test_engines_agree_on_chain_statistics():
+    """The default scene on the matched model, seeds 1-3 per engine (about 20 minutes on 2 cores).
+
+    Where the engines agree, the difference of two 3-seed means is within
+    the larger seed-to-seed standard deviation for about 85% of the (depth,
+    statistic) cells; we ask for two thirds. The runs stay in
+    ``runs/crosscheck`` (finished ones are not rerun).
+    """
+    from workflow.crosscheck import crosscheck
+    from workflow.scene import Contact
+
+    if "model" not in Contact.__dataclass_fields__:
+        pytest.skip('the LAMMPS route has no [contact] model = "matched" yet (diff to workflow/scene.py pending)')
+    root = Path(__file__).resolve().parents[1]
+    out = root / "runs" / "crosscheck"
+    out.mkdir(parents=True, exist_ok=True)
+    scene = root / "inputs" / "punch-default-matched.toml"
+    if not scene.exists():
+        scene = variant(out / "punch-default-matched.toml", base="punch-default", drop=("rolling",), **MATCHED_TABLES)
+    summary = crosscheck(scene, out, [1, 2, 3])
+    assert summary["agreeing"] >= 2 / 3 * summary["cells"], (out / "crosscheck.md").read_text()

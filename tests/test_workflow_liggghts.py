@@ -1,0 +1,265 @@
+"""The LIGGGHTS route (issue 5): input generation, real (small) LIGGGHTS runs, run folders, resume, MPI."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.errors import InputError
+from analysis.run_folder import read_run, read_run_scene
+from workflow import lammps_input as li
+from workflow import liggghts_input as gi
+from workflow.liggghts_model import gamma_n_for, parse_matched, read_matched_scene, reference_mass
+from workflow.liggghts_run import FORCES_FILE, Options, SimulationError, simulate
+from workflow.restitution import clipped_restitution
+from workflow.runstate import RunState
+from workflow.stl import box_triangles
+
+from workflow_fixtures import INPUTS, ROOT, scene_data, variant
+
+needs_liggghts = pytest.mark.skipif(
+    shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)"
+)
+MATCHED = {"contact": {"model": "matched", "tangential_damping": 0.0}, "rolling": {"friction": 0.1}}
+
+
+def matched_variant(path: Path, drop: tuple[str, ...] = (), **tables) -> Path:
+    """A tiny scene on the matched model, with tables dropped or changed as `workflow_fixtures.variant`."""
+    merged = {table: dict(values) for table, values in MATCHED.items()}
+    for table, values in tables.items():
+        merged.setdefault(table, {}).update(values)
+    if "rolling" in drop:
+        merged.pop("rolling")
+    return variant(path, drop=tuple({"rolling", *drop}), **merged)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory) -> Path:
+    """The tiny scene run once by LIGGGHTS, with snapshots."""
+    if shutil.which("liggghts") is None:
+        pytest.skip("LIGGGHTS is not installed (apt-get install liggghts)")
+    folder = tmp_path_factory.mktemp("liggghts-tiny")
+    scene, matched = read_matched_scene(matched_variant(folder / "scene.toml"))
+    simulate(scene, matched, folder / "run", options=Options(progress=False))
+    return folder / "run"
+
+
+# -- scene and input, no engine -----------------------------------------------------------------
+
+
+def test_lammps_route_scene_is_refused_with_the_fix():
+    with pytest.raises(InputError, match='model = "matched"'):
+        read_matched_scene(INPUTS / "punch-tiny.toml")
+
+
+@pytest.mark.parametrize(
+    "table, key, value",
+    [("contact", "tangential_damping", 1.0), ("rolling", "stiffness", 5.65), ("rolling", "damping", 0.1)],
+)
+def test_matched_scene_refuses_keys_it_cannot_honour(table, key, value):
+    data = scene_data()
+    data["contact"]["model"] = "matched"
+    data["contact"].pop("tangential_damping")
+    data["rolling"] = {"friction": 0.1, key: value} if table == "rolling" else {"friction": 0.1}
+    if table == "contact":
+        data["contact"][key] = value
+    with pytest.raises(InputError, match=key):
+        parse_matched(data)
+
+
+def test_matched_rolling_spring_is_kt_for_lammps(tmp_path):
+    scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
+    assert scene.rolling.k_roll(scene.particles) == pytest.approx(matched.kt, rel=1e-12)
+    assert scene.contact.tangential_damping == 0.0
+
+
+def test_gamma_n_gives_mean_disks_the_restitution(tmp_path):
+    scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
+    zeta = matched.gamma_n * math.sqrt(reference_mass(scene)) / (2 * math.sqrt(matched.kn))
+    coefficient = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
+    assert clipped_restitution(coefficient) == pytest.approx(scene.contact.restitution, rel=1e-9)
+    assert gamma_n_for(scene) == matched.gamma_n
+
+
+def commands(script: str) -> str:
+    """The script without its comments."""
+    return "\n".join(line.split("#", 1)[0] for line in script.splitlines())
+
+
+def test_input_has_only_the_ingredients_the_scene_switches_on(tmp_path):
+    bare, matched = read_matched_scene(
+        matched_variant(tmp_path / "bare.toml", drop=("rolling", "gravity", "punch"), walls={"sides": False})
+    )
+    script = commands(gi.input_script(bare, matched))
+    for absent in ("rolling_friction", "coefficientRollingFriction", "gravity", "xplane", "punch", "mesh"):
+        assert absent not in script
+    assert "boundary p f p" in script and "yplane" in script
+    full, matched = read_matched_scene(matched_variant(tmp_path / "full.toml"))
+    script = commands(gi.input_script(full, matched))
+    for present in ("rolling_friction epsd2", "fix gravity", "fix left", "fix right", "fix bottom", "mesh/surface/stress"):
+        assert present in script
+    assert script.count(".atoms.dump id type") == len(full.punch.depths)
+
+
+def test_depth_steps_are_those_of_the_lammps_route(tmp_path):
+    scene, _ = read_matched_scene(matched_variant(tmp_path / "s.toml"))
+    assert gi.depth_steps(scene) == li.depth_steps(scene)
+
+
+def test_punch_stl_is_a_closed_outward_box():
+    lower, upper = np.array([0.0, 1.0, -0.05]), np.array([2.0, 3.0, 0.05])
+    triangles = box_triangles(lower, upper)
+    edges: dict[tuple, int] = {}
+    for triangle in triangles:
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            key = tuple(sorted((tuple(triangle[a]), tuple(triangle[b]))))
+            edges[key] = edges.get(key, 0) + 1
+        normal = np.cross(triangle[1] - triangle[0], triangle[2] - triangle[0])
+        assert np.dot(normal, triangle.mean(axis=0) - 0.5 * (lower + upper)) > 0
+    assert len(triangles) == 12 and set(edges.values()) == {2}
+
+
+# -- real LIGGGHTS runs ------------------------------------------------------------------------
+
+
+@needs_liggghts
+def test_run_folder_reads_like_a_lammps_run(tiny_run):
+    scene, _ = read_matched_scene(tiny_run / "scene.toml")
+    depths = [depth for depth, _ in read_run(tiny_run)]
+    assert depths == list(scene.punch.depths)
+    assert read_run_scene(tiny_run)["contact"]["model"] == "matched"
+    state = RunState.load(tiny_run)
+    assert state.phase == "done"
+    for depth, target in zip(scene.punch.depths, gi.depth_steps(scene)):
+        with np.load(tiny_run / f"{li.snapshot_stem(depth)}.npz") as data:
+            assert int(data["step"]) == state.punch_step0 + target
+    ids = {int(w) for _, snapshot in read_run(tiny_run) for w in snapshot.wall_ids}
+    assert ids == {-1, -2, -3}
+
+
+@needs_liggghts
+def test_settled_bed_is_carried_by_the_walls(tiny_run):
+    scene, _ = read_matched_scene(tiny_run / "scene.toml")
+    _, snapshot = next(read_run(tiny_run))
+    p = scene.particles
+    weight = p.density * p.thickness * math.pi * snapshot.radii**2 * scene.gravity
+    assert snapshot.wall_forces[:, 1].sum() == pytest.approx(weight.sum(), rel=0.01)
+    net = np.zeros_like(snapshot.positions)
+    np.add.at(net, snapshot.pairs[:, 0], snapshot.forces)
+    np.add.at(net, snapshot.pairs[:, 1], -snapshot.forces)
+    np.add.at(net, snapshot.wall_particles, snapshot.wall_forces)
+    net[:, 1] -= weight
+    assert np.abs(net).sum() < 0.05 * weight.sum()
+
+
+@needs_liggghts
+def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
+    """forces.csv (the mesh's own force) against the punch contacts of each snapshot."""
+    scene, _ = read_matched_scene(tiny_run / "scene.toml")
+    rows = np.loadtxt(tiny_run / FORCES_FILE, delimiter=",", skiprows=1)
+    state = RunState.load(tiny_run)
+    for (depth, snapshot), target in list(zip(read_run(tiny_run), gi.depth_steps(scene)))[2:]:
+        row = rows[rows[:, 0] == state.punch_step0 + target][0]
+        on_punch = -snapshot.wall_forces[snapshot.wall_ids == gi.PUNCH_ID].sum(axis=0)
+        assert row[4] > 0
+        assert row[3:5] == pytest.approx(on_punch, rel=0.05, abs=0.02 * row[4])
+
+
+@needs_liggghts
+def test_log_reports_throughput(tiny_run):
+    text = (tiny_run / "simulate.log").read_text()
+    assert "atom-steps/s" in text and "snapshot at depth 0.1000" in text
+
+
+@needs_liggghts
+def test_dropped_disk_rebounds_with_the_model_restitution(tmp_path):
+    """One disk of mean radius on the bottom wall: m* = m, so zeta is sqrt(2) that of two mean disks.
+
+    At a small time step the rebound is the continuous one of `workflow.restitution`
+    (at the scene's, a contact lasts a few steps and rebounds 25% less).
+    """
+    scene, matched = read_matched_scene(
+        matched_variant(
+            tmp_path / "s.toml", drop=("rolling", "gravity", "punch"), walls={"sides": False}, numerics={"timestep": 2e-7}
+        )
+    )
+    r = scene.particles.radius_mean
+    gi.write_data_file(tmp_path / gi.DATA_FILE, scene, np.array([[0.05, 1.01 * r]]), np.array([r]))
+    lines = [*gi.fresh(scene, matched), "velocity all set 0.0 -0.1 0.0", "run 4000", *gi.dumps(scene, "drop")]
+    (tmp_path / "in.liggghts").write_text("\n".join(lines) + "\n")
+    subprocess.run(["liggghts", "-in", "in.liggghts", "-screen", "screen.log", "-log", "log.liggghts"], cwd=tmp_path, check=True)
+    atoms = np.loadtxt(tmp_path / "drop.atoms.dump", skiprows=9, ndmin=2)
+    zeta = matched.gamma_n * math.sqrt(2 * reference_mass(scene)) / (2 * math.sqrt(matched.kn))
+    expected = clipped_restitution(math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)))
+    assert atoms[0, 7] / 0.1 == pytest.approx(expected, rel=0.01)
+
+
+@needs_liggghts
+def test_liggghts_error_becomes_one_clear_message(tmp_path, monkeypatch):
+    scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
+    monkeypatch.setattr(gi, "input_script", lambda scene, matched, done: "units si\nfrobnicate all\n")
+    with pytest.raises(SimulationError, match=r"Unknown command: frobnicate all.*screen\.log"):
+        simulate(scene, matched, tmp_path / "run", options=Options(progress=False))
+
+
+@needs_liggghts
+def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
+    scene, matched = read_matched_scene(tiny_run / "scene.toml")
+    simulate(scene, matched, tmp_path / "run", options=Options(progress=False, snapshots=False))
+    assert not list((tmp_path / "run").glob("snapshots/*"))
+    with_snapshots = np.loadtxt(tiny_run / gi.FINAL_DUMP, skiprows=9)
+    without = np.loadtxt(tmp_path / "run" / gi.FINAL_DUMP, skiprows=9)
+    np.testing.assert_array_equal(with_snapshots, without)
+
+
+@needs_liggghts
+def test_existing_run_folder_is_not_overwritten(tiny_run):
+    scene, matched = read_matched_scene(tiny_run / "scene.toml")
+    with pytest.raises(InputError, match="already holds a run"):
+        simulate(scene, matched, tiny_run, options=Options(progress=False))
+
+
+@needs_liggghts
+def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
+    scene_file = tiny_run / "scene.toml"
+    folder = tmp_path / "run"
+    code = (
+        "from pathlib import Path; from workflow.liggghts_model import read_matched_scene; "
+        "from workflow.liggghts_run import Options, simulate; "
+        f"s, m = read_matched_scene({str(scene_file)!r}); simulate(s, m, Path({str(folder)!r}), options=Options(progress=False))"
+    )
+    run = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while len(list(folder.glob("snapshots/*.npz"))) < 3 and time.monotonic() < deadline and run.poll() is None:
+        time.sleep(0.05)
+    os.killpg(run.pid, signal.SIGKILL)
+    run.wait()
+    killed_with = sorted(p.name for p in folder.glob("snapshots/*.npz"))
+    scene, matched = read_matched_scene(scene_file)
+    assert 3 <= len(killed_with) < len(scene.punch.depths), "the kill came too late"
+    mtimes = {name: (folder / "snapshots" / name).stat().st_mtime_ns for name in killed_with}
+    simulate(scene, matched, folder, resume=True, options=Options(progress=False))
+    assert all((folder / "snapshots" / name).stat().st_mtime_ns == mtimes[name] for name in killed_with)
+    resumed, straight = dict(read_run(folder)), dict(read_run(tiny_run))
+    assert list(resumed) == list(straight)
+    last = scene.punch.depths[-1]
+    np.testing.assert_array_equal(resumed[last].positions, straight[last].positions)
+
+
+@needs_liggghts
+def test_two_ranks_complete_with_valid_snapshots(tmp_path):
+    path = matched_variant(tmp_path / "s.toml", punch={"depths": [0.0, 0.01, 0.02]})
+    scene, matched = read_matched_scene(path)
+    simulate(scene, matched, tmp_path / "run", options=Options(progress=False, ranks=2))
+    snapshots = list(read_run(tmp_path / "run"))
+    assert [d for d, _ in snapshots] == [0.0, 0.01, 0.02]
+    assert all(len(s.pairs) > s.n_particles for _, s in snapshots)

@@ -1,0 +1,451 @@
+"""Scene -> LIGGGHTS input: the ``in.liggghts`` of a run folder, its data file and punch mesh.
+
+The script runs the whole scene on its own (``liggghts -in in.liggghts`` in
+the run folder): fill, settle, level, settle, indent, with a snapshot (three
+dumps) at each indentation depth. `workflow.liggghts_run` starts it as a
+subprocess and follows its log. Only the ingredients the scene switches on
+are emitted, as in `workflow.lammps_input`. The indent is a new simulation
+(``clear``, then the ``settle_level`` restart file): ``compute
+wall/gran/local`` must be defined, after its mesh wall, before a
+simulation's first run.
+
+Contact model: the engine-matched one (`workflow.liggghts_model`):
+``pair_style gran model hooke/stiffness tangential history rolling_friction
+epsd2`` with ``limitForce on`` (the dashpot never pulls), its coefficients
+in ``fix property/global ... peratomtypepair 2`` (type 1: disks, type 2:
+walls, for the wall friction). True 2D: ``dimension 2``, ``fix
+enforce2d``; ``read_data`` gives a disk mass pi r^2 x (density column), so
+the data file carries the areal density rho x thickness.
+
+Walls: bottom and sides are primitive walls (``fix wall/gran ... primitive
+yplane``/``xplane``, exact planes as in the LAMMPS route) with ``store_force
+yes``: the force of each wall on each disk is a per-atom property
+(``f_force_bottom[1..3]``, dumped with the atoms); a disk touches a plane
+exactly when its overlap r - distance is positive, which the snapshot
+reader evaluates from the same dumped numbers. The punch is a closed box
+mesh (``punch.stl``, +-0.05 m in z) with ``fix mesh/surface/stress`` (its
+total force is the fix's global vector), ``fix wall/gran ... mesh`` and
+``fix move/mesh linear``; its contacts come from ``compute
+wall/gran/local``, which covers mesh walls only.
+
+Snapshot dumps (``snapshots/depth-0.0300.*``): ``atoms.dump`` (per atom: id,
+type, radius, mass, x, y, vx, vy, omegaz and, for each primitive wall, its
+contact flag ``v_touch_<wall>`` and force ``f_force_<wall>[1..3]``),
+``pairs.dump`` (``compute pair/gran/local id pos force contactPoint
+delta``) and ``walls.dump`` (``compute wall/gran/local id pos force
+delta``), all at full precision (``%.17g``). LIGGGHTS writes the local
+columns in a fixed order whatever the keyword order (`PAIR_COLUMNS`,
+`WALL_COLUMNS`). The two computes re-evaluate their forces when dumped,
+from the step's positions and full-step velocities; the planes' stored
+forces are those applied in the step (half-step velocities), so their
+normal dashpot part differs by O(dt) in a moving bed. No set-up (``run
+0``) precedes the dumps: LIGGGHTS' set-up evaluates the moving punch mesh
+as if at rest (measured: 0.056 N instead of 0.451 N on a disk that follows
+the punch), and each ``run`` chunk's own set-up does so for one step.
+
+Markers: the script prints ``forcechains: <event> <values>`` lines
+(`MARKER`) that the driver parses from the log: phase ends (after their
+restart file), the punch start, each snapshot.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .fill import fill_positions
+from .lammps_input import snapshot_stem
+from .liggghts_model import Matched
+from .scene import Scene
+from .stl import write_box_stl
+
+DATA_FILE = "fill.data"
+PUNCH_STL = "punch.stl"
+FINAL_DUMP = "final.atoms.dump"
+RESTART_DIR = "restart"
+MARKER = "forcechains:"
+HALF_THICKNESS = 0.05
+"""m: half thickness in z of the punch mesh (thinner meshes fail an assertion in LIGGGHTS 3.8)."""
+BOX_HALF_Z = 0.1
+"""m: half extent of the simulation box in z (must contain the mesh)."""
+DISK_TYPE, WALL_TYPE = 1, 2
+
+PRIMITIVE_WALLS = {"bottom": ("yplane", -1), "left": ("xplane", -2), "right": ("xplane", -2)}
+"""Primitive wall fix -> (LIGGGHTS wall style, wall id in snapshots)."""
+PUNCH_ID = -3
+PAIR_COLUMNS = ("p1x", "p1y", "p1z", "p2x", "p2y", "p2z", "id1", "id2", "periodic", "fx", "fy", "fz", "delta", "cx", "cy", "cz")
+"""Columns of ``compute pair/gran/local id pos force contactPoint delta`` in the order LIGGGHTS writes them."""
+WALL_COLUMNS = ("cx", "cy", "cz", "px", "py", "pz", "mesh", "tri", "id1", "fx", "fy", "fz", "delta")
+"""Columns of ``compute wall/gran/local id pos force delta``: contact point, particle position,
+mesh, triangle and particle ids, force on the particle, overlap."""
+PAIR_KEYWORDS = ("id", "pos", "force", "contactPoint", "delta")
+WALL_KEYWORDS = ("id", "pos", "force", "delta")
+
+
+def _g(value: float) -> str:
+    return repr(float(value))
+
+
+def primitive_walls(scene: Scene) -> dict[str, float]:
+    """Primitive wall fix ID -> plane position (m), for the walls the scene has."""
+    walls = {"bottom": 0.0} if scene.walls.bottom else {}
+    if scene.walls.sides:
+        walls.update(left=0.0, right=scene.box.width)
+    return walls
+
+
+def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None, radii: np.ndarray | None = None) -> int:
+    """Disks as a LIGGGHTS ``atom_style granular`` data file: the fill grid, or the given ones.
+
+    The density column is rho x thickness (kg/m^2): LIGGGHTS' 2D ``read_data``
+    sets the mass to pi r^2 times it. Two atom types: disks (1) and walls (2).
+
+    Parameters
+    ----------
+    path : Path
+    scene : Scene
+    centres, radii : (N, 2) and (N,) float64, m, optional
+        The disks; by default the jittered grid of `workflow.fill.fill_positions`.
+
+    Returns
+    -------
+    int
+        The number of disks written.
+    """
+    if centres is None or radii is None:
+        centres, radii = fill_positions(scene)
+    areal = scene.particles.density * scene.particles.thickness
+    lines = [
+        f"forcechains disks of scene {scene.name} (seed {scene.seed}); density column = rho x thickness, kg/m^2",
+        "",
+        f"{len(radii)} atoms",
+        "2 atom types",
+        "",
+        f"0 {scene.box.width!r} xlo xhi",
+        f"0 {scene.box.fill_height!r} ylo yhi",
+        f"{-BOX_HALF_Z!r} {BOX_HALF_Z!r} zlo zhi",
+        "",
+        "Atoms",
+        "",
+    ]
+    lines += [
+        f"{k + 1} {DISK_TYPE} {2 * r:.17g} {areal:.17g} {x:.17g} {y:.17g} 0"
+        for k, (r, (x, y)) in enumerate(zip(radii, centres))
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return len(radii)
+
+
+def write_punch_stl(path: Path, scene: Scene) -> None:
+    """The punch as a closed box, face at y = 0 (the script moves it to its start)."""
+    p = scene.punch
+    assert p is not None
+    centre, half = 0.5 * scene.box.width, 0.5 * p.width
+    lower = np.array([centre - half, 0.0, -HALF_THICKNESS])
+    write_box_stl(path, lower, np.array([centre + half, p.height, HALF_THICKNESS]), "punch")
+
+
+def header(scene: Scene) -> list[str]:
+    """Settings before the box exists."""
+    x_boundary = "f" if scene.walls.sides else "p"
+    return [
+        "units si",
+        "dimension 2",
+        "atom_style granular",
+        "atom_modify map array",
+        f"boundary {x_boundary} f p",
+        "newton off",
+        "communicate single vel yes",
+        f"processors {scene.numerics.processors}",
+    ]
+
+
+def model(matched: Matched) -> str:
+    """Contact model arguments of ``pair_style gran`` and ``fix wall/gran``."""
+    rolling = " rolling_friction epsd2" if matched.rolling_friction is not None else ""
+    return f"model hooke/stiffness tangential history{rolling}"
+
+
+def _per_type_pair(name: str, pair: float, wall: float) -> str:
+    """``fix property/global`` of a 2 x 2 type-pair matrix: disk-disk `pair`, anything with a wall `wall`."""
+    return f"fix m_{name} all property/global {name} peratomtypepair 2 {_g(pair)} {_g(wall)} {_g(wall)} {_g(wall)}"
+
+
+def properties(matched: Matched) -> list[str]:
+    """Material properties of the matched model (type 1 disks, type 2 walls)."""
+    m = matched
+    cmds = [
+        _per_type_pair("kn", m.kn, m.kn),
+        _per_type_pair("kt", m.kt, m.kt),
+        _per_type_pair("gamman", m.gamma_n, m.gamma_n),
+        _per_type_pair("gammat", 0.0, 0.0) + "  # no tangential dashpot (dumped forces would not match the applied ones)",
+        _per_type_pair("coefficientFriction", m.friction, m.wall_friction),
+    ]
+    if m.rolling_friction is not None:
+        cmds.append(_per_type_pair("coefficientRollingFriction", m.rolling_friction, m.rolling_friction))
+    return cmds
+
+
+def interactions(scene: Scene, matched: Matched) -> list[str]:
+    """Pair style, properties, integrator, walls, gravity, computes and thermo."""
+    cmds = [
+        f"neighbor {_g(scene.numerics.skin)} bin",
+        "neigh_modify delay 0",
+        f"pair_style gran {model(matched)} limitForce on",
+        "pair_coeff * *",
+        *properties(matched),
+        f"timestep {_g(scene.numerics.timestep)}",
+        "fix integrate all nve/sphere  # sphere inertia 2/5 m r^2 (LIGGGHTS has no disk option)",
+    ]
+    if scene.gravity is not None:
+        cmds.append(f"fix gravity all gravity {_g(scene.gravity)} vector 0 -1 0")
+    cmds += [
+        "compute radius all property/atom radius  # atom variables of LIGGGHTS 3.8 know no 'radius'",
+        "compute radius_max all reduce max c_radius  # in thermo: keeps c_radius current between runs",
+    ]
+    for name, position in primitive_walls(scene).items():
+        style = PRIMITIVE_WALLS[name][0]
+        cmds += [
+            f"fix {name} all wall/gran {model(matched)} primitive type {WALL_TYPE} {style} {_g(position)} "
+            "store_force yes limitForce on",
+            f"compute {name}_force all reduce sum f_force_{name}[1] f_force_{name}[2]",
+            f"variable touch_{name} atom (c_radius-abs({'x' if style == 'xplane' else 'y'}-{_g(position)}))>0",
+        ]
+    cmds += [
+        "fix planar all enforce2d",
+        "compute ke all ke",
+        "compute rot all erotate/sphere",
+        "variable ke_mean equal (c_ke+c_rot)/count(all)",
+        f"compute pairs all pair/gran/local {' '.join(PAIR_KEYWORDS)}",
+    ]
+    if scene.punch is not None:
+        half, centre = 0.5 * scene.punch.width, 0.5 * scene.box.width
+        cmds += [
+            f"variable top atom (abs(x-{_g(centre)})<({_g(half)}+c_radius))*(y+c_radius)",
+            "compute top all reduce max v_top",
+        ]
+    return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo_columns(scene, indent=False))]
+
+
+def thermo_style(columns: list[str]) -> list[str]:
+    """``thermo_style custom`` and the ``thermo_modify`` it resets (lost atoms are an error)."""
+    return ["thermo_style custom " + " ".join(columns), "thermo_modify lost error norm no flush yes"]
+
+
+def thermo_columns(scene: Scene, indent: bool) -> list[str]:
+    """Thermo columns of the settle phases, or of the indent phase."""
+    walls = [f"c_{name}_force[{k}]" for name in primitive_walls(scene) for k in (1, 2)]
+    common = ["step", "atoms", "c_ke", "c_rot", "v_ke_mean", "c_radius_max"]
+    if indent:
+        return [*common, "f_punchmesh[1]", "f_punchmesh[2]", *walls]
+    return [*common, *walls] + (["c_top"] if scene.punch else [])
+
+
+def marker(event: str, *variables: str) -> str:
+    """A ``print`` of ``forcechains: event v1 v2 ...`` (variables by name) for the driver."""
+    return f'print "{MARKER} {event}' + "".join(f" ${{{v}}}" for v in variables) + '"'
+
+
+def settle_loop(scene: Scene, label: str) -> list[str]:
+    """Run in chunks until the mean kinetic energy per disk is below the threshold (or max time)."""
+    s = scene.settle
+    chunks = max(1, round(s.max_time / (s.chunk * scene.numerics.timestep)))
+    return [
+        f"variable {label} loop {chunks}",
+        f"label {label}_next",
+        f"run {s.chunk}",
+        f'if "${{ke_mean}} < {_g(s.mean_ke)}" then "jump SELF {label}_done"',
+        f"next {label}",
+        f"jump SELF {label}_next",
+        f"label {label}_done",
+        f"variable {label} delete",
+    ]
+
+
+def end_phase(phase: str) -> list[str]:
+    """Write the phase's restart file, then tell the driver."""
+    return [
+        f"write_restart {RESTART_DIR}/{phase}.restart",
+        "variable now equal step",
+        marker(f"phase {phase} done", "now"),
+    ]
+
+
+def level(scene: Scene) -> list[str]:
+    """Delete the disks reaching above the bed height."""
+    return [
+        f"variable above atom (y+c_radius)>{_g(scene.box.bed_height)}",
+        "group above variable above",
+        "delete_atoms group above compress no",
+        "group above delete",
+        "variable above delete",
+    ]
+
+
+def resume(restart: str) -> list[str]:
+    """Read a restart file (box, atoms, velocities, contact histories)."""
+    return [f"read_restart {restart}"]
+
+
+def punch_start() -> list[str]:
+    """Find the first contact height (the top of the highest disk under the face) and the step."""
+    return [
+        "run 0",
+        "variable top_now equal c_top",
+        "variable punch_y0 equal ${top_now}",
+        "variable now equal step",
+        "variable punch_step0 equal ${now}",
+        marker("punch", "punch_y0", "punch_step0"),
+    ]
+
+
+def punch(scene: Scene, matched: Matched, y0: str) -> list[str]:
+    """The punch mesh at height `y0` (a number, or ``${punch_y0}``), its wall and its motion.
+
+    A resumed run moves the mesh by the travel already done (`y0` lower).
+    """
+    p = scene.punch
+    assert p is not None
+    return [
+        f"fix punchmesh all mesh/surface/stress file {PUNCH_STL} type {WALL_TYPE} move 0.0 {y0} 0.0",
+        f"fix punch all wall/gran {model(matched)} mesh n_meshes 1 meshes punchmesh limitForce on",
+        f"fix punchmove all move/mesh mesh punchmesh linear 0.0 -{_g(p.velocity)} 0.0",
+        f"compute walls all wall/gran/local {' '.join(WALL_KEYWORDS)}",
+        "unfix planar",
+        "fix planar all enforce2d",
+        f"thermo {p.log_every}",
+        *thermo_style(thermo_columns(scene, indent=True)),
+    ]
+
+
+def depth_steps(scene: Scene) -> list[int]:
+    """Steps after the punch start at which each snapshot depth is reached (as `workflow.lammps_input`)."""
+    p = scene.punch
+    assert p is not None
+    per_step = p.velocity * scene.numerics.timestep
+    return [round(d * scene.box.bed_height / per_step) for d in p.depths]
+
+
+def dumps(scene: Scene, stem: str) -> list[str]:
+    """The three dumps of a snapshot at the current step, full precision."""
+    walls = "".join(f" v_touch_{name} f_force_{name}[1] f_force_{name}[2] f_force_{name}[3]" for name in primitive_walls(scene))
+    atom_columns = f"id type radius mass x y vx vy omegaz{walls}"
+    atom_format = "%d %d" + " %.17g" * (len(atom_columns.split()) - 2)
+    cmds = [
+        f"write_dump all custom {stem}.atoms.dump {atom_columns} modify sort id format \"{atom_format}\"",
+        f"write_dump all local {stem}.pairs.dump {_local_columns('pairs', len(PAIR_COLUMNS))} "
+        f"modify format \"{' '.join(['%.17g'] * len(PAIR_COLUMNS))}\"",
+    ]
+    if scene.punch is not None:
+        cmds.append(
+            f"write_dump all local {stem}.walls.dump {_local_columns('walls', len(WALL_COLUMNS))} "
+            f"modify format \"{' '.join(['%.17g'] * len(WALL_COLUMNS))}\""
+        )
+    return cmds
+
+
+def _local_columns(compute: str, count: int) -> str:
+    return " ".join(f"c_{compute}[{k}]" for k in range(1, count + 1))
+
+
+def indent(scene: Scene, done: set[float] = frozenset()) -> list[str]:
+    """Runs to each depth and its snapshot; depths in `done` only advance (resume)."""
+    assert scene.punch is not None
+    lines, previous = [], 0
+    for depth, step in zip(scene.punch.depths, depth_steps(scene)):
+        lines.append(f"run {step - previous}")
+        if depth not in done:
+            lines += [*dumps(scene, snapshot_stem(depth)), marker(f"snapshot {depth!r}", "now")]
+        previous = step
+    return lines
+
+
+def fresh(scene: Scene, matched: Matched) -> list[str]:
+    """The start of a fresh run: header, fill, interactions."""
+    return [*header(scene), f"read_data {DATA_FILE}", *interactions(scene, matched)]
+
+
+def phases(scene: Scene, matched: Matched, start: str, done: set[float] = frozenset()) -> list[str]:
+    """The phases from `start` (``settle_fill`` or ``settle_level``) to the end, in one script.
+
+    The punch start is found at the end of ``settle_level``; the indent then
+    runs after ``clear`` from that phase's restart file (`indent_block`).
+    """
+    lines = []
+    if start == "settle_fill":
+        lines += ["", "# fill and settle", *settle_loop(scene, "settle_fill"), *level(scene)]
+        lines += [*end_phase("settle_fill")]
+    lines += ["", "# settle again after levelling", *settle_loop(scene, "settle_level")]
+    if scene.punch is not None:
+        lines += ["# the punch will start on the highest disk under its face", *punch_start()]
+    lines += [*end_phase("settle_level")]
+    if scene.punch is not None:
+        lines += ["", "clear", *indent_block(scene, matched, done)]
+    return lines
+
+
+def indent_block(scene: Scene, matched: Matched, done: set[float] = frozenset()) -> list[str]:
+    """The indent phase from the ``settle_level`` restart file; needs ``punch_y0`` and ``punch_step0``.
+
+    It starts a new simulation (after ``clear``, or in a new process)
+    because ``compute wall/gran/local`` must be defined, after its mesh
+    wall, before the first run. Snapshot depths in `done` are run through
+    without dumps (a resumed run).
+    """
+    return [
+        "# indent: the punch starts on the highest disk under its face (new simulation from the restart file:",
+        "# compute wall/gran/local must be defined, after the punch mesh wall, before the first run)",
+        *header(scene),
+        *resume(f"{RESTART_DIR}/settle_level.restart"),
+        *interactions(scene, matched),
+        *punch(scene, matched, "${punch_y0}"),
+        "variable now equal step-v_punch_step0",
+        *indent(scene, done),
+        f'write_dump all custom {FINAL_DUMP} id radius x y vx vy modify sort id format "%d %.17g %.17g %.17g %.17g %.17g"',
+        *end_phase("indent"),
+    ]
+
+
+def input_script(scene: Scene, matched: Matched, done: set[float] = frozenset()) -> str:
+    """The whole run as one LIGGGHTS input: fill, settle, level, settle, indent.
+
+    Snapshot depths in `done` are run through without snapshots.
+    """
+    lines = [
+        f"# forcechains scene '{scene.name}': 2D flat punch after Peters et al., PRE 72, 041307 (2005).",
+        "# Generated by `forcechains simulate --engine liggghts`; run it in the run folder:",
+        "#   liggghts -in in.liggghts -screen screen.log     (-screen none crashes on reading an STL)",
+        "# Contact model: engine-matched (workflow/liggghts_model.py); type 1 disks, type 2 walls.",
+        f"# gamma_n = {matched.gamma_n:.6g} 1/s: two disks of mean radius rebound with e = {scene.contact.restitution:.6g}",
+        "",
+        *fresh(scene, matched),
+        *phases(scene, matched, "settle_fill", done),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def resume_script(
+    scene: Scene, matched: Matched, state_phase: str, punch_start: tuple[float, int] | None, done: set[float]
+) -> str:
+    """Continue a run at `state_phase` from the restart file of the phase before.
+
+    Parameters
+    ----------
+    state_phase : str
+        ``settle_level`` (from the ``settle_fill`` restart) or ``indent``.
+    punch_start : (float, int) or None
+        Height of the punch face at first contact, m, and its step (indent).
+    done : set of float
+        Snapshot depths already written.
+    """
+    lines = ["# forcechains: resumed run", ""]
+    if state_phase == "settle_level":
+        lines += [*header(scene), *resume(f"{RESTART_DIR}/settle_fill.restart"), *interactions(scene, matched)]
+        lines += phases(scene, matched, "settle_level", done)
+    else:
+        assert punch_start is not None
+        lines += [f"variable punch_y0 equal {punch_start[0]!r}", f"variable punch_step0 equal {punch_start[1]}"]
+        lines += indent_block(scene, matched, done)
+    return "\n".join(lines + [""])
