@@ -6,6 +6,8 @@ STAMP  := $(VENV)/.installed
 RANKS  ?= 2
 MPI    := $(BIN)/mpiexec -n $(RANKS)
 RUNS   ?= runs
+SCENE  ?= inputs/punch-default.toml
+RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 
 .PHONY: setup test test-slow bench run paper seeds crosscheck clean
 
@@ -38,9 +40,10 @@ define pipeline
 	$(BIN)/forcechains report $(2)
 endef
 
+# make run SCENE=inputs/punch-tiny.toml runs another scene the same way.
 run: setup
-	$(call pipeline,inputs/punch-default.toml,$(RUNS)/punch-default)
-	@echo "report: $(RUNS)/punch-default/report/report.md (and report.html)"
+	$(call pipeline,$(SCENE),$(RUN_DIR))
+	@echo "report: $(RUN_DIR)/report/report.md (and report.html)"
 
 paper: setup
 	$(call pipeline,inputs/punch-paper.toml,$(RUNS)/punch-paper)
