@@ -116,8 +116,14 @@ def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
             continue
         punch = snapshot.wall_forces[snapshot.wall_ids == -3].sum(axis=0)
         row = by_step[step]
-        assert row["punch_force_y"] == pytest.approx(-punch[1], rel=1e-9)
-        assert row["punch_force_x"] == pytest.approx(-punch[0], rel=1e-9, abs=1e-12)
+        # forces.csv: the last normal step (half-step velocities); the snapshot: a set-up at this
+        # step's velocities with the punch moving. They differ at O(dt); a snapshot that saw the
+        # punch at rest would miss its dashpot, gamma v_punch, about 0.2-0.4 N per punch contact.
+        contacts = np.count_nonzero(snapshot.wall_ids == -3)
+        assert abs(row["punch_force_y"] + punch[1]) <= 0.02 * abs(row["punch_force_y"]) + 0.01 * contacts
+        # tangentially, each evaluation is within the Coulomb cap of its normal force
+        cap = read_scene(tiny_run / "scene.toml").contact.wall_friction * max(abs(row["punch_force_y"]), abs(punch[1]))
+        assert abs(row["punch_force_x"] + punch[0]) <= 2 * cap + 0.01 * contacts
         assert row["punch_force_y"] >= 0  # the bed pushes the punch up (or, clipped, not at all)
     assert rows["punch_force_y"][-1] > 0
     assert rows["depth"][-1] == pytest.approx(0.1, abs=1e-4)

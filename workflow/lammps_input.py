@@ -164,7 +164,7 @@ def level(scene: Scene) -> list[str]:
     ]
 
 
-def punch(scene: Scene, y0: str, step0: str) -> list[str]:
+def punch(scene: Scene, y0: str, step0: str, lead: float = 0.0) -> list[str]:
     """The punch: a block region moving down at constant speed, as a granular wall.
 
     Parameters
@@ -172,15 +172,25 @@ def punch(scene: Scene, y0: str, step0: str) -> list[str]:
     y0, step0 : str
         Height of the punch face at first contact, m, and the step it starts
         at: literal numbers, or LAMMPS immediate variables in the script.
+    lead : float, m
+        Raise the region by `lead` and lower its displacement by as much:
+        the face stays where it is, but a region restored from a restart
+        file (which remembers the displacement it had) sees itself move by
+        -`lead` at the first set-up. LAMMPS takes a moving region's velocity
+        from its displacement since the last step, which is zero at a
+        set-up (`run 0` treats the punch as at rest, and its dashpot force
+        is lost); the snapshot probe passes lead = V dt so that its set-up
+        sees the punch's velocity -V.
     """
     p = scene.punch
     assert p is not None
     centre, half = 0.5 * scene.box.width, 0.5 * p.width
+    shifted = f"+{_g(lead)}" if lead else ""
     return [
-        f"variable punch_y0 equal {y0}",
+        f"variable punch_y0 equal {y0}{shifted}",
         f"variable punch_step0 equal {step0}",
-        f"variable punch_dy equal -{_g(p.velocity)}*(step-v_punch_step0)*dt",
-        f"variable depth equal -v_punch_dy/{_g(scene.box.bed_height)}",
+        f"variable punch_dy equal -{_g(p.velocity)}*(step-v_punch_step0)*dt" + (f"-{_g(lead)}" if lead else ""),
+        f"variable depth equal -(v_punch_dy{shifted})/{_g(scene.box.bed_height)}",
         f"region punch block {_g(centre - half)} {_g(centre + half)} ${{punch_y0}} $(v_punch_y0+{_g(p.height)}) "
         "INF INF side out move NULL v_punch_dy NULL units box",
         f"fix punch all wall/gran/region granular {granular_model(scene, scene.contact.wall_friction)} "

@@ -310,7 +310,9 @@ class _Driver:
             for depth, target in zip(punch.depths, targets):
                 if target < self.step or target == self.resumed_at:
                     continue  # done before the restart (restarts come after a depth's set-up and snapshot)
+                stepped = False
                 while self.step < target:
+                    stepped = True
                     self._periodic_restart()  # before the step, never between a depth and its snapshot
                     since = self.step - s.punch_step0
                     steps = min(punch.log_every - since % punch.log_every, target - self.step)
@@ -322,9 +324,15 @@ class _Driver:
                     bar.set_postfix_str(f"t={t:.4f} s depth={depth_now:.2f}% N={self.natoms} KE/N={mean:.2e} J")
                     if self.step < target:
                         self._log_forces(walls, steps)
+                # The wall forces of the step just run, before the set-up: a set-up sees the
+                # moving punch at rest (see li.punch), its forces.csv row would dip.
+                since_log = (self.step - s.punch_step0) % punch.log_every or punch.log_every
+                if stepped:
+                    self._log_forces(walls, since_log)
                 # every depth gets its set-up, with or without a snapshot, so both runs are the same
                 self.advance(0, pre=True)
-                self._log_forces(walls, (self.step - s.punch_step0) % punch.log_every or punch.log_every)
+                if not stepped:
+                    self._log_forces(walls, since_log)
                 if self.options.snapshots and not snapshot_path(self.folder, depth).exists():
                     self._snapshot(depth, walls)
         s.wall_seconds["indent"] = s.wall_seconds.get("indent", 0.0) + time.monotonic() - started
@@ -359,26 +367,30 @@ class _Driver:
         ``contacts`` arrays hold them. ``compute pair/local`` is not
         read-only for granular pairs: it calls the pair style's
         ``single()``, which rescales the tangential history of sliding
-        contacts. So pair contacts are read from a probe, a second LAMMPS
-        instance started from a restart file of this step, whose own set-up
-        evaluates the same forces (the probe would not know the punch's
-        velocity, hence the walls are read here).
+        contacts. So pair and wall contacts are read from a probe, a second
+        LAMMPS instance started from a restart file of this step, whose own
+        set-up evaluates the same forces. A set-up sees a moving region at
+        rest, so the probe's punch leads by one step's travel (`li.punch`):
+        its set-up then sees the punch's velocity, and the punch forces
+        include their dashpot part, as at a normal step.
         """
         from lammps import lammps
 
         from .extract import box_of, local_atoms, local_pairs, local_walls, merge
 
-        part = local_atoms(self.lmp) | local_walls(self.lmp, walls)
-        write_dump(self.lmp, self.scene, self.folder, depth, "atoms", self.rank)
+        part = local_atoms(self.lmp)
         self._lammps(f"write_restart {PROBE_RESTART}")  # right after a set-up: moves no atom
         probe = lammps(comm=self.comm, cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         try:
             commands = li.resume(self.scene, PROBE_RESTART) + li.interactions(self.scene)
-            commands += li.punch(self.scene, repr(self.state.punch_y0), str(self.state.punch_step0))
+            lead = self.scene.punch.velocity * self.scene.numerics.timestep
+            commands += li.punch(self.scene, repr(self.state.punch_y0), str(self.state.punch_step0), lead=lead)
             for command in commands + [li.run(0, pre=True)]:
                 probe.command(command)
             part.update(local_pairs(probe))
-            write_dump(probe, self.scene, self.folder, depth, "contacts", self.rank)
+            part.update(local_walls(probe, walls))
+            for kind in ("atoms", "contacts"):  # LAMMPS' own files of the same evaluation
+                write_dump(probe, self.scene, self.folder, depth, kind, self.rank)
             box, periodic = box_of(probe)
         finally:
             probe.close()
