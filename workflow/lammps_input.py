@@ -228,7 +228,8 @@ def dumps(scene: Scene, stem: str) -> list[str]:
         f"write_dump all custom {stem}.atoms.dump id type radius mass x y vx vy omegaz fx fy{wall_columns} "
         "modify sort id",
         f"write_dump all local {stem}.contacts.dump c_{n.pair_atoms}[1] c_{n.pair_atoms}[2] "
-        f"c_{n.pair_force}[1] c_{n.pair_force}[2] c_{n.pair_force}[3] c_{n.pair_force}[4]",
+        f"c_{n.pair_force}[1] c_{n.pair_force}[2] c_{n.pair_force}[3] c_{n.pair_force}[4] "
+        "modify format float %.17g",  # the default %g would round atom ids above 999,999
     ]
 
 

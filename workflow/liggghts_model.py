@@ -61,7 +61,7 @@ from analysis.errors import InputError
 
 from .restitution import damping_ratio, lammps_coefficient
 from .scene import Scene, parse_scene
-from .stability import VERLET_LIMIT, Stability
+from .stability import VERLET_LIMIT, Stability, refuse_unstable
 
 MATCHED = "matched"
 SPHERE_INERTIA = 0.4
@@ -189,20 +189,7 @@ def check_stability(scene: Scene, matched: Matched, max_ratio: float | None = No
     InputError
         When dt / t_c exceeds the bound or the rolling spring reaches the Verlet limit.
     """
-    report = stability(scene, matched)
-    bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
-    if report.worst > bound:
-        raise InputError(
-            f"time step {scene.numerics.timestep:.4g} s is {report.worst:.3f} of the shortest collision "
-            f"time, above the safe bound {bound:g}: lower [numerics] timestep, raise [particles] "
-            f"thickness or density, or override with --max-dt-ratio ({'; '.join(report.lines())})"
-        )
-    if report.rolling is not None and report.rolling >= VERLET_LIMIT:
-        raise InputError(
-            f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
-            "(velocity Verlet diverges): lower [numerics] timestep"
-        )
-    return report
+    return refuse_unstable(scene, stability(scene, matched), max_ratio, "lower [numerics] timestep")
 
 
 def lammps_model(matched: Matched, friction: float) -> str:

@@ -103,7 +103,16 @@ def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
         from . import liggghts_model  # it imports this module
 
         return liggghts_model.check_stability(scene, liggghts_model.matched_model(scene), max_ratio)
-    report = stability(scene)
+    return refuse_unstable(scene, stability(scene), max_ratio, "lower [numerics] timestep or [rolling] stiffness")
+
+
+def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, rolling_remedy: str) -> Stability:
+    """Return `report`, or raise InputError when dt / t_c or the rolling spring is past its bound.
+
+    The bound on dt / t_c is `max_ratio`, else the scene's ``[numerics]
+    max_dt_ratio``; the rolling spring must stay below the Verlet limit.
+    `rolling_remedy` says what to change for the latter.
+    """
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
     if report.worst > bound:
         raise InputError(
@@ -114,6 +123,6 @@ def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
     if report.rolling is not None and report.rolling >= VERLET_LIMIT:
         raise InputError(
             f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
-            "(velocity Verlet diverges): lower [numerics] timestep or [rolling] stiffness"
+            f"(velocity Verlet diverges): {rolling_remedy}"
         )
     return report
