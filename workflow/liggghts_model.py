@@ -52,7 +52,6 @@ Differences that remain (not expressible in the other engine):
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -60,7 +59,7 @@ from typing import Any
 from analysis.errors import InputError
 
 from .restitution import damping_ratio, lammps_coefficient
-from .scene import Scene, parse_scene
+from .scene import Scene, parse_scene, read_scene
 from .stability import VERLET_LIMIT, Stability, refuse_unstable
 
 MATCHED = "matched"
@@ -117,14 +116,8 @@ def read_matched_scene(path: str | Path) -> tuple[Scene, Matched]:
         dashpot, free rolling stiffness), or matched-model keys that
         contradict it.
     """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such scene file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML: {error}") from None
-    return parse_matched(data, str(path), path)
+    scene = read_scene(path)
+    return scene, matched_model(scene, str(path))
 
 
 def parse_matched(data: dict[str, Any], where: str = "scene", source: Path | None = None) -> tuple[Scene, Matched]:
