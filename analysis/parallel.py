@@ -7,7 +7,7 @@ results come back in input order, identical to a serial run.
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Callable, Iterable, Sequence, TypeVar
+from typing import Callable, Sequence, TypeVar
 
 from tqdm import tqdm
 

@@ -60,7 +60,7 @@ from analysis.errors import InputError
 
 from .restitution import damping_ratio, lammps_coefficient
 from .scene import Scene, parse_scene, read_scene
-from .stability import VERLET_LIMIT, Stability, refuse_unstable
+from .stability import Stability, refuse_unstable
 
 MATCHED = "matched"
 SPHERE_INERTIA = 0.4

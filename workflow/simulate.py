@@ -21,7 +21,7 @@ from analysis.errors import InputError
 from . import liggghts_input, liggghts_model
 from .lammps_input import input_script
 from .liggghts_run import INPUT_FILE as LIGGGHTS_INPUT
-from .runstate import SCENE_FILE, STATE_FILE
+from .runstate import STATE_FILE
 from .scene import read_scene
 from .stability import check_stability
 
