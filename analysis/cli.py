@@ -91,6 +91,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--wall-keywords", type=keyword_list, metavar="K,K,...",
                         help="liggghts: the keywords of compute wall/gran/local (default: --keywords)")
     parser.add_argument("--history", type=int, default=0, help="liggghts: number of history values per contact")
+    parser.add_argument("--mesh-wall-id", type=int, default=-1, metavar="ID",
+                        help="liggghts: wall id of mesh 0 of --walls, mesh m gets ID - m (default -1; -3 for a "
+                        "run of forcechains, whose only mesh is the punch)")
     parser.add_argument("--timestep", type=int, help="lammps, liggghts: analyse the frame of this timestep (default: the first)")
     parser.add_argument(
         "--out-dir",
@@ -169,7 +172,7 @@ def read_snapshot(args: argparse.Namespace):
     else:
         snapshot = read_liggghts(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
                                  wall_keywords=args.wall_keywords or args.keywords, history=args.history,
-                                 timestep=args.timestep)
+                                 timestep=args.timestep, first_wall_id=args.mesh_wall_id)
     return project_to_plane(snapshot, args.plane) if args.plane else snapshot
 
 
@@ -243,7 +246,8 @@ def analyze_frames(args: argparse.Namespace, options: Options) -> int:
                                     wall_columns=args.wall_columns)
     else:
         frames = iter_liggghts_frames(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
-                                      wall_keywords=args.wall_keywords or args.keywords, history=args.history)
+                                      wall_keywords=args.wall_keywords or args.keywords, history=args.history,
+                                      first_wall_id=args.mesh_wall_id)
     thickness = 1.0 if options.thickness is None else options.thickness
     rows, batch = [], max(1, 2 * args.workers)
     while chunk := [(step, project_to_plane(snap, args.plane) if args.plane else snap, options, thickness, args.out_dir)

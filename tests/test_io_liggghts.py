@@ -158,6 +158,9 @@ def test_wall_contacts_and_split_force(column):
     np.testing.assert_array_equal(snapshot.forces, [[0.1, 0, -2.0], [-0.1, 0, -2.0]])
     np.testing.assert_array_equal(snapshot.ids[snapshot.wall_particles], [1, 3])
     np.testing.assert_array_equal(snapshot.wall_ids, [-1, -2])
+    renumbered = read_liggghts(atoms, pairs, walls, keywords=("force_tangential", "id", "force_normal"),
+                               wall_keywords=("pos", "id", "force"), first_wall_id=-3)
+    np.testing.assert_array_equal(renumbered.wall_ids, [-3, -4])
     np.testing.assert_array_equal(snapshot.wall_points, [[0.5, 0.5, 0.0], [0.5, 0.5, 0.6]])
     np.testing.assert_array_equal(snapshot.periodic, [False, False, False])
     result = find_force_chains(snapshot)

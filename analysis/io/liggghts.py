@@ -40,7 +40,7 @@ particle positions and radii come from the per-atom dump beside the contact
 dumps (LIGGGHTS per-atom dumps are LAMMPS dumps); the ``pos`` columns are
 not used for the geometry. Wall contacts need ``id``, ``force`` and ``pos``
 (the contact point); mesh ``m`` (0-based, the order of the meshes in ``fix
-wall/gran``) becomes wall id ``-(m + 1)``.
+wall/gran``) becomes wall id ``-(m + 1)``, or ``first_wall_id - m``.
 """
 
 from __future__ import annotations
@@ -125,11 +125,14 @@ class LiggghtsLayout:
         History values per contact (``history`` keyword).
     wall : bool
         A ``wall/gran/local`` dump.
+    first_wall_id : int
+        Wall id of mesh 0; mesh m gets ``first_wall_id - m``.
     """
 
     keywords: tuple[str, ...] = DEFAULT_KEYWORDS
     history: int = 0
     wall: bool = False
+    first_wall_id: int = -1
 
     def resolve(self, header: FrameHeader) -> dict[str, Source]:
         """Where each contact field is, by position in the ``ITEM: ENTRIES`` line of `header`.
@@ -149,7 +152,7 @@ class LiggghtsLayout:
             if all(part in column for part in parts):
                 sources[f"f{axis}"] = Source(tuple(column[part] for part in parts))
         if self.wall and "mesh" in column:
-            sources["wall"] = Source((column["mesh"],), scale=-1.0, offset=-1.0)
+            sources["wall"] = Source((column["mesh"],), scale=-1.0, offset=float(self.first_wall_id))
         return sources
 
     def _check(self, header: FrameHeader, names: tuple[str, ...]) -> None:
@@ -178,6 +181,7 @@ def iter_liggghts_frames(
     history: int = 0,
     wall_history: int | None = None,
     timesteps: Collection[int] | None = None,
+    first_wall_id: int = -1,
 ) -> Generator[Frame, None, None]:
     """Frames of a LIGGGHTS per-atom dump with its pair and wall contact dumps, lazily.
 
@@ -197,6 +201,9 @@ def iter_liggghts_frames(
         `wall_history` defaults to `history`.
     timesteps : collection of int, optional
         Only these timesteps.
+    first_wall_id : int
+        Wall id of mesh 0 of the wall dump (mesh m: ``first_wall_id - m``);
+        -3 reads a run of this project, whose only mesh is the punch.
 
     Yields
     ------
@@ -208,7 +215,8 @@ def iter_liggghts_frames(
         pairs,
         LiggghtsLayout(tuple(keywords), history),
         walls,
-        LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True),
+        LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True,
+                       first_wall_id=first_wall_id),
         timesteps,
     )
 
@@ -222,6 +230,7 @@ def read_liggghts(
     history: int = 0,
     wall_history: int | None = None,
     timestep: int | None = None,
+    first_wall_id: int = -1,
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame, or the one at `timestep`.
 
@@ -233,5 +242,6 @@ def read_liggghts(
         Naming the file, the line and the problem, or when no frame has `timestep`.
     """
     wanted = None if timestep is None else {timestep}
-    frames = iter_liggghts_frames(particles, pairs, walls, keywords, wall_keywords, history, wall_history, wanted)
+    frames = iter_liggghts_frames(particles, pairs, walls, keywords, wall_keywords, history, wall_history, wanted,
+                                  first_wall_id)
     return first_snapshot(frames, particles, timestep)
