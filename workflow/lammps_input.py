@@ -51,8 +51,12 @@ class Names:
 NAMES = Names()
 
 
-def _g(value: float) -> str:
+def number(value: float) -> str:
+    """A float as LAMMPS input text, exact (repr)."""
     return repr(float(value))
+
+
+_g = number
 
 
 def granular_model(scene: Scene, friction: float) -> str:
@@ -238,14 +242,17 @@ def run(steps: int, pre: bool) -> str:
     return f"run {steps} pre {'yes' if pre else 'no'} post no"
 
 
-def settle_loop(scene: Scene, label: str) -> list[str]:
-    """A LAMMPS loop: run in chunks until the mean kinetic energy is low enough."""
+def settle_loop(scene: Scene, label: str, run_command: str | None = None) -> list[str]:
+    """A LAMMPS (or LIGGGHTS) loop: run in chunks until the mean kinetic energy is low enough.
+
+    `run_command` runs one chunk; by default LAMMPS' ``run N pre yes post no``.
+    """
     s = scene.settle
     chunks = max(1, round(s.max_time / (s.chunk * scene.numerics.timestep)))
     return [
         f"variable {label} loop {chunks}",
         f"label {label}_next",
-        run(s.chunk, pre=True),
+        run_command or run(s.chunk, pre=True),
         f'if "${{ke_mean}} < {_g(s.mean_ke)}" then "jump SELF {label}_done"',
         f"next {label}",
         f"jump SELF {label}_next",

@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 
 from .fill import fill_positions
+from . import lammps_input
 from .lammps_input import snapshot_stem
 from .liggghts_model import Matched
 from .scene import Scene
@@ -83,8 +84,7 @@ PAIR_KEYWORDS = ("id", "pos", "force", "contactPoint", "delta")
 WALL_KEYWORDS = ("id", "pos", "force", "delta")
 
 
-def _g(value: float) -> str:
-    return repr(float(value))
+_g = lammps_input.number
 
 
 def primitive_walls(scene: Scene) -> dict[str, float]:
@@ -249,18 +249,7 @@ def marker(event: str, *variables: str) -> str:
 
 def settle_loop(scene: Scene, label: str) -> list[str]:
     """Run in chunks until the mean kinetic energy per disk is below the threshold (or max time)."""
-    s = scene.settle
-    chunks = max(1, round(s.max_time / (s.chunk * scene.numerics.timestep)))
-    return [
-        f"variable {label} loop {chunks}",
-        f"label {label}_next",
-        f"run {s.chunk}",
-        f'if "${{ke_mean}} < {_g(s.mean_ke)}" then "jump SELF {label}_done"',
-        f"next {label}",
-        f"jump SELF {label}_next",
-        f"label {label}_done",
-        f"variable {label} delete",
-    ]
+    return lammps_input.settle_loop(scene, label, run_command=f"run {scene.settle.chunk}")
 
 
 def end_phase(phase: str) -> list[str]:
