@@ -33,12 +33,22 @@ STATISTICS = (
 def load_analyses(path: Path) -> dict[str, dict]:
     """Analysis documents by label: the depth in % for a run folder, the file name for a JSON file."""
     if path.is_dir():
-        files = sorted((path / "analysis").glob("depth-*.json"))
-        if not files:
-            raise InputError(f"{path}: no analysis/depth-*.json; run `forcechains analyze {path}` first")
-        documents = [_read(file) for file in files]
-        return {f"{100 * doc['depth']:.2f}%": doc for doc in documents}
+        return {f"{100 * doc['depth']:.2f}%": doc for doc in read_run_analyses(path)}
     return {path.name: _read(path)}
+
+
+def read_run_analyses(folder: Path) -> list[dict]:
+    """The documents of ``RUN/analysis/depth-*.json`` in depth order (`forcechains analyze RUN`).
+
+    Raises
+    ------
+    InputError
+        When the run has not been analysed, or a file is not an analysis.
+    """
+    files = sorted((folder / "analysis").glob("depth-*.json"))
+    if not files:
+        raise InputError(f"{folder}: no analysis/depth-*.json; run `forcechains analyze {folder}` first")
+    return [_read(file) for file in files]
 
 
 def _read(file: Path) -> dict:

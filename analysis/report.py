@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import plots
-from .errors import InputError
+from .compare import read_run_analyses
 from .finder import find_force_chains
 from .run_folder import read_run, read_run_scene
 
@@ -47,14 +47,10 @@ TABLE = (
 
 def _run_statistics(folder: Path) -> dict[float, dict]:
     """Stats of each analysed depth (fraction of bed height), from RUN/analysis/depth-*.json."""
-    files = sorted((folder / "analysis").glob("depth-*.json"))
-    if not files:
-        raise InputError(f"{folder}: not analysed yet; run `forcechains analyze {folder}` first")
-    out = {}
-    for file in files:
-        document = json.loads(file.read_text())
-        out[round(document["depth"], 6)] = {**document["stats"], "lengths": [len(c) for c in document["chains"]]}
-    return out
+    return {
+        round(document["depth"], 6): {**document["stats"], "lengths": [len(c) for c in document["chains"]]}
+        for document in read_run_analyses(folder)
+    }
 
 
 def _force_curve(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
