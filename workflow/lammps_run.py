@@ -237,8 +237,11 @@ class _Driver:
         pre = pre or self.fresh
         started = time.monotonic()
         self._lammps(li.run(steps, pre))
-        self.run_seconds += time.monotonic() - started
-        self.atom_steps += steps * self.natoms
+        seconds, atom_steps = time.monotonic() - started, steps * self.natoms
+        self.run_seconds += seconds
+        self.atom_steps += atom_steps
+        self.state.run_seconds += seconds
+        self.state.atom_steps += atom_steps
         self.fresh = False
         self._guard()
 

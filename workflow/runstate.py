@@ -44,6 +44,11 @@ class RunState:
         Number of disks (after levelling).
     wall_seconds : dict
         Wall time spent in each phase, s.
+    atom_steps : int
+        Disks times steps run by LAMMPS so far, over every resume (the
+        cost measure of `forcechains study`).
+    run_seconds : float
+        Wall time LAMMPS spent in ``run`` commands for those atom-steps, s.
     """
 
     phase: str = "settle_fill"
@@ -55,6 +60,8 @@ class RunState:
     punch_step0: int | None = None
     particles: int = 0
     wall_seconds: dict[str, float] = field(default_factory=dict)
+    atom_steps: int = 0
+    run_seconds: float = 0.0
 
     def save(self, folder: Path) -> None:
         """Write ``state.json`` atomically."""

@@ -59,6 +59,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="LAMMPS (in this process, on its MPI ranks) or LIGGGHTS (a subprocess; needs [contact] "
         'model = "matched"); --resume takes it from the run folder',
     )
+    parser.add_argument(
+        "--no-snapshots",
+        action="store_true",
+        help="LAMMPS only: write no snapshots (the trajectory is the same; to time what snapshots cost)",
+    )
     parser.add_argument("--ranks", type=int, default=1, metavar="K", help="LIGGGHTS only: run it on K MPI ranks")
     parser.set_defaults(run=run)
 
@@ -102,6 +107,8 @@ def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
 def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> int:
     """Run (or resume, or with --dry-run print) one scene in one folder with the chosen engine."""
     liggghts = args.engine == "liggghts" or (resume and (folder / LIGGGHTS_INPUT).exists())
+    if liggghts and args.no_snapshots:
+        raise InputError("--no-snapshots is for the LAMMPS engine only")
     if liggghts:
         matched = liggghts_model.matched_model(scene)
         report = liggghts_model.check_stability(scene, matched, args.max_dt_ratio)
@@ -125,7 +132,7 @@ def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> in
         from .mpi import world
 
         rank, run = world().Get_rank(), lambda: engine.simulate(
-            scene, folder, resume=resume, options=engine.Options(max_dt_ratio=args.max_dt_ratio))
+            scene, folder, resume=resume, options=engine.Options(max_dt_ratio=args.max_dt_ratio, snapshots=not args.no_snapshots))
     if rank == 0:
         print("\n".join(report.lines()), file=sys.stderr)
     try:
