@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import base64
-import csv
 import html
 import importlib.metadata
 import json
@@ -25,7 +24,7 @@ import numpy as np
 from . import plots
 from .compare import read_run_analyses
 from .finder import find_force_chains
-from .run_folder import read_run, read_run_scene
+from .run_folder import read_forces, read_run, read_run_scene
 
 PAPER = {
     "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
@@ -51,17 +50,6 @@ def _run_statistics(folder: Path) -> dict[float, dict]:
         round(document["depth"], 6): {**document["stats"], "lengths": [len(c) for c in document["chains"]]}
         for document in read_run_analyses(folder)
     }
-
-
-def _force_curve(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(depth fraction, punch vertical force on the punch in N, time) from RUN/forces.csv; empty if absent."""
-    file = folder / "forces.csv"
-    if not file.exists():
-        return np.zeros(0), np.zeros(0), np.zeros(0)
-    rows = list(csv.DictReader(open(file)))
-    depth = np.array([float(r["depth"]) for r in rows])
-    force = np.array([float(r["punch_force_y"]) for r in rows])
-    return depth, force, np.array([float(r["time"]) for r in rows])
 
 
 def _window_under_punch(scene: dict) -> plots.Window:
@@ -100,7 +88,7 @@ def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
         if missing:
             notes.append(f"{folder}: no snapshot (or no analysis) at depth "
                          + ", ".join(f"{100 * d:g}%" for d in missing) + "; the report shows the others.")
-    curves = [_force_curve(folder) for folder in folders]
+    curves = [read_forces(folder) for folder in folders]
     for run, (curve_depth, curve_force, _) in zip(runs, curves):
         for depth, stats in run.items():
             stats["punch_force"] = float(np.interp(depth, curve_depth, curve_force)) if curve_depth.size else None

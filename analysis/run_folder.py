@@ -12,6 +12,7 @@ punch's first contact with the bed.
 
 from __future__ import annotations
 
+import csv
 import tomllib
 from pathlib import Path
 from typing import Any, Iterator
@@ -23,6 +24,7 @@ from .snapshot import Snapshot
 
 SNAPSHOT_GLOB = "snapshots/depth-*.npz"
 SCENE_FILE = "scene.toml"
+FORCES_FILE = "forces.csv"
 WALL_NAMES = {-1: "bottom", -2: "sides", -3: "punch"}
 
 _FIELDS = (
@@ -113,3 +115,26 @@ def read_snapshot_file(file: Path) -> tuple[float, Snapshot]:
         raise InputError(where + str(error)) from None
     except TypeError as error:
         raise InputError(f"{where}missing snapshot fields: {error}") from None
+
+
+def read_forces(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The punch force curve of a run folder, from its ``forces.csv``.
+
+    Returns
+    -------
+    depth, force, time : (M,) ndarray
+        Depth (fraction of the bed height), vertical force of the bed on the
+        punch (N, positive upwards: the bed pushes the punch back) and time
+        (s), one row per logged step; empty arrays when the run has no
+        ``forces.csv`` (no punch, or not started).
+    """
+    file = Path(path) / FORCES_FILE
+    if not file.exists():
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    with open(file, newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    try:
+        columns = [np.array([float(row[key]) for row in rows]) for key in ("depth", "punch_force_y", "time")]
+    except (KeyError, TypeError, ValueError) as error:
+        raise InputError(f"{file}: not a forces.csv of forcechains simulate ({error})") from None
+    return columns[0], columns[1], columns[2]

@@ -191,7 +191,9 @@ class _Driver:
             self.log.info("resuming %s in phase %s from %s (step %d)", self.folder, s.phase, s.restart, s.step)
             self.commands(li.resume(self.scene, s.restart) + li.interactions(self.scene))
             self._truncate_forces(s.step)
-            self.resumed_at = s.step
+            # a restart written in the indent phase comes after its depth's set-up and snapshot;
+            # the one that ends settle_level (punch not placed yet) comes before depth 0's
+            self.resumed_at = s.step if s.punch_y0 is not None else None
         else:
             if resume:
                 self.log.info("resuming %s: no restart file yet, starting from the fill", self.folder)
@@ -450,6 +452,7 @@ class _Driver:
 
     def _end_phase(self, phase: str, following: str) -> None:
         self.state.phase, self.state.chunks = following, 0
+        self.state.phase_ends[phase] = {"step": self.step, "energy_budget": self.state.energy_budget}
         path = self._write_restart(phase)
         self.log.info("%s done at step %d: %s", phase, self.step, path)
 

@@ -49,6 +49,10 @@ class RunState:
         cost measure of `forcechains study`).
     run_seconds : float
         Wall time LAMMPS spent in ``run`` commands for those atom-steps, s.
+    phase_ends : dict
+        For each finished phase, the ``step`` it ended at and the
+        ``energy_budget`` then (J): what a run branched from that phase's
+        restart file starts with (`workflow.study`).
     """
 
     phase: str = "settle_fill"
@@ -62,6 +66,7 @@ class RunState:
     wall_seconds: dict[str, float] = field(default_factory=dict)
     atom_steps: int = 0
     run_seconds: float = 0.0
+    phase_ends: dict[str, dict] = field(default_factory=dict)
 
     def save(self, folder: Path) -> None:
         """Write ``state.json`` atomically."""
