@@ -230,7 +230,7 @@ def dumps(scene: Scene, stem: str) -> list[str]:
     wall_columns = "".join(f" f_{w}[1] f_{w}[2] f_{w}[3] f_{w}[5] f_{w}[6]" for w in walls)
     return [
         f"write_dump all custom {stem}.atoms.dump id type radius mass x y vx vy omegaz fx fy{wall_columns} "
-        "modify sort id",
+        "modify sort id format float %.17g",  # positions to the last bit, as in the NPZ
         f"write_dump all local {stem}.contacts.dump c_{n.pair_atoms}[1] c_{n.pair_atoms}[2] "
         f"c_{n.pair_force}[1] c_{n.pair_force}[2] c_{n.pair_force}[3] c_{n.pair_force}[4] "
         "modify format float %.17g",  # the default %g would round atom ids above 999,999
