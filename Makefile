@@ -9,7 +9,7 @@ RUNS   ?= runs
 SCENE  ?= inputs/punch-default.toml
 RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 
-.PHONY: setup test test-slow bench run paper seeds crosscheck clean
+.PHONY: setup test test-slow bench run paper study seeds crosscheck clean
 
 setup: $(STAMP)
 
@@ -48,6 +48,10 @@ run: setup
 paper: setup
 	$(call pipeline,inputs/punch-paper.toml,$(RUNS)/punch-paper)
 	@echo "report: $(RUNS)/punch-paper/report/report.md (and report.html)"
+
+# Speed against accuracy on the default scene (issue 7): about 30 core-minutes, resumable.
+study: setup
+	$(BIN)/forcechains study inputs/punch-default.toml --work $(RUNS)/study --out docs/study --workers $(RANKS)
 
 crosscheck: setup
 	$(BIN)/pytest -q tests/test_crosscheck.py -m "slow or not slow"

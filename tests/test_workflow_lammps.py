@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -299,3 +300,24 @@ def test_default_scene_completes_on_two_ranks(tmp_path):
     assert 3000 < bed.n_particles < 5000
     weight = (masses(scene, bed.radii) * scene.gravity).sum()
     assert bed.wall_forces[:, 1].sum() == pytest.approx(weight, rel=0.05)
+
+
+def test_branch_from_the_end_of_settling_reproduces_the_indentation(tiny_run, tmp_path):
+    """A run resumed from the restart that ends settle_level (a study branch) redoes every depth, 0 included.
+
+    Same scene, same restart: the branch must give the base run's snapshots
+    bit for bit (one rank, walls: the restart reorders nothing), which
+    checks both the branch (`workflow.study_runner.branch`) and that a resume
+    at that point does not take depth 0 for done.
+    """
+    from workflow.study_runner import branch
+
+    folder = tmp_path / "branch"
+    branch(tiny_run, "settle_level", tomllib.loads((tiny_run / "scene.toml").read_text()), folder)
+    simulate(read_scene(folder / "scene.toml"), folder, resume=True, options=Options(progress=False))
+    base, branched = list(read_run(tiny_run)), list(read_run(folder))
+    assert [d for d, _ in branched] == [d for d, _ in base]
+    for (_, a), (_, b) in zip(base, branched):
+        np.testing.assert_array_equal(a.positions, b.positions)
+        np.testing.assert_array_equal(a.forces, b.forces)
+        np.testing.assert_array_equal(a.wall_forces, b.wall_forces)

@@ -16,9 +16,9 @@ from typing import Sequence
 from analysis import cli as analysis_cli
 from analysis import compare, report
 from analysis.errors import InputError
-from workflow import simulate
+from workflow import simulate, study
 
-SUBCOMMANDS = (analysis_cli, simulate, compare, report)
+SUBCOMMANDS = (analysis_cli, simulate, compare, report, study)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,203 @@
+"""Run the simulations of a study plan: branches from the base run, several at a time.
+
+Each run of `workflow.study_plan` gets a folder ``WORK/<run.folder>`` and
+is one ``forcechains simulate`` process on one core (then ``forcechains
+analyze``), so that `workers` runs share the machine and each one's wall
+time is that of one core. A branched run starts from a restart file of the
+base run (`branch`); it waits until the base run is done.
+
+Nothing is lost on a crash: a run's outcome is kept in
+``WORK/<run.folder>.outcome.json`` once it is known (done, refused by a
+guard, or failed), and a run interrupted half-way resumes from its
+restart files. Delete a run's folder and outcome file to redo it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import threading
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import tomli_w
+from tqdm import tqdm
+
+from analysis.errors import InputError
+
+from .runstate import PHASES, SCENE_FILE, RunState
+from .study_plan import BASE, Run
+
+OUTCOME_SUFFIX = ".outcome.json"
+RESTART_DIR = "restart"
+SNAPSHOT_DIR = "snapshots"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a run ended: ``status`` is ``done``, ``refused`` (a guard, exit 2) or ``failed``; ``message`` why."""
+
+    status: str
+    message: str = ""
+
+
+def write_scene(path: Path, data: dict, comment: str) -> Path:
+    """Write a scene as TOML with a leading comment, atomically; return the path."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text("".join(f"# {line}\n" for line in comment.splitlines()) + tomli_w.dumps(data))
+    os.replace(temporary, path)
+    return path
+
+
+def branch(base: Path, phase: str, data: dict, folder: Path) -> None:
+    """Make ``folder`` a run that continues the base run from the end of ``phase`` with scene ``data``.
+
+    The new run starts from ``base``'s restart file of that phase (the same
+    disks, positions, velocities and contact history), at the step and with
+    the energy budget the base run had then (`RunState.phase_ends`); its
+    scene may change any setting that LAMMPS takes after a restart (springs,
+    friction, time step, snapshot depths, ingredients). It is resumed with
+    ``forcechains simulate --resume folder``.
+
+    Raises
+    ------
+    InputError
+        When the base run has not finished ``phase``.
+    """
+    state = RunState.load(base)
+    end = state.phase_ends.get(phase)
+    restart = base / RESTART_DIR / f"{phase}.restart"
+    if end is None or not restart.exists():
+        raise InputError(f"{base}: has not finished phase {phase} (no {restart.name} in its state)")
+    (folder / RESTART_DIR).mkdir(parents=True, exist_ok=True)
+    (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
+    shutil.copyfile(restart, folder / RESTART_DIR / restart.name)
+    write_scene(folder / SCENE_FILE, data, f"study branch of {base.name} at the end of {phase}")
+    following = PHASES[PHASES.index(phase) + 1]
+    RunState(
+        phase=following,
+        restart=f"{RESTART_DIR}/{restart.name}",
+        step=end["step"],
+        energy_budget=end["energy_budget"],
+        particles=state.particles,
+    ).save(folder)
+
+
+def _command(*arguments: str) -> list[str]:
+    return [sys.executable, "-m", "workflow.cli", *arguments]
+
+
+def _outcome_file(work: Path, run: Run) -> Path:
+    return work / f"{run.folder}{OUTCOME_SUFFIX}"
+
+
+def read_outcome(work: Path, run: Run) -> Outcome | None:
+    """The recorded outcome of a run, None when it has not ended yet."""
+    file = _outcome_file(work, run)
+    return Outcome(**json.loads(file.read_text())) if file.exists() else None
+
+
+def execute(run: Run, work: Path) -> Outcome:
+    """Simulate (fresh, branched or resumed) and analyse one run; record and return its outcome."""
+    recorded = read_outcome(work, run)
+    if recorded is not None:
+        return recorded
+    folder = work / run.folder
+    log = work / f"{run.folder}.log"
+    simulate = ["simulate"]
+    if (folder / "state.json").exists():
+        simulate += ["--resume", str(folder)]
+    elif run.branch is not None:
+        branch(work / BASE, run.branch, run.data, folder)
+        simulate += ["--resume", str(folder)]
+    else:
+        scene = write_scene(work / "scenes" / f"{run.folder}.toml", run.data, f"study run {run.folder}")
+        simulate += [str(scene), "--out", str(folder)]
+    if run.max_dt_ratio is not None:
+        simulate += ["--max-dt-ratio", repr(run.max_dt_ratio)]
+    if not run.snapshots:
+        simulate.append("--no-snapshots")
+    environment = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+    with open(log, "a") as stream:
+        steps = [simulate] + ([["analyze", str(folder)]] if run.snapshots else [])
+        for arguments in steps:
+            stream.write(f"$ forcechains {' '.join(arguments)}\n")
+            stream.flush()
+            done = subprocess.run(_command(*arguments), stdout=stream, stderr=subprocess.PIPE, text=True, env=environment)
+            stream.write(done.stderr)
+            if done.returncode != 0:
+                lines = [line for line in done.stderr.splitlines() if "error" in line.lower()] or done.stderr.splitlines()
+                status = "refused" if done.returncode == 2 else "failed"
+                return _record(work, run, Outcome(status, lines[-1] if lines else f"exit status {done.returncode}"))
+    return _record(work, run, Outcome("done"))
+
+
+def _record(work: Path, run: Run, outcome: Outcome) -> Outcome:
+    file = _outcome_file(work, run)
+    temporary = file.with_name(file.name + ".tmp")
+    temporary.write_text(json.dumps(asdict(outcome)) + "\n")
+    os.replace(temporary, file)
+    return outcome
+
+
+def run_all(runs: list[Run], work: Path, workers: int = 2, progress: bool | None = None) -> dict[str, Outcome]:
+    """Run every run of ``runs``, ``workers`` at a time, the costliest ready run first.
+
+    Branched runs wait for the base run (``runs`` must hold it when any run
+    is branched); if it does not finish, they fail with its message.
+
+    Returns
+    -------
+    dict
+        The outcome of each run, by folder name.
+    """
+    if any(run.branch for run in runs) and BASE not in {run.folder for run in runs}:
+        raise ValueError("branched runs need the base run among the runs")
+    work.mkdir(parents=True, exist_ok=True)
+    pending = list(runs)
+    outcomes: dict[str, Outcome] = {}
+    running: set[str] = set()
+    condition = threading.Condition()
+    bar = tqdm(total=len(runs), desc="study", unit="run", disable=None if progress is None else not progress)
+
+    def ready(run: Run) -> bool:
+        return run.branch is None or BASE in outcomes
+
+    def worker() -> None:
+        while True:
+            with condition:
+                while pending and not any(ready(run) for run in pending):
+                    condition.wait()
+                if not pending:
+                    return
+                run = max((run for run in pending if ready(run)), key=lambda run: run.cost)
+                pending.remove(run)
+                running.add(run.folder)
+                bar.set_postfix_str(", ".join(sorted(running)))
+            base = outcomes.get(BASE)
+            if run.branch is not None and base.status != "done":
+                outcome = Outcome("failed", f"the base run did not finish: {base.message}")
+            else:
+                try:
+                    outcome = execute(run, work)
+                except InputError as error:
+                    outcome = _record(work, run, Outcome("failed", str(error)))
+                except Exception as error:  # a defect of ours: reported in the table, not recorded
+                    outcome = Outcome("failed", f"{type(error).__name__}: {error}")
+            with condition:
+                outcomes[run.folder] = outcome
+                running.discard(run.folder)
+                bar.update(1)
+                condition.notify_all()
+
+    threads = [threading.Thread(target=worker, daemon=True) for _ in range(max(1, workers))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    bar.close()
+    return outcomes
