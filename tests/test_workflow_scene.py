@@ -20,7 +20,7 @@ from workflow.stability import check_stability, collision_time, stability
 from workflow_fixtures import INPUTS, scene_data, variant
 
 
-@pytest.mark.parametrize("name", ["punch-paper", "punch-default", "punch-tiny"])
+@pytest.mark.parametrize("name", ["punch-paper", "punch-default", "punch-tiny", "punch-default-matched"])
 def test_inputs_read_and_pass_the_guard(name):
     scene = read_scene(INPUTS / f"{name}.toml")
     report = check_stability(scene)

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 INPUTS = ROOT / "inputs"
@@ -20,8 +23,10 @@ def scene_data(name: str = "punch-tiny") -> dict[str, Any]:
 def _toml_value(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, (int, float)):
+    if isinstance(value, int):
         return repr(value)
+    if isinstance(value, float):
+        return repr(float(value))  # numpy floats too
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, list):
@@ -52,6 +57,99 @@ def variant(path: Path, base: str = "punch-tiny", drop: tuple[str, ...] = (), **
     for table, values in tables.items():
         data.setdefault(table, {}).update(values)
     return write_scene(path, data)
+
+
+def write_positions(path: Path, centres: np.ndarray, radii: np.ndarray) -> Path:
+    """Write disks as a ``[fill] positions`` CSV file (header ``x,y,radius``, full precision); return the path."""
+    rows = [f"{float(x)!r},{float(y)!r},{float(r)!r}" for (x, y), r in zip(centres, radii)]
+    path.write_text("\n".join(["x,y,radius", *rows]) + "\n")
+    return path
+
+
+def positions_variant(
+    path: Path, positions: str, base: str = "punch-tiny", drop: tuple[str, ...] = (), **tables: dict[str, Any]
+) -> Path:
+    """Write a copy of an input scene that starts from the disks of file `positions` (relative to `path`).
+
+    The base scene loses its ``[particles]`` count and radius range (the
+    file gives them) and its ``[fill]`` grid; `drop` and `tables` act as in
+    `variant`.
+    """
+    data = copy.deepcopy(scene_data(base))
+    for table in drop:
+        data.pop(table)
+    for key in ("count", "radius_min", "radius_max"):
+        data["particles"].pop(key)
+    data["fill"] = {"positions": positions}
+    for table, values in tables.items():
+        data.setdefault(table, {}).update(values)
+    return write_scene(path, data)
+
+
+def packing_scene(
+    folder: Path,
+    centres: np.ndarray,
+    radii: np.ndarray,
+    base: str = "punch-tiny",
+    drop: tuple[str, ...] = (),
+    name: str = "packing",
+    **tables: dict[str, Any],
+) -> Path:
+    """A scene starting from the given disks: ``folder/<name>.csv`` and ``folder/<name>.toml`` (`positions_variant`)."""
+    write_positions(folder / f"{name}.csv", centres, radii)
+    return positions_variant(folder / f"{name}.toml", f"{name}.csv", base, drop, **tables)
+
+
+def hexagonal_bed(
+    columns: int, rows: int, radius: float, gap: float, squeeze: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Equal disks in a hexagonal packing, mirror-symmetric about the box centre.
+
+    Even rows hold `columns` disks at pitch p = 2r (1 - `squeeze`), odd
+    rows `columns - 1` shifted by p / 2, rows p sqrt(3) / 2 apart: every
+    neighbour is at distance p, so touching (`squeeze` 0) or overlapping by
+    2 r `squeeze`. `gap` lies between the outer disks and each side wall and
+    under the bottom row. With a dyadic `radius`, `gap` and p every x and
+    its mirror image width - x are exact.
+
+    Returns
+    -------
+    centres : (N, 2), m
+    radii : (N,), m
+    width : float, m
+        The box width: (columns - 1) p + 2 r + 2 gap.
+    """
+    pitch = 2.0 * radius * (1.0 - squeeze)
+    centres = []
+    for row in range(rows):
+        count, first = (columns, radius) if row % 2 == 0 else (columns - 1, radius + 0.5 * pitch)
+        y = gap + radius + row * 0.5 * math.sqrt(3.0) * pitch
+        centres += [(gap + first + pitch * k, y) for k in range(count)]
+    return np.array(centres), np.full(len(centres), radius), (columns - 1) * pitch + 2 * radius + 2 * gap
+
+
+def random_bed(
+    columns: int, rows: int, seed: int = 1, radii: tuple[float, float] = (1.27e-3, 2.54e-3)
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Disks of random radii on a staggered, jittered grid with no contacts (they fall and settle into a bed).
+
+    Pitch 1.1 x the largest diameter; odd rows shifted by half a pitch;
+    each disk moves at random by up to half its free gap.
+
+    Returns
+    -------
+    centres : (N, 2), m
+    radii : (N,), m
+    width : float, m
+        The box width, columns + 1/2 pitches.
+    """
+    rng = np.random.default_rng(seed)
+    pitch = 1.1 * 2 * radii[1]
+    r = rng.uniform(*radii, columns * rows)
+    k = np.arange(columns * rows)
+    centres = np.column_stack([(k % columns + 0.5 + 0.5 * (k // columns % 2)) * pitch, (k // columns + 0.5) * pitch])
+    centres += rng.uniform(-1.0, 1.0, centres.shape) * 0.5 * (0.5 * pitch - r[:, None])
+    return centres, r, (columns + 0.5) * pitch
 
 
 def lammps_session(folder: Path):

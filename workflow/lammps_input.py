@@ -12,7 +12,9 @@ Contact model (``pair_style granular``, the same on the walls):
 spring whose dashpot never pulls; e_c is chosen so that the rebound has the
 scene's restitution e despite the clipping (`workflow.restitution`);
 ``tangential linear_history kt x_t mu`` a tangential spring with a Coulomb
-slider; ``rolling sds k_roll gamma mu_roll`` the rolling spring, k_roll =
+slider (mu: ``[contact] friction`` between disks, ``wall_friction`` on the
+bottom and the punch, ``[walls] side_friction`` on the side walls);
+``rolling sds k_roll gamma mu_roll`` the rolling spring, k_roll =
 K_rot / R_eff^2 (see `workflow.scene.Rolling`). Disks: ``set density/disc``
 with density x thickness gives m = rho t pi r^2 and ``fix nve/sphere disc``
 the disk inertia m r^2 / 2. With ``[contact] model = "matched"`` the model
@@ -123,7 +125,8 @@ def interactions(scene: Scene) -> list[str]:
     if scene.walls.bottom:
         cmds.append(f"fix bottom all wall/gran granular {wall_model} yplane 0 NULL contacts")
     if scene.walls.sides:
-        cmds.append(f"fix sides all wall/gran granular {wall_model} xplane 0 {_g(scene.box.width)} contacts")
+        side_model = granular_model(scene, scene.walls.side_friction)
+        cmds.append(f"fix sides all wall/gran granular {side_model} xplane 0 {_g(scene.box.width)} contacts")
     cmds += [
         "fix planar all enforce2d",
         f"compute {n.ke} all ke",

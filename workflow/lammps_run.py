@@ -29,7 +29,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
-import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -39,10 +38,10 @@ import numpy as np
 from tqdm import tqdm
 
 from . import lammps_input as li
-from .fill import write_data_file
+from .fill import overlap_energy, write_data_file
 from .mpi import world
 from .runstate import SCENE_FILE, RunState
-from .scene import Scene
+from .scene import Scene, copy_scene
 from .snapshots import snapshot_path, write_dump, write_npz
 from .stability import Stability, check_stability
 
@@ -80,12 +79,11 @@ class Options:
 
 
 def prepare_folder(scene: Scene, folder: Path) -> None:
-    """Create a fresh run folder: scene copy, ``in.lammps``, ``fill.data``."""
+    """Create a fresh run folder: scene copy (and its positions file), ``in.lammps``, ``fill.data``."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / li.SNAPSHOT_DIR).mkdir(exist_ok=True)
     (folder / RESTART_DIR).mkdir(exist_ok=True)
-    assert scene.source is not None
-    shutil.copyfile(scene.source, folder / SCENE_FILE)
+    copy_scene(scene, folder / SCENE_FILE)
     (folder / INPUT_FILE).write_text(li.input_script(scene))
     write_data_file(folder / li.DATA_FILE, scene)
 
@@ -162,7 +160,8 @@ class _Driver:
             self.lmp.command(command)
         except Exception as error:  # LAMMPS raises a bare Exception carrying its ERROR line
             raise SimulationError(
-                f"LAMMPS stopped at step {self.step} ({'; '.join(self.report.lines())}): {error} [command: {command}]"
+                f"LAMMPS stopped at step {self.step} ({'; '.join(self.report.lines())}): "
+                f"{' '.join(str(error).split())} [command: {command}]"
             ) from None
 
     @property
@@ -200,7 +199,9 @@ class _Driver:
             for line in self.report.lines():
                 self.log.info("%s", line)
             self.commands(li.header(self.scene) + li.create(self.scene) + li.interactions(self.scene))
-            s.energy_budget = 2.0 * (self._potential_energy() + self.scalar(li.NAMES.ke) + self.scalar(li.NAMES.rot))
+            # the elastic energy of a [fill] positions packing's overlaps is released too
+            initial = self._potential_energy() + overlap_energy(self.scene)
+            s.energy_budget = 2.0 * (initial + self.scalar(li.NAMES.ke) + self.scalar(li.NAMES.rot))
             s.particles = self.natoms
             if self.rank == 0:
                 s.save(self.folder)
@@ -303,6 +304,8 @@ class _Driver:
             self.commands(li.thermo_style(["step", f"c_{li.NAMES.top}"]))
             self.advance(0, pre=True)
             s.punch_y0, s.punch_step0 = self.scalar(li.NAMES.top), self.step
+            if s.punch_y0 <= 0.0:
+                raise SimulationError(f"no disk under the punch face at step {self.step}: widen [punch] width")
             self.log.info("punch starts at y = %.6g m, step %d", s.punch_y0, s.punch_step0)
         self.commands(li.punch(scene, repr(s.punch_y0), str(s.punch_step0)))
         walls = ["punch"] + li.fixed_walls(scene)

@@ -12,9 +12,10 @@ simulation's first run.
 Contact model: the engine-matched one (`workflow.liggghts_model`):
 ``pair_style gran model hooke/stiffness tangential history rolling_friction
 epsd2`` with ``limitForce on`` (the dashpot never pulls), its coefficients
-in ``fix property/global ... peratomtypepair 2`` (type 1: disks, type 2:
-walls, for the wall friction). True 2D: ``dimension 2``, ``fix
-enforce2d``; ``read_data`` gives a disk mass pi r^2 x (density column), so
+in ``fix property/global ... peratomtypepair N`` (type 1: disks, type 2:
+walls, for the wall friction; type 3: the side walls, only when ``[walls]
+side_friction`` differs from ``[contact] wall_friction``). True 2D:
+``dimension 2``, ``fix enforce2d``; ``read_data`` gives a disk mass pi r^2 x (density column), so
 the data file carries the areal density rho x thickness.
 
 Walls: bottom and sides are primitive walls (``fix wall/gran ... primitive
@@ -70,7 +71,7 @@ HALF_THICKNESS = 0.05
 """m: half thickness in z of the punch mesh (thinner meshes fail an assertion in LIGGGHTS 3.8)."""
 BOX_HALF_Z = 0.1
 """m: half extent of the simulation box in z (must contain the mesh)."""
-DISK_TYPE, WALL_TYPE = 1, 2
+DISK_TYPE, WALL_TYPE, SIDE_TYPE = 1, 2, 3
 
 PRIMITIVE_WALLS = {"bottom": ("yplane", -1), "left": ("xplane", -2), "right": ("xplane", -2)}
 """Primitive wall fix -> (LIGGGHTS wall style, wall id in snapshots)."""
@@ -87,6 +88,16 @@ WALL_KEYWORDS = ("id", "pos", "force", "delta")
 _g = lammps_input.number
 
 
+def atom_types(scene: Scene) -> int:
+    """Number of atom types: disks and walls, plus the side walls when their friction differs (`SIDE_TYPE`)."""
+    return SIDE_TYPE if scene.walls.side_friction != scene.contact.wall_friction else WALL_TYPE
+
+
+def wall_type(scene: Scene, name: str) -> int:
+    """Atom type of primitive wall `name` (a key of `PRIMITIVE_WALLS`)."""
+    return SIDE_TYPE if atom_types(scene) == SIDE_TYPE and name != "bottom" else WALL_TYPE
+
+
 def primitive_walls(scene: Scene) -> dict[str, float]:
     """Primitive wall fix ID -> plane position (m), for the walls the scene has."""
     walls = {"bottom": 0.0} if scene.walls.bottom else {}
@@ -99,7 +110,8 @@ def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None,
     """Disks as a LIGGGHTS ``atom_style granular`` data file: the fill grid, or the given ones.
 
     The density column is rho x thickness (kg/m^2): LIGGGHTS' 2D ``read_data``
-    sets the mass to pi r^2 times it. Two atom types: disks (1) and walls (2).
+    sets the mass to pi r^2 times it. Atom types: disks (1), walls (2) and,
+    with a side-wall friction of their own, side walls (3) (`atom_types`).
 
     Parameters
     ----------
@@ -120,7 +132,7 @@ def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None,
         f"forcechains disks of scene {scene.name} (seed {scene.seed}); density column = rho x thickness, kg/m^2",
         "",
         f"{len(radii)} atoms",
-        "2 atom types",
+        f"{atom_types(scene)} atom types",
         "",
         f"0 {scene.box.width!r} xlo xhi",
         f"0 {scene.box.fill_height!r} ylo yhi",
@@ -167,23 +179,33 @@ def model(matched: Matched) -> str:
     return f"model hooke/stiffness tangential history{rolling}"
 
 
-def _per_type_pair(name: str, pair: float, wall: float) -> str:
-    """``fix property/global`` of a 2 x 2 type-pair matrix: disk-disk `pair`, anything with a wall `wall`."""
-    return f"fix m_{name} all property/global {name} peratomtypepair 2 {_g(pair)} {_g(wall)} {_g(wall)} {_g(wall)}"
+def _per_type_pair(name: str, types: int, pair: float, wall: float, side: float) -> str:
+    """``fix property/global`` of a type-pair matrix: disk-disk `pair`, disk-side wall `side`, else `wall`.
+
+    The side-wall type exists when `types` is 3 (`atom_types`); walls never touch walls.
+    """
+    matrix = [
+        pair if i == j == DISK_TYPE else side if SIDE_TYPE in (i, j) else wall
+        for i in range(1, types + 1)
+        for j in range(1, types + 1)
+    ]
+    return f"fix m_{name} all property/global {name} peratomtypepair {types} " + " ".join(map(_g, matrix))
 
 
-def properties(matched: Matched) -> list[str]:
-    """Material properties of the matched model (type 1 disks, type 2 walls)."""
-    m = matched
+def properties(scene: Scene, matched: Matched) -> list[str]:
+    """Material properties of the matched model (type 1 disks, type 2 walls, type 3 side walls if any)."""
+    m, types = matched, atom_types(scene)
     cmds = [
-        _per_type_pair("kn", m.kn, m.kn),
-        _per_type_pair("kt", m.kt, m.kt),
-        _per_type_pair("gamman", m.gamma_n, m.gamma_n),
-        _per_type_pair("gammat", 0.0, 0.0) + "  # no tangential dashpot (dumped forces would not match the applied ones)",
-        _per_type_pair("coefficientFriction", m.friction, m.wall_friction),
+        _per_type_pair("kn", types, m.kn, m.kn, m.kn),
+        _per_type_pair("kt", types, m.kt, m.kt, m.kt),
+        _per_type_pair("gamman", types, m.gamma_n, m.gamma_n, m.gamma_n),
+        _per_type_pair("gammat", types, 0.0, 0.0, 0.0)
+        + "  # no tangential dashpot (dumped forces would not match the applied ones)",
+        _per_type_pair("coefficientFriction", types, m.friction, m.wall_friction, m.side_friction),
     ]
     if m.rolling_friction is not None:
-        cmds.append(_per_type_pair("coefficientRollingFriction", m.rolling_friction, m.rolling_friction))
+        mu = m.rolling_friction
+        cmds.append(_per_type_pair("coefficientRollingFriction", types, mu, mu, mu))
     return cmds
 
 
@@ -194,7 +216,7 @@ def interactions(scene: Scene, matched: Matched) -> list[str]:
         "neigh_modify delay 0",
         f"pair_style gran {model(matched)} limitForce on",
         "pair_coeff * *",
-        *properties(matched),
+        *properties(scene, matched),
         f"timestep {_g(scene.numerics.timestep)}",
         "fix integrate all nve/sphere  # sphere inertia 2/5 m r^2 (LIGGGHTS has no disk option)",
     ]
@@ -207,7 +229,7 @@ def interactions(scene: Scene, matched: Matched) -> list[str]:
     for name, position in primitive_walls(scene).items():
         style = PRIMITIVE_WALLS[name][0]
         cmds += [
-            f"fix {name} all wall/gran {model(matched)} primitive type {WALL_TYPE} {style} {_g(position)} "
+            f"fix {name} all wall/gran {model(matched)} primitive type {wall_type(scene, name)} {style} {_g(position)} "
             "store_force yes limitForce on",
             f"compute {name}_force all reduce sum f_force_{name}[1] f_force_{name}[2]",
             f"variable touch_{name} atom (c_radius-abs({'x' if style == 'xplane' else 'y'}-{_g(position)}))>0",

@@ -60,7 +60,7 @@ from analysis.errors import InputError
 
 from .restitution import damping_ratio, lammps_coefficient
 from .scene import Scene, parse_scene, read_scene
-from .stability import Stability, refuse_unstable
+from .stability import Stability, punch_overlap, refuse_unstable
 
 MATCHED = "matched"
 SPHERE_INERTIA = 0.4
@@ -79,6 +79,8 @@ class Matched:
     friction, wall_friction : float
     rolling_friction : float or None
         mu_roll; None without rolling resistance.
+    side_friction : float
+        Friction of the side walls (``[walls] side_friction``, by default ``wall_friction``).
     """
 
     kn: float
@@ -87,6 +89,7 @@ class Matched:
     friction: float
     wall_friction: float
     rolling_friction: float | None
+    side_friction: float
 
 
 def reference_mass(scene: Scene) -> float:
@@ -149,6 +152,7 @@ def matched_model(scene: Scene, where: str | None = None) -> Matched:
         friction=c.friction,
         wall_friction=c.wall_friction,
         rolling_friction=None if scene.rolling is None else scene.rolling.friction,
+        side_friction=scene.walls.side_friction,
     )
 
 
@@ -157,30 +161,39 @@ def stability(scene: Scene, matched: Matched) -> Stability:
 
     The damping ratio of a contact of effective mass m* is gamma_n sqrt(m*)
     / (2 sqrt(kn)); the stiffest rolling mode is the smallest disk on a
-    wall: omega^2 = kt r^2 / I = kt / (0.4 m).
+    wall: omega^2 = kt r^2 / I = kt / (0.4 m). The punch's overlap in one
+    collision time is v / omega_d on the smallest disk (v / omega_0 if that
+    contact is overdamped, an upper bound).
     """
     p, dt = scene.particles, scene.numerics.timestep
 
-    def ratio(mass: float) -> float:
+    def omega(mass: float) -> float | None:
+        """Damped angular frequency of a contact of effective `mass`, None if overdamped."""
         zeta = matched.gamma_n * math.sqrt(mass) / (2.0 * math.sqrt(matched.kn))
-        if zeta >= 1.0:
-            return 0.0  # overdamped: no oscillation faster than the undamped one
-        return dt * math.sqrt(matched.kn / mass) * math.sqrt(1.0 - zeta**2) / math.pi
+        return math.sqrt(matched.kn / mass) * math.sqrt(1.0 - zeta**2) if zeta < 1.0 else None
+
+    def ratio(mass: float) -> float:
+        damped = omega(mass)
+        return 0.0 if damped is None else dt * damped / math.pi  # overdamped: nothing faster than undamped
 
     walls = scene.walls.bottom or scene.walls.sides or scene.punch is not None
     rolling = None
     if matched.rolling_friction is not None:
         rolling = dt * math.sqrt(matched.kt / (SPHERE_INERTIA * p.mass_min))
-    return Stability(ratio(0.5 * p.mass_min), ratio(p.mass_min) if walls else None, rolling)
+    punch = None
+    if scene.punch is not None:
+        punch = punch_overlap(scene, math.pi / (omega(p.mass_min) or math.sqrt(matched.kn / p.mass_min)))
+    return Stability(ratio(0.5 * p.mass_min), ratio(p.mass_min) if walls else None, rolling, punch)
 
 
 def check_stability(scene: Scene, matched: Matched, max_ratio: float | None = None) -> Stability:
-    """Refuse an unsafe time step, as `workflow.stability.check_stability` does.
+    """Refuse an unsafe time step or punch, as `workflow.stability.check_stability` does.
 
     Raises
     ------
     InputError
-        When dt / t_c exceeds the bound or the rolling spring reaches the Verlet limit.
+        When dt / t_c reaches the bound, the rolling spring the Verlet limit,
+        or the punch's overlap in one collision time `workflow.stability.MAX_OVERLAP`.
     """
     return refuse_unstable(scene, stability(scene, matched), max_ratio, "lower [numerics] timestep")
 

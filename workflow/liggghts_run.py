@@ -46,12 +46,12 @@ from tqdm import tqdm
 from analysis.errors import InputError
 
 from . import liggghts_input as gi
-from .fill import fill_positions
+from .fill import fill_positions, overlap_energy
 from .lammps_input import SNAPSHOT_DIR, snapshot_stem
 from .liggghts_model import Matched, check_stability
 from .liggghts_snapshots import read_snapshot
 from .runstate import SCENE_FILE, STATE_FILE, RunState
-from .scene import Scene
+from .scene import Scene, copy_scene
 from .snapshots import snapshot_path, write_npz
 
 LIGGGHTS = "liggghts"
@@ -123,12 +123,14 @@ def command(script: str, log: str, ranks: int) -> list[str]:
 
 
 def prepare_folder(scene: Scene, matched: Matched, folder: Path, snapshots: bool = True) -> None:
-    """A fresh run folder: scene copy, ``in.liggghts`` (without snapshots if asked), ``fill.data``, ``punch.stl``."""
+    """A fresh run folder: scene copy, ``in.liggghts`` (without snapshots if asked), ``fill.data``, ``punch.stl``.
+
+    The scene copy comes with its ``[fill] positions`` file (`workflow.scene.copy_scene`).
+    """
     folder.mkdir(parents=True, exist_ok=True)
     (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
     (folder / gi.RESTART_DIR).mkdir(exist_ok=True)
-    assert scene.source is not None
-    shutil.copyfile(scene.source, folder / SCENE_FILE)
+    copy_scene(scene, folder / SCENE_FILE)
     skipped = set() if snapshots or scene.punch is None else set(scene.punch.depths)
     (folder / INPUT_FILE).write_text(gi.input_script(scene, matched, skipped))
     gi.write_data_file(folder / gi.DATA_FILE, scene)
@@ -189,7 +191,8 @@ def simulate(scene: Scene, matched: Matched, folder: Path, resume: bool = False,
         if (folder / STATE_FILE).exists():
             raise InputError(f"{folder} already holds a run: resume it, or choose another folder")
         prepare_folder(scene, matched, folder, options.snapshots)
-        state = RunState(energy_budget=2.0 * initial_energy(scene), particles=scene.particles.count)
+        budget = 2.0 * (initial_energy(scene) + overlap_energy(scene))  # overlaps of [fill] positions are released
+        state = RunState(energy_budget=budget, particles=scene.particles.count)
         state.save(folder)
         script, log = INPUT_FILE, LOG_FILE
     follower = _Follower(scene, folder, state, options, report.lines())
@@ -263,7 +266,7 @@ class _Follower:
         while True:
             finished = process.poll() is not None
             if log.exists():
-                with open(log) as stream:
+                with open(log, errors="replace") as stream:
                     stream.seek(offset)
                     text = stream.read()
                     offset = stream.tell()

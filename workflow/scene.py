@@ -6,15 +6,21 @@ Each physical ingredient is a table that switches it on: without
 gravity, without ``[punch]`` no punch; ``[walls]`` says which walls exist.
 `read_scene` rejects unknown keys, missing keys, wrong types and impossible
 values with an `analysis.errors.InputError` naming the file, table and key.
+``[fill] positions`` starts a run from the disks of a CSV file instead of
+the jittered grid (`workflow.fill.read_packing`).
 """
 
 from __future__ import annotations
 
 import math
+import re
+import shutil
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from analysis.errors import InputError
 
@@ -32,7 +38,11 @@ class Box:
 
 @dataclass(frozen=True)
 class Particles:
-    """Disks with radii uniform in [``radius_min``, ``radius_max``]."""
+    """Disks with radii uniform in [``radius_min``, ``radius_max``].
+
+    With ``[fill] positions`` the count and the radius range are those of
+    the file's disks.
+    """
 
     count: int
     radius_min: float
@@ -93,8 +103,15 @@ class Rolling:
 
 @dataclass(frozen=True)
 class Walls:
+    """Which fixed walls exist, and the friction coefficient of the side walls.
+
+    ``side_friction`` is ``[walls] side_friction``, by default ``[contact]
+    wall_friction`` (which the bottom wall and the punch always have).
+    """
+
     bottom: bool
     sides: bool
+    side_friction: float
 
 
 @dataclass(frozen=True)
@@ -116,12 +133,33 @@ class Punch:
         return self.depths[-1]
 
 
+@dataclass(frozen=True, eq=False)
+class Packing:
+    """Given initial disks (``[fill] positions``), as read and checked by `workflow.fill.read_packing`.
+
+    Attributes
+    ----------
+    path : Path
+        The CSV file (header ``x,y,radius``, m).
+    centres : (N, 2) float64, m
+    radii : (N,) float64, m
+    """
+
+    path: Path
+    centres: np.ndarray
+    radii: np.ndarray
+
+
 @dataclass(frozen=True)
 class Fill:
-    """Initial placement: a jittered grid with no contacts."""
+    """Initial placement: a jittered grid with no contacts, or the disks of ``positions``.
+
+    ``spacing`` and ``jitter`` shape the grid; with ``positions`` there is no grid.
+    """
 
     spacing: float
     jitter: float
+    positions: Packing | None = None
 
 
 @dataclass(frozen=True)
@@ -215,6 +253,8 @@ class _Table:
 
 
 _REQUIRED = object()
+GRID_SPACING, GRID_JITTER = 1.1, 0.5
+"""Defaults of ``[fill] spacing`` and ``jitter`` (kept, unused, with ``positions``)."""
 MODELS = ("lammps", "matched")
 _TABLES = ("scene", "box", "particles", "contact", "rolling", "gravity", "walls", "punch", "fill", "settle", "numerics")
 
@@ -259,18 +299,6 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     name, seed = scene_t.text("name"), scene_t.integer("seed", 1, minimum=0)
     scene_t.done()
 
-    particles_t = table("particles")
-    particles = Particles(
-        count=particles_t.integer("count"),
-        radius_min=particles_t.number("radius_min"),
-        radius_max=particles_t.number("radius_max"),
-        density=particles_t.number("density"),
-        thickness=particles_t.number("thickness"),
-    )
-    particles_t.done()
-    if particles.radius_max < particles.radius_min:
-        raise InputError(f"{where}: [particles] radius_max must be >= radius_min")
-
     box_t = table("box")
     box = Box(
         width=box_t.number("width"), bed_height=box_t.number("bed_height"), fill_height=box_t.number("fill_height")
@@ -278,6 +306,9 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     box_t.done()
     if box.fill_height < box.bed_height:
         raise InputError(f"{where}: [box] fill_height must be >= bed_height")
+
+    fill = _fill(table("fill"), box, where, source)
+    particles = _particles(table("particles"), fill.positions, where)
 
     contact_t = table("contact")
     model = contact_t.text("model", "lammps")
@@ -325,8 +356,14 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         gravity_t.done()
 
     walls_t = table("walls")
-    walls = Walls(bottom=walls_t.flag("bottom", True), sides=walls_t.flag("sides", True))
+    walls = Walls(
+        bottom=walls_t.flag("bottom", True),
+        sides=walls_t.flag("sides", True),
+        side_friction=walls_t.number("side_friction", contact.wall_friction, positive=False),
+    )
     walls_t.done()
+    if not walls.sides and "side_friction" in walls_t.data:
+        raise InputError(f"{where}: [walls] side_friction needs sides = true")
     if gravity is not None and not walls.bottom:
         raise InputError(f"{where}: [gravity] needs [walls] bottom = true (the disks would fall out of the box)")
 
@@ -351,12 +388,6 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         if punch.height <= punch.final_depth * box.bed_height:
             raise InputError(f"{where}: [punch] height must exceed its final depth (disks would pass over it)")
 
-    fill_t = table("fill")
-    fill = Fill(spacing=fill_t.number("spacing", 1.1), jitter=fill_t.number("jitter", 0.5, positive=False, at_most=1.0))
-    fill_t.done()
-    if fill.spacing <= 1.0:
-        raise InputError(f"{where}: [fill] spacing must be > 1 (grid pitch over the largest diameter)")
-
     settle_t = table("settle")
     settle = Settle(
         mean_ke=settle_t.number("mean_ke"),
@@ -376,8 +407,113 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     numerics_t.done()
 
     scene = Scene(name, seed, box, particles, contact, rolling, gravity, walls, punch, fill, settle, numerics, source)
-    _check_fill_fits(scene, where)
+    if fill.positions is None:
+        _check_fill_fits(scene, where)
+    elif punch is not None:
+        _check_punch_over_disks(scene, where)
     return scene
+
+
+def _check_punch_over_disks(scene: Scene, where: str) -> None:
+    """Refuse a punch whose face is over no disk of ``[fill] positions`` (it would start at y = 0, pressing nothing).
+
+    A disk is under the face when its centre is within the face's half width plus its radius of the box
+    centre, the rule by which the punch finds its start (`workflow.lammps_input.interactions`).
+    """
+    packing, punch = scene.fill.positions, scene.punch
+    assert packing is not None and punch is not None
+    centre, half = 0.5 * scene.box.width, 0.5 * punch.width
+    if not np.any(np.abs(packing.centres[:, 0] - centre) < half + packing.radii):
+        raise InputError(
+            f"{where}: [punch] face (x from {centre - half:.4g} to {centre + half:.4g} m) is over no disk of "
+            f"[fill] positions {packing.path}: widen [punch] width or put disks under it"
+        )
+
+
+def _fill(fill_t: _Table, box: Box, where: str, source: Path | None) -> Fill:
+    """``[fill]``: the grid's spacing and jitter, or ``positions``, a CSV file relative to the scene file."""
+    if "positions" not in fill_t.data:
+        jitter = fill_t.number("jitter", GRID_JITTER, positive=False, at_most=1.0)
+        fill = Fill(spacing=fill_t.number("spacing", GRID_SPACING), jitter=jitter)
+        fill_t.done()
+        if fill.spacing <= 1.0:
+            raise InputError(f"{where}: [fill] spacing must be > 1 (grid pitch over the largest diameter)")
+        return fill
+    from .fill import read_packing  # it imports this module
+
+    for key in ("spacing", "jitter"):
+        if key in fill_t.data:
+            raise InputError(f"{where}: [fill] {key} shapes the grid fill; it does not apply with positions")
+    path = Path(fill_t.text("positions"))
+    fill_t.done()
+    if not path.is_absolute() and source is not None:
+        path = source.parent / path
+    return Fill(spacing=GRID_SPACING, jitter=GRID_JITTER, positions=read_packing(path, box, where))
+
+
+def _particles(particles_t: _Table, packing: Packing | None, where: str) -> Particles:
+    """``[particles]``; with a packing, its count and radius range (the scene's, if given, must agree)."""
+    if packing is None:
+        count, radius_min, radius_max = (
+            particles_t.integer("count"),
+            particles_t.number("radius_min"),
+            particles_t.number("radius_max"),
+        )
+    else:
+        count, radius_min, radius_max = len(packing.radii), float(packing.radii.min()), float(packing.radii.max())
+        for key, value in (("count", count), ("radius_min", radius_min), ("radius_max", radius_max)):
+            if key in particles_t.data:
+                given = particles_t.integer(key) if key == "count" else particles_t.number(key)
+                if given != value:
+                    raise InputError(
+                        f"{where}: [particles] {key} = {given!r} disagrees with [fill] positions "
+                        f"{packing.path} ({value!r}); leave it out or make it agree"
+                    )
+    particles = Particles(
+        count=count,
+        radius_min=radius_min,
+        radius_max=radius_max,
+        density=particles_t.number("density"),
+        thickness=particles_t.number("thickness"),
+    )
+    particles_t.done()
+    if particles.radius_max < particles.radius_min:
+        raise InputError(f"{where}: [particles] radius_max must be >= radius_min")
+    return particles
+
+
+POSITIONS_FILE = "positions.csv"
+"""A run folder's copy of the scene's ``[fill] positions`` file."""
+_POSITIONS_KEY = re.compile(r"""(?m)^(\s*positions\s*=\s*)("[^"\n]*"|'[^'\n]*')""")
+
+
+def copy_scene(scene: Scene, path: Path) -> None:
+    """Copy the scene file to `path` (a run folder's ``scene.toml``) so that the copy reads as the scene.
+
+    With ``[fill] positions`` the CSV file is copied beside it as
+    `POSITIONS_FILE` and the copy's ``positions`` names that copy, so that
+    the run folder holds everything a resumed run reads.
+
+    Raises
+    ------
+    InputError
+        When the ``positions`` line cannot be rewritten (a form other than
+        ``positions = "file.csv"`` on a line of its own in ``[fill]``).
+    """
+    assert scene.source is not None
+    packing = scene.fill.positions
+    if packing is None:
+        shutil.copyfile(scene.source, path)
+        return
+    shutil.copyfile(packing.path, path.parent / POSITIONS_FILE)
+    text, count = _POSITIONS_KEY.subn(lambda m: f'{m.group(1)}"{POSITIONS_FILE}"', scene.source.read_text())
+    path.write_text(text)
+    copy = read_scene(path).fill.positions if count == 1 else None
+    if copy is None or copy.path != path.parent / POSITIONS_FILE:
+        raise InputError(
+            f"{scene.source}: [fill] positions must be written positions = \"file.csv\" on a line of its own "
+            "(the run folder's copy of the scene points it at its copy of the file)"
+        )
 
 
 def grid_shape(scene: Scene) -> tuple[int, int, float]:

@@ -82,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
     folder = args.out or Path("runs") / scene.name
     if args.seeds == 1 or args.dry_run:
         return _simulate(scene, folder, False, args)
+    if scene.fill.positions is not None:
+        raise InputError(f"{args.scene}: --seeds varies the grid fill; [fill] positions gives one packing")
     status = 0
     for seed in range(scene.seed, scene.seed + args.seeds):
         variant = seed_variant(args.scene, seed, folder / f"seed-{seed}.toml")

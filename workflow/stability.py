@@ -9,6 +9,11 @@ The stiffest cases are the two smallest disks (m = m_min / 2) and the
 smallest disk on a wall (m = m_min). The rolling spring turns the smallest
 disk (moment of inertia m_min r_min^2 / 2) with stiffness K_rot at
 omega = sqrt(K_rot / I); velocity Verlet needs omega dt < 2.
+
+The punch must not be faster than the bed can respond: a disk struck at
+speed v by a wall is pressed in by v t_c / pi within one wall collision
+time (the linear spring's amplitude v / omega), and for the smallest disk
+that must stay below `MAX_OVERLAP` of its radius.
 """
 
 from __future__ import annotations
@@ -23,6 +28,10 @@ from .scene import Scene
 
 VERLET_LIMIT = 2.0
 """omega dt beyond which velocity Verlet diverges for a harmonic spring."""
+MAX_OVERLAP = 0.1
+"""Largest overlap, as a fraction of the smaller radius, that a linear contact is trusted with: the
+initial disks of ``[fill] positions`` may overlap no deeper, nor may the punch press the smallest
+disk in one collision time."""
 
 
 @dataclass(frozen=True)
@@ -37,11 +46,16 @@ class Stability:
         dt / t_c for the smallest disk on a wall (None without walls).
     rolling : float or None
         omega dt of the rolling spring on the smallest disk (None without rolling).
+    punch : float or None
+        v t_c / pi over r_min: the overlap the punch imposes on the smallest
+        disk within one wall collision time, as a fraction of its radius
+        (None without punch).
     """
 
     pair: float
     wall: float | None
     rolling: float | None
+    punch: float | None = None
 
     def lines(self) -> list[str]:
         """Human-readable report, one line per time scale."""
@@ -52,6 +66,11 @@ class Stability:
             out.append(
                 f"rolling spring, smallest disk:  omega dt = {self.rolling:.3f} "
                 f"(dt/T = {self.rolling / (2 * math.pi):.3f}; Verlet limit omega dt = {VERLET_LIMIT:g})"
+            )
+        if self.punch is not None:
+            out.append(
+                f"punch overlap, smallest disk:   v t_c/pi = {self.punch:.3g} r_min in one wall collision "
+                f"(bound {MAX_OVERLAP:g})"
             )
         return out
 
@@ -81,7 +100,16 @@ def stability(scene: Scene) -> Stability:
     if scene.rolling is not None:
         inertia = 0.5 * p.mass_min * p.radius_min**2
         rolling = dt * math.sqrt(scene.rolling.stiffness / inertia)
-    return Stability(pair, wall, rolling)
+    punch = None
+    if scene.punch is not None:
+        punch = punch_overlap(scene, collision_time(p.mass_min, c.kn, coefficient))
+    return Stability(pair, wall, rolling, punch)
+
+
+def punch_overlap(scene: Scene, wall_collision_time: float) -> float:
+    """v t_c / pi over r_min: the punch's overlap on the smallest disk in one wall collision time."""
+    assert scene.punch is not None
+    return scene.punch.velocity * wall_collision_time / math.pi / scene.particles.radius_min
 
 
 def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
@@ -96,8 +124,9 @@ def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
     Raises
     ------
     InputError
-        When dt / t_c exceeds the bound, or the rolling spring is beyond the
-        Verlet limit, with the numbers and what to change.
+        When dt / t_c reaches the bound, the rolling spring the Verlet
+        limit, or the punch's overlap in one collision time `MAX_OVERLAP`,
+        with the numbers and what to change.
     """
     if scene.contact.model == "matched":
         from . import liggghts_model  # it imports this module
@@ -107,22 +136,31 @@ def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
 
 
 def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, rolling_remedy: str) -> Stability:
-    """Return `report`, or raise InputError when dt / t_c or the rolling spring is past its bound.
+    """Return `report`, or raise InputError when dt / t_c, the rolling spring or the punch is at or past its bound.
 
-    The bound on dt / t_c is `max_ratio`, else the scene's ``[numerics]
-    max_dt_ratio``; the rolling spring must stay below the Verlet limit.
-    `rolling_remedy` says what to change for the latter.
+    dt / t_c must stay below `max_ratio`, else the scene's ``[numerics]
+    max_dt_ratio``; the rolling spring below the Verlet limit
+    (`rolling_remedy` says what to change); the punch's overlap in one
+    collision time below `MAX_OVERLAP` of the smallest radius.
     """
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
-    if report.worst > bound:
+    if report.worst >= bound:
         raise InputError(
             f"time step {scene.numerics.timestep:.4g} s is {report.worst:.3f} of the shortest collision "
-            f"time, above the safe bound {bound:g}: lower [numerics] timestep, raise [particles] "
+            f"time, at or above the safe bound {bound:g}: lower [numerics] timestep, raise [particles] "
             f"thickness or density, or override with --max-dt-ratio ({'; '.join(report.lines())})"
         )
     if report.rolling is not None and report.rolling >= VERLET_LIMIT:
         raise InputError(
             f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
             f"(velocity Verlet diverges): {rolling_remedy}"
+        )
+    if report.punch is not None and report.punch >= MAX_OVERLAP:
+        assert scene.punch is not None
+        limit = scene.punch.velocity * MAX_OVERLAP / report.punch
+        raise InputError(
+            f"[punch] velocity {scene.punch.velocity:.4g} m/s presses the smallest disk in by {report.punch:.3g} of "
+            f"its radius within one wall collision time (v t_c/pi), at or above {MAX_OVERLAP:g}: the bed cannot "
+            f"respond; lower [punch] velocity below {limit:.4g} m/s, or raise [contact] kn"
         )
     return report
