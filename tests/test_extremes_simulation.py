@@ -161,6 +161,32 @@ def test_punch_faster_than_the_bed_can_respond_is_refused(tmp_path, capsys, mode
     assert "# punch overlap, smallest disk:   v t_c/pi = 0.1 r_min" in capsys.readouterr().out
 
 
+def test_tangential_dashpot_is_reported_and_refused_past_its_explicit_limit(tmp_path):
+    """eta_t dt / m_t = 3 x 2 zeta omega_0 dt for two smallest disks: 1.79 at Table I, refused at 2.
+
+    Computed here from the dashpot LAMMPS builds (eta_n = 2 zeta sqrt(m* kn))
+    and the disks' tangential mass m* / 3; a tangential_damping raising it to
+    2 is refused with what to change, the matched model (no tangential
+    dashpot) has none.
+    """
+    scene = read_scene(variant(tmp_path / "s.toml"))
+    c, p = scene.contact, scene.particles
+    reduced = 0.5 * p.mass_min
+    eta_n = 2 * damping_ratio(lammps_coefficient(c.restitution)) * math.sqrt(reduced * c.kn)
+    expected = c.tangential_damping * eta_n * scene.numerics.timestep / (reduced / 3)
+    assert check_stability(scene).tangential == pytest.approx(expected, rel=1e-12)
+    assert 1.7 < expected < 2
+    limit = 2.0 / expected * c.tangential_damping
+    for factor, refused in ((1 - 1e-6, False), (1.0, True), (1.2, True)):
+        damped = read_scene(variant(tmp_path / "t.toml", contact={"tangential_damping": limit * factor}))
+        if refused:
+            with pytest.raises(InputError, match=r"tangential dashpot .* >= 2 .*tangential_damping"):
+                check_stability(damped)
+        else:
+            assert check_stability(damped).tangential < 2
+    assert check_stability(read_scene(variant(tmp_path / "m.toml", base=BASES["matched"]))).tangential is None
+
+
 # -- given packings, no engine --------------------------------------------------------------------
 
 

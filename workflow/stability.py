@@ -50,12 +50,17 @@ class Stability:
         v t_c / pi over r_min: the overlap the punch imposes on the smallest
         disk within one wall collision time, as a fraction of its radius
         (None without punch).
+    tangential : float or None
+        eta_t dt / m_t of the tangential dashpot of the two smallest disks
+        (None without one): explicit integration of the dashpot needs it
+        below 2 (`tangential_dashpot`).
     """
 
     pair: float
     wall: float | None
     rolling: float | None
     punch: float | None = None
+    tangential: float | None = None
 
     def lines(self) -> list[str]:
         """Human-readable report, one line per time scale."""
@@ -66,6 +71,11 @@ class Stability:
             out.append(
                 f"rolling spring, smallest disk:  omega dt = {self.rolling:.3f} "
                 f"(dt/T = {self.rolling / (2 * math.pi):.3f}; Verlet limit omega dt = {VERLET_LIMIT:g})"
+            )
+        if self.tangential is not None:
+            out.append(
+                f"tangential dashpot, smallest:   eta_t dt / m_t = {self.tangential:.3f} (explicit limit "
+                f"{VERLET_LIMIT:g} for one contact; a disk held by several sticking contacts reaches it sooner)"
             )
         if self.punch is not None:
             out.append(
@@ -103,7 +113,27 @@ def stability(scene: Scene) -> Stability:
     punch = None
     if scene.punch is not None:
         punch = punch_overlap(scene, collision_time(p.mass_min, c.kn, coefficient))
-    return Stability(pair, wall, rolling, punch)
+    return Stability(pair, wall, rolling, punch, tangential_dashpot(scene, coefficient))
+
+
+def tangential_dashpot(scene: Scene, coefficient: float) -> float | None:
+    """eta_t dt / m_t for two smallest disks: their tangential dashpot against its explicit limit 2.
+
+    LAMMPS' ``coeff_restitution`` gives the normal dashpot eta_n = 2 zeta
+    sqrt(m* kn) (m* the effective mass), and ``linear_history kt x mu`` the
+    tangential one eta_t = x eta_n. A tangential force F on two disks
+    (I = m r^2 / 2) changes the slip velocity of their contact point at the
+    rate F (1/m_i + 1/m_j)(1 + r^2 m / I) = 3 F / m*, so m_t = m* / 3 and
+    eta_t dt / m_t = 3 x 2 zeta omega_0 dt, omega_0 = sqrt(kn / m*). A
+    sticking contact's dashpot overshoots when this passes 2 (fewer
+    contacts per disk allow less). None for a model without a tangential
+    dashpot (model = "matched") or with x = 0.
+    """
+    if scene.contact.model == "matched" or scene.contact.tangential_damping == 0:
+        return None
+    reduced = 0.5 * scene.particles.mass_min
+    omega0 = math.sqrt(scene.contact.kn / reduced)
+    return 3.0 * scene.contact.tangential_damping * 2.0 * damping_ratio(coefficient) * omega0 * scene.numerics.timestep
 
 
 def punch_overlap(scene: Scene, wall_collision_time: float) -> float:
@@ -140,8 +170,9 @@ def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, ro
 
     dt / t_c must stay below `max_ratio`, else the scene's ``[numerics]
     max_dt_ratio``; the rolling spring below the Verlet limit
-    (`rolling_remedy` says what to change); the punch's overlap in one
-    collision time below `MAX_OVERLAP` of the smallest radius.
+    (`rolling_remedy` says what to change); the tangential dashpot below
+    2 (`tangential_dashpot`); the punch's overlap in one collision time
+    below `MAX_OVERLAP` of the smallest radius.
     """
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
     if report.worst >= bound:
@@ -154,6 +185,12 @@ def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, ro
         raise InputError(
             f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
             f"(velocity Verlet diverges): {rolling_remedy}"
+        )
+    if report.tangential is not None and report.tangential >= VERLET_LIMIT:
+        raise InputError(
+            f"the tangential dashpot of the two smallest disks has eta_t dt / m_t = {report.tangential:.3f} >= "
+            f"{VERLET_LIMIT:g} (its explicit integration overshoots): lower [numerics] timestep or [contact] "
+            "tangential_damping"
         )
     if report.punch is not None and report.punch >= MAX_OVERLAP:
         assert scene.punch is not None
