@@ -1,6 +1,7 @@
 """Numerical stability of the analysis at the extremes (scales, near-isotropy, angles, hubs, float32)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -71,3 +72,33 @@ def test_float32_input_gives_the_float64_chains_on_a_packing():
                       "forces": snap.forces.astype(np.float32), "wall_forces": snap.wall_forces.astype(np.float32),
                       "wall_points": snap.wall_points.astype(np.float32)}).validate()
     assert chain_sets(find_force_chains(low)) == chain_sets(find_force_chains(snap))
+
+
+SHARED_LIGGGHTS = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
+
+
+@pytest.mark.skipif(not SHARED_LIGGGHTS.is_dir(), reason=f"LIGGGHTS dataset not found at {SHARED_LIGGGHTS}")
+@pytest.mark.parametrize("step", [0, 500, 1000, 1500, 2000, 2500, 3000, 3500, 4000])
+def test_float32_input_gives_the_float64_chains_on_the_shared_liggghts_dataset(step):
+    """Every float field of the nine LIGGGHTS snapshots rounded to float32: the same strong network and chains.
+
+    Rounding moves sigma3 by about 2e-6 relative (float32's 6e-8, amplified
+    by the sums of eq. 1); no particle of these snapshots sits that close to
+    the eq. (5) mean or to the alpha cone, so no decision changes.
+    """
+    from analysis.io.liggghts import read_liggghts
+
+    exact = read_liggghts(SHARED_LIGGGHTS / f"compress{step}.liggghts", SHARED_LIGGGHTS / f"pair{step}.txt")
+    rounded = {
+        name: value.astype(np.float32) if isinstance(value, np.ndarray) and value.dtype == np.float64 else value
+        for name, value in exact.__dict__.items()
+    }
+    rounded["box"] = exact.box  # the box bounds are geometry, not measured data
+    low = Snapshot(**rounded).validate()
+    assert not np.array_equal(low.positions, exact.positions)  # the rounding happened (Snapshot stores float64)
+    high_result, low_result = find_force_chains(exact), find_force_chains(low)
+    assert chain_sets(low_result) == chain_sets(high_result)
+    assert np.array_equal(low_result.high_stress, high_result.high_stress)
+    defined = high_result.direction_defined & (high_result.sigma3 != 0)
+    relative = np.abs(low_result.sigma3[defined] / high_result.sigma3[defined] - 1)
+    assert relative.max(initial=0.0) < 1e-5
