@@ -259,6 +259,8 @@ def test_resume_after_kill_completes_the_same_depths(tmp_path):
         time.sleep(0.05)
     os.killpg(run.pid, signal.SIGKILL)
     run.communicate()
+    before = json.loads((folder / "state.json").read_text())["wall_seconds"]
+    assert before.get("indent", 0.0) > 0, "the wall time of the killed phase is kept up to its last restart"
     killed_with = sorted(p.name for p in folder.glob("snapshots/*.npz"))
     assert 2 <= len(killed_with) < len(read_scene(scene_file).punch.depths), "the kill came too late"
     mtimes = {name: (folder / "snapshots" / name).stat().st_mtime_ns for name in killed_with}
@@ -269,6 +271,8 @@ def test_resume_after_kill_completes_the_same_depths(tmp_path):
     assert all((folder / "snapshots" / name).stat().st_mtime_ns == mtimes[name] for name in killed_with)
     steps = np.genfromtxt(folder / FORCES_FILE, delimiter=",", names=True)["step"]
     assert (np.diff(steps) > 0).all()
+    after = json.loads((folder / "state.json").read_text())["wall_seconds"]
+    assert after["indent"] > before["indent"] and after["settle_fill"] == before["settle_fill"]
 
 
 def test_existing_run_folder_is_not_overwritten(tiny_run):

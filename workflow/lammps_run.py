@@ -146,6 +146,7 @@ class _Driver:
         self.restart_slot = 0
         self.atom_steps = 0
         self.run_seconds = 0.0
+        self.clock: tuple[str, float, float] | None = None
 
     # -- LAMMPS access -------------------------------------------------------------------------
 
@@ -270,7 +271,7 @@ class _Driver:
     def _settle(self, phase: str) -> None:
         settle, dt, s = self.scene.settle, self.scene.numerics.timestep, self.state
         chunks = max(1, round(settle.max_time / (settle.chunk * dt)))
-        started = time.monotonic()
+        self._start_clock(phase)
         with self._bar(phase, total=round(chunks * settle.chunk * dt, 6), unit="s") as bar:
             bar.update(round(s.chunks * settle.chunk * dt, 6))
             mean = math.inf
@@ -293,13 +294,13 @@ class _Driver:
                 settle.mean_ke,
                 settle.max_time,
             )
-        s.wall_seconds[phase] = s.wall_seconds.get(phase, 0.0) + time.monotonic() - started
+        self._stop_clock()
 
     def _indent(self) -> None:
         scene, s = self.scene, self.state
         punch = scene.punch
         assert punch is not None
-        started = time.monotonic()
+        self._start_clock("indent")
         if s.punch_y0 is None:
             self.commands(li.thermo_style(["step", f"c_{li.NAMES.top}"]))
             self.advance(0, pre=True)
@@ -343,7 +344,20 @@ class _Driver:
                     self._log_forces(walls, since_log)
                 if self.options.snapshots and not snapshot_path(self.folder, depth).exists():
                     self._snapshot(depth, walls)
-        s.wall_seconds["indent"] = s.wall_seconds.get("indent", 0.0) + time.monotonic() - started
+        self._stop_clock()
+
+    def _start_clock(self, phase: str) -> None:
+        """Count this process's wall time into ``state.wall_seconds[phase]`` (on top of earlier processes')."""
+        self.clock = (phase, time.monotonic(), self.state.wall_seconds.get(phase, 0.0))
+
+    def _tick_clock(self) -> None:
+        if self.clock is not None:
+            phase, started, before = self.clock
+            self.state.wall_seconds[phase] = before + time.monotonic() - started
+
+    def _stop_clock(self) -> None:
+        self._tick_clock()
+        self.clock = None
 
     def _depth(self) -> float:
         travel = self.scene.punch.velocity * (self.step - self.state.punch_step0) * self.scene.numerics.timestep
@@ -441,6 +455,7 @@ class _Driver:
         path = f"{RESTART_DIR}/{name}.restart"
         self._restart(path)
         self.state.restart, self.state.step = path, self.step
+        self._tick_clock()  # a killed run keeps the wall time up to its last restart
         if self.rank == 0:
             self.state.save(self.folder)
         self.comm.Barrier()
