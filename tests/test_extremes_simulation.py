@@ -166,8 +166,8 @@ def test_tangential_dashpot_is_reported_and_refused_past_its_explicit_limit(tmp_
 
     Computed here from the dashpot LAMMPS builds (eta_n = 2 zeta sqrt(m* kn))
     and the disks' tangential mass m* / 3; a tangential_damping raising it to
-    2 is refused with what to change, the matched model (no tangential
-    dashpot) has none.
+    2 is refused with what to change (unless --max-dt-ratio overrides the
+    time-step bounds), the matched model (no tangential dashpot) has none.
     """
     scene = read_scene(variant(tmp_path / "s.toml"))
     c, p = scene.contact, scene.particles
@@ -180,8 +180,9 @@ def test_tangential_dashpot_is_reported_and_refused_past_its_explicit_limit(tmp_
     for factor, refused in ((1 - 1e-6, False), (1.0, True), (1.2, True)):
         damped = read_scene(variant(tmp_path / "t.toml", contact={"tangential_damping": limit * factor}))
         if refused:
-            with pytest.raises(InputError, match=r"tangential dashpot .* >= 2 .*tangential_damping"):
+            with pytest.raises(InputError, match=r"tangential dashpot .* >= 2 .*tangential_damping.*--max-dt-ratio"):
                 check_stability(damped)
+            assert check_stability(damped, max_ratio=0.5).tangential >= 2  # the time-step override lifts it
         else:
             assert check_stability(damped).tangential < 2
     assert check_stability(read_scene(variant(tmp_path / "m.toml", base=BASES["matched"]))).tangential is None

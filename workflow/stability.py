@@ -171,7 +171,8 @@ def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, ro
     dt / t_c must stay below `max_ratio`, else the scene's ``[numerics]
     max_dt_ratio``; the rolling spring below the Verlet limit
     (`rolling_remedy` says what to change); the tangential dashpot below
-    2 (`tangential_dashpot`); the punch's overlap in one collision time
+    2 (`tangential_dashpot`), unless `max_ratio` overrides the time-step
+    bounds (it scales with dt / t_c: 1.79 at 0.179); the punch's overlap in one collision time
     below `MAX_OVERLAP` of the smallest radius.
     """
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
@@ -186,11 +187,11 @@ def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, ro
             f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
             f"(velocity Verlet diverges): {rolling_remedy}"
         )
-    if report.tangential is not None and report.tangential >= VERLET_LIMIT:
+    if max_ratio is None and report.tangential is not None and report.tangential >= VERLET_LIMIT:
         raise InputError(
             f"the tangential dashpot of the two smallest disks has eta_t dt / m_t = {report.tangential:.3f} >= "
             f"{VERLET_LIMIT:g} (its explicit integration overshoots): lower [numerics] timestep or [contact] "
-            "tangential_damping"
+            "tangential_damping, or override with --max-dt-ratio"
         )
     if report.punch is not None and report.punch >= MAX_OVERLAP:
         assert scene.punch is not None
