@@ -44,6 +44,10 @@ TABLE = (
 )
 
 
+SOFTWARE = ("forcechains", "lammps", "numpy", "scipy", "numba", "matplotlib")
+"""The packages whose versions a report names."""
+
+
 def _run_statistics(folder: Path) -> dict[float, dict]:
     """Stats of each analysed depth (fraction of bed height), from RUN/analysis/depth-*.json."""
     return {
@@ -203,11 +207,7 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
     lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
     lines += ["", "## Scene", "", "```toml", (folders[0] / "scene.toml").read_text().strip(), "```", ""]
     lines += ["## Software and timing", ""]
-    for package in ("forcechains", "lammps", "numpy", "scipy", "numba", "matplotlib"):
-        try:
-            lines.append(f"* {package} {importlib.metadata.version(package)}")
-        except importlib.metadata.PackageNotFoundError:
-            pass
+    lines += [f"* {version}" for version in installed_versions(SOFTWARE)]
     lines.append(f"* Python {platform.python_version()} on {platform.machine()}")
     for folder in folders:
         state = folder / "state.json"
@@ -217,6 +217,17 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
                 lines.append(f"* wall time of `{folder.name}`: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
     lines.append(f"* this report: {report_seconds:.1f} s")
     return "\n".join(lines) + "\n"
+
+
+def installed_versions(packages: tuple[str, ...]) -> list[str]:
+    """``"name version"`` of each installed package of ``packages``, in order; missing ones left out."""
+    versions = []
+    for package in packages:
+        try:
+            versions.append(f"{package} {importlib.metadata.version(package)}")
+        except importlib.metadata.PackageNotFoundError:
+            pass
+    return versions
 
 
 def _html(markdown: str, figures: list[Path]) -> str:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib.metadata
 import math
 import os
 import platform
@@ -26,6 +25,7 @@ import tomllib
 from pathlib import Path
 
 from analysis.errors import InputError
+from analysis.report import installed_versions
 
 from .study_measure import COLUMNS, measure
 from .study_plan import SIMULATED, SWEEPS, PlanOptions, plan
@@ -152,12 +152,7 @@ def _cell(value) -> str:
 
 def markdown(rows: list[dict], scene: Path, command: str, elapsed: float, workers: int) -> str:
     """The study as Markdown: how it was made, then one table per sweep."""
-    versions = []
-    for package in ("lammps", "numpy", "forcechains"):
-        try:
-            versions.append(f"{package} {importlib.metadata.version(package)}")
-        except importlib.metadata.PackageNotFoundError:
-            pass
+    versions = installed_versions(("lammps", "numpy", "forcechains"))
     lines = [
         "# Speed against accuracy: the study",
         "",

@@ -12,7 +12,6 @@ what one snapshot costs on disk and to read, per file format.
 
 from __future__ import annotations
 
-import math
 import statistics
 import time
 from pathlib import Path
@@ -26,6 +25,7 @@ from analysis.io.lammps import read_lammps
 from analysis.run_folder import read_forces, read_run_scene, read_snapshot_file, snapshot_files
 
 from .runstate import RunState
+from .snapshots import snapshot_path
 from .study_plan import Run, Setting
 from .study_runner import Outcome
 
@@ -60,11 +60,9 @@ def _cost(folder: Path) -> dict:
 
 
 def _snapshot_at(folder: Path, depth: float):
-    for file in snapshot_files(folder):
-        found, snapshot = read_snapshot_file(file)
-        if math.isclose(found, depth, abs_tol=1e-9):
-            return snapshot
-    return None
+    """The run's snapshot at ``depth`` (fraction of the bed height), None when it has none."""
+    file = snapshot_path(folder, depth)
+    return read_snapshot_file(file)[1] if file.exists() else None
 
 
 def _statistics(document: dict) -> dict:

@@ -26,14 +26,15 @@ from pathlib import Path
 import tomli_w
 from tqdm import tqdm
 
+from analysis.cli import write_atomically
 from analysis.errors import InputError
 
+from .lammps_input import SNAPSHOT_DIR
+from .lammps_run import RESTART_DIR
 from .runstate import PHASES, SCENE_FILE, RunState
 from .study_plan import BASE, Run
 
 OUTCOME_SUFFIX = ".outcome.json"
-RESTART_DIR = "restart"
-SNAPSHOT_DIR = "snapshots"
 
 
 @dataclass(frozen=True)
@@ -46,10 +47,7 @@ class Outcome:
 
 def write_scene(path: Path, data: dict, comment: str) -> Path:
     """Write a scene as TOML with a leading comment, atomically; return the path."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text("".join(f"# {line}\n" for line in comment.splitlines()) + tomli_w.dumps(data))
-    os.replace(temporary, path)
+    write_atomically(path, "".join(f"# {line}\n" for line in comment.splitlines()) + tomli_w.dumps(data))
     return path
 
 
@@ -137,10 +135,7 @@ def execute(run: Run, work: Path) -> Outcome:
 
 
 def _record(work: Path, run: Run, outcome: Outcome) -> Outcome:
-    file = _outcome_file(work, run)
-    temporary = file.with_name(file.name + ".tmp")
-    temporary.write_text(json.dumps(asdict(outcome)) + "\n")
-    os.replace(temporary, file)
+    write_atomically(_outcome_file(work, run), json.dumps(asdict(outcome)) + "\n")
     return outcome
 
 
