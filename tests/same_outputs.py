@@ -47,7 +47,7 @@ CONTACT_COLUMNS = (
     "id1=c_pair_atoms[1],id2=c_pair_atoms[2],fx=c_pair_force[1]+c_pair_force[3],fy=c_pair_force[2]+c_pair_force[4]"
 )
 TIMING = re.compile(
-    r"(?i)(loop time|performance|cpu use|% cpu|wall time|timesteps/s|atom-step|katom|tau/day|ns/day|"
+    r"(?i)(loop time|performance|cpu =|setting up run at|time \(%\)|cpu use|% cpu|wall time|timesteps/s|atom-step|katom|tau/day|ns/day|"
     r"total wall|this report|elapsed| s,|min time|^\s*(pair|neigh|comm|output|modify|other|bond|kspace)\s*\||"
     r"^\s*[a-z/ ]+\|\s*[0-9.]+\s*\|)"
 )
