@@ -6,7 +6,6 @@ import argparse
 import csv
 import io
 import itertools
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,7 +18,16 @@ from .io.liggghts import DEFAULT_KEYWORDS, iter_liggghts_frames, read_liggghts
 from .parallel import map_frames
 from .projection import PLANES, project_to_plane
 from .region import box_region
-from .run_folder import read_run_scene, read_snapshot_file, snapshot_files
+from .run_folder import (
+    ANALYSIS_DIR,
+    SUMMARY_FILE,
+    depth_name,
+    read_run_scene,
+    read_snapshot_file,
+    snapshot_files,
+    write_analysis,
+    write_atomically,
+)
 from .viewers import write_chains_vtp, write_ovito_dump
 
 FORMATS = ("csv", "lammps", "liggghts")
@@ -205,7 +213,7 @@ def run(args: argparse.Namespace) -> int:
     snapshot = read_snapshot(args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
-        write_atomically(args.json, json.dumps(result.to_json()))
+        write_analysis(args.json, result.to_json())
     if args.dump:
         write_ovito_dump(args.dump, snapshot, result)
     if args.vtp:
@@ -229,7 +237,7 @@ def analyze_run(folder: Path, options: Options = Options(), workers: int = 1, sc
     scene = read_run_scene(folder)
     thickness = options.thickness if options.thickness is not None else float(scene["particles"]["thickness"])
     bed_height = float(scene["box"]["bed_height"]) if options.follow_punch else 0.0
-    out = folder / "analysis"
+    out = folder / ANALYSIS_DIR
     jobs = [(file, options, thickness, bed_height, out) for file in snapshot_files(folder)]
     _write_summary(out, "depth_percent", map_frames(_analyze_snapshot_file, jobs, workers, scheduler, "analyse"))
     return 0
@@ -262,7 +270,7 @@ def _analyze_snapshot_file(job: tuple) -> dict:
     file, options, thickness, bed_height, out = job
     depth, snapshot = read_snapshot_file(file)
     result = options.analyse(snapshot, thickness, shift=depth * bed_height)
-    _write_result(out / f"depth-{depth:.4f}", {"depth": depth}, snapshot, result, options.viewers)
+    _write_result(out / depth_name(depth), {"depth": depth}, snapshot, result, options.viewers)
     return {"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}}
 
 
@@ -276,7 +284,7 @@ def _analyze_frame(job: tuple) -> dict:
 
 def _write_result(stem: Path, label: dict, snapshot, result: ForceChains, viewers: bool) -> None:
     """STEM.json (the analysis JSON plus `label`), and STEM.dump and STEM.vtp with `viewers`."""
-    write_atomically(stem.parent / f"{stem.name}.json", json.dumps({**label, **result.to_json()}))
+    write_analysis(stem.parent / f"{stem.name}.json", {**label, **result.to_json()})
     if viewers:
         write_ovito_dump(stem.parent / f"{stem.name}.dump", snapshot, result)
         write_chains_vtp(stem.parent / f"{stem.name}.vtp", snapshot, result)
@@ -288,20 +296,12 @@ def _write_summary(out: Path, key: str, rows: list[dict]) -> None:
     writer = csv.DictWriter(table, fieldnames=[key, *SUMMARY_KEYS], lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
-    write_atomically(out / "summary.csv", table.getvalue())
+    write_atomically(out / SUMMARY_FILE, table.getvalue())
     for row in rows:
         mean = "-" if row["mean_length"] is None else f"{row['mean_length']:.2f}"
         print(f"{key} {row[key]:>8}: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
               f"in chains {100 * row['fraction_in_chains']:.1f}%, {row['n_chains']} chains, mean length {mean}")
-    print(f"{len(rows)} snapshots analysed: {out}/summary.csv")
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """Write `text` to `path` through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text)
-    temporary.replace(path)
+    print(f"{len(rows)} snapshots analysed: {out}/{SUMMARY_FILE}")
 
 
 def summary(result: ForceChains) -> str:

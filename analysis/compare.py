@@ -20,6 +20,7 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from .errors import InputError
+from .run_folder import read_analysis, read_run_analyses
 
 STATISTICS = (
     ("fraction_high_stress", "highly stressed"),
@@ -34,33 +35,7 @@ def load_analyses(path: Path) -> dict[str, dict]:
     """Analysis documents by label: the depth in % for a run folder, the file name for a JSON file."""
     if path.is_dir():
         return {f"{100 * doc['depth']:.2f}%": doc for doc in read_run_analyses(path)}
-    return {path.name: _read(path)}
-
-
-def read_run_analyses(folder: Path) -> list[dict]:
-    """The documents of ``RUN/analysis/depth-*.json`` in depth order (`forcechains analyze RUN`).
-
-    Raises
-    ------
-    InputError
-        When the run has not been analysed, or a file is not an analysis.
-    """
-    files = sorted((folder / "analysis").glob("depth-*.json"))
-    if not files:
-        raise InputError(f"{folder}: no analysis/depth-*.json; run `forcechains analyze {folder}` first")
-    return [_read(file) for file in files]
-
-
-def _read(file: Path) -> dict:
-    try:
-        document = json.loads(file.read_text())
-    except OSError as error:
-        raise InputError(f"{file}: cannot read: {error.strerror}") from None
-    except json.JSONDecodeError as error:
-        raise InputError(f"{file}: not JSON: {error}") from None
-    if not {"stats", "chains", "particles"} <= set(document):
-        raise InputError(f"{file}: not an analysis of forcechains analyze (needs stats, chains, particles)")
-    return document
+    return {path.name: read_analysis(path)}
 
 
 def jaccard(a: set, b: set) -> float | None:

@@ -13,7 +13,6 @@ import argparse
 import base64
 import html
 import importlib.metadata
-import json
 import platform
 import re
 import time
@@ -22,9 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from . import plots
-from .compare import read_run_analyses
 from .finder import find_force_chains
-from .run_folder import read_forces, read_run, read_run_scene
+from .run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
 
 PAPER = {
     "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
@@ -205,16 +203,14 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
               "README ('How chains are found').", ""]
     lines += ["## Figures", ""]
     lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
-    lines += ["", "## Scene", "", "```toml", (folders[0] / "scene.toml").read_text().strip(), "```", ""]
+    lines += ["", "## Scene", "", "```toml", (folders[0] / SCENE_FILE).read_text().strip(), "```", ""]
     lines += ["## Software and timing", ""]
     lines += [f"* {version}" for version in installed_versions(SOFTWARE)]
     lines.append(f"* Python {platform.python_version()} on {platform.machine()}")
     for folder in folders:
-        state = folder / "state.json"
-        if state.exists():
-            seconds = json.loads(state.read_text()).get("wall_seconds", {})
-            if seconds:
-                lines.append(f"* wall time of `{folder.name}`: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
+        seconds = (read_state(folder) or {}).get("wall_seconds", {})
+        if seconds:
+            lines.append(f"* wall time of `{folder.name}`: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
     lines.append(f"* this report: {report_seconds:.1f} s")
     return "\n".join(lines) + "\n"
 

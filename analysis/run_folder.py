@@ -1,18 +1,33 @@
-"""Read the run folder of `forcechains simulate`: its snapshots and its scene.
+"""The run folder of `forcechains simulate`: its layout, and the readers and writers of its files.
 
-A run folder holds ``scene.toml`` (a copy of the scene it ran),
-``snapshots/depth-0.0300.npz`` files (the `Snapshot` fields plus ``depth``,
-``step`` and ``time``), LAMMPS dumps of the same steps, ``forces.csv`` and
-restart files. Wall contacts carry their wall's id: -1 bottom, -2 side
-walls, -3 punch.
+Every name of a file or folder in a run folder is defined here, and every
+file the analysis reads back is written by a function beside its reader::
+
+    RUN/
+      scene.toml                 the scene it ran (SCENE_FILE), positions.csv beside it with [fill] positions
+      state.json                 where the run stands (STATE_FILE; workflow.runstate.RunState)
+      simulate.log               the driver's log (LOG_FILE)
+      forces.csv                 punch and wall forces every log_every steps (FORCES_FILE, read_forces)
+      restart/                   restart files (RESTART_DIR)
+      snapshots/depth-0.0300.npz the Snapshot at 3% depth (SNAPSHOT_DIR; write_snapshot, read_snapshot_file)
+                 depth-0.0300.*.dump   the engine's own dumps of the same step
+      analysis/depth-0.0300.json the analysis of that snapshot (ANALYSIS_DIR; write_analysis, read_analysis)
+               summary.csv       one row per depth
+      report/                    figures and report.md (REPORT_DIR)
 
 Depths are fractions of the bed height (0.03 is 3% of it), measured from the
-punch's first contact with the bed.
+punch's first contact with the bed. Wall contacts carry their wall's id: -1
+bottom, -2 side walls, -3 punch (`WALL_IDS`). Every file is written
+atomically: under a temporary name, then renamed, so that a killed run never
+leaves half a file under a name a reader trusts.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
+import json
+import os
 import tomllib
 from pathlib import Path
 from typing import Any, Iterator
@@ -22,26 +37,104 @@ import numpy as np
 from .errors import InputError
 from .snapshot import Snapshot
 
-SNAPSHOT_GLOB = "snapshots/depth-*.npz"
 SCENE_FILE = "scene.toml"
+POSITIONS_FILE = "positions.csv"
+"""The run folder's copy of the scene's ``[fill] positions`` file."""
+STATE_FILE = "state.json"
+LOG_FILE = "simulate.log"
 FORCES_FILE = "forces.csv"
-WALL_NAMES = {-1: "bottom", -2: "sides", -3: "punch"}
+RESTART_DIR = "restart"
+SNAPSHOT_DIR = "snapshots"
+ANALYSIS_DIR = "analysis"
+SUMMARY_FILE = "summary.csv"
+REPORT_DIR = "report"
+TEMPORARY = ".tmp"
+"""Suffix of a file being written, before its rename into place."""
+SNAPSHOT_GLOB = f"{SNAPSHOT_DIR}/depth-*.npz"
+WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
+"""Wall name -> its (negative) id in snapshots."""
+WALL_NAMES = {wall_id: name for name, wall_id in WALL_IDS.items()}
+ANALYSIS_KEYS = ("stats", "chains", "particles")
+"""Keys every analysis document has (README, "Output (--json)")."""
 
-_FIELDS = (
-    "ids",
-    "positions",
-    "radii",
-    "pairs",
-    "forces",
-    "contact_points",
-    "wall_particles",
-    "wall_ids",
-    "wall_forces",
-    "wall_points",
-    "box",
-    "periodic",
-    "velocities",
-)
+_FIELDS = tuple(field.name for field in dataclasses.fields(Snapshot))
+
+
+def depth_name(depth: float) -> str:
+    """The name shared by every file of one depth: ``depth-0.0300`` for 3% of the bed height."""
+    return f"depth-{depth:.4f}"
+
+
+def snapshot_stem(depth: float) -> str:
+    """Path, relative to the run folder and without suffix, of the snapshot files at ``depth``."""
+    return f"{SNAPSHOT_DIR}/{depth_name(depth)}"
+
+
+def snapshot_path(folder: Path, depth: float) -> Path:
+    """The NPZ file of the snapshot at ``depth`` in run ``folder``."""
+    return folder / f"{snapshot_stem(depth)}.npz"
+
+
+def analysis_path(folder: Path, depth: float) -> Path:
+    """The analysis JSON of the snapshot at ``depth`` in run ``folder``."""
+    return folder / ANALYSIS_DIR / f"{depth_name(depth)}.json"
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write `text` to `path` through a temporary file of this process and a rename.
+
+    The temporary name carries the process id, so that several MPI ranks
+    writing the same file never read or rename another's half-written one.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(f"{path.name}.{os.getpid()}{TEMPORARY}")
+    temporary.write_text(text)
+    os.replace(temporary, path)
+
+
+# -- snapshots --------------------------------------------------------------------------------
+
+
+def write_snapshot(path: Path, snapshot: Snapshot, depth: float, step: int, time: float) -> None:
+    """Write `snapshot` (its fields that are not None) and its depth, step and time (s) as NPZ, atomically."""
+    fields = {name: getattr(snapshot, name) for name in _FIELDS}
+    arrays = {name: value for name, value in fields.items() if value is not None}
+    temporary = path.with_name(path.name + TEMPORARY)
+    with open(temporary, "wb") as stream:
+        np.savez(stream, depth=depth, step=step, time=time, **arrays)
+    os.replace(temporary, path)
+
+
+def read_snapshot_file(file: Path) -> tuple[float, Snapshot]:
+    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot)."""
+    try:
+        with np.load(file) as data:
+            fields = {name: data[name] for name in _FIELDS if name in data.files}
+            depth = float(data["depth"])
+    except (OSError, ValueError, KeyError) as error:
+        raise InputError(f"{file}: unreadable snapshot: {error}") from None
+    where = f"{file}: "
+    try:
+        return depth, Snapshot(**fields).validate()
+    except InputError as error:
+        raise InputError(where + str(error)) from None
+    except TypeError as error:
+        raise InputError(f"{where}missing snapshot fields: {error}") from None
+
+
+def snapshot_files(path: str | Path) -> list[Path]:
+    """The snapshot files of a run folder in depth order (their names sort by depth).
+
+    Raises
+    ------
+    InputError
+        When the folder has no snapshots.
+    """
+    folder = Path(path)
+    files = sorted(folder.glob(SNAPSHOT_GLOB))
+    if not files:
+        raise InputError(f"{folder}: no snapshots ({SNAPSHOT_GLOB}); is it a run folder of forcechains simulate?")
+    return files
 
 
 def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
@@ -68,19 +161,7 @@ def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
         yield read_snapshot_file(file)
 
 
-def snapshot_files(path: str | Path) -> list[Path]:
-    """The snapshot files of a run folder in depth order (their names sort by depth).
-
-    Raises
-    ------
-    InputError
-        When the folder has no snapshots.
-    """
-    folder = Path(path)
-    files = sorted(folder.glob(SNAPSHOT_GLOB))
-    if not files:
-        raise InputError(f"{folder}: no snapshots ({SNAPSHOT_GLOB}); is it a run folder of forcechains simulate?")
-    return files
+# -- scene, state, forces ---------------------------------------------------------------------
 
 
 def read_run_scene(path: str | Path) -> dict[str, Any]:
@@ -100,21 +181,10 @@ def read_run_scene(path: str | Path) -> dict[str, Any]:
         raise InputError(f"{file}: not valid TOML: {error}") from None
 
 
-def read_snapshot_file(file: Path) -> tuple[float, Snapshot]:
-    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot)."""
-    try:
-        with np.load(file) as data:
-            fields = {name: data[name] for name in _FIELDS if name in data.files}
-            depth = float(data["depth"])
-    except (OSError, ValueError, KeyError) as error:
-        raise InputError(f"{file}: unreadable snapshot: {error}") from None
-    where = f"{file}: "
-    try:
-        return depth, Snapshot(**fields).validate()
-    except InputError as error:
-        raise InputError(where + str(error)) from None
-    except TypeError as error:
-        raise InputError(f"{where}missing snapshot fields: {error}") from None
+def read_state(path: str | Path) -> dict[str, Any] | None:
+    """The run's ``state.json`` as a dict (`workflow.runstate.RunState` fields), None if it has none."""
+    file = Path(path) / STATE_FILE
+    return json.loads(file.read_text()) if file.exists() else None
 
 
 def read_forces(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -138,3 +208,44 @@ def read_forces(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(f"{file}: not a forces.csv of forcechains simulate ({error})") from None
     return columns[0], columns[1], columns[2]
+
+
+# -- analyses ---------------------------------------------------------------------------------
+
+
+def write_analysis(path: Path, document: dict[str, Any]) -> None:
+    """Write an analysis document (``ForceChains.to_json()``, plus labels such as ``depth``) as JSON, atomically."""
+    write_atomically(path, json.dumps(document))
+
+
+def read_analysis(file: Path) -> dict[str, Any]:
+    """An analysis document written by `write_analysis` (``forcechains analyze --json`` or ``RUN``).
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read, is not JSON, or lacks `ANALYSIS_KEYS`.
+    """
+    try:
+        document = json.loads(file.read_text())
+    except OSError as error:
+        raise InputError(f"{file}: cannot read: {error.strerror}") from None
+    except json.JSONDecodeError as error:
+        raise InputError(f"{file}: not JSON: {error}") from None
+    if not isinstance(document, dict) or not set(ANALYSIS_KEYS) <= set(document):
+        raise InputError(f"{file}: not an analysis of forcechains analyze (needs {', '.join(ANALYSIS_KEYS)})")
+    return document
+
+
+def read_run_analyses(folder: Path) -> list[dict[str, Any]]:
+    """The documents of ``RUN/analysis/depth-*.json`` in depth order (`forcechains analyze RUN`).
+
+    Raises
+    ------
+    InputError
+        When the run has not been analysed, or a file is not an analysis.
+    """
+    files = sorted((folder / ANALYSIS_DIR).glob("depth-*.json"))
+    if not files:
+        raise InputError(f"{folder}: no {ANALYSIS_DIR}/depth-*.json; run `forcechains analyze {folder}` first")
+    return [read_analysis(file) for file in files]

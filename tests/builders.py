@@ -119,3 +119,24 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
         wall_particles=wall_particles, wall_ids=np.full(wall_particles.size, -1), wall_forces=wall_forces,
         wall_points=wall_points,
     ).validate()
+
+
+def write_run_folder(folder, snapshots, scene_text: str, forces_csv: str | None = None):
+    """A run folder of `forcechains simulate` without an engine: its scene, its snapshots, optionally forces.csv.
+
+    Parameters
+    ----------
+    folder : Path
+    snapshots : dict of depth (fraction of the bed height) -> Snapshot; step k, time k x 0.1 s in depth order
+    scene_text : the ``scene.toml`` text
+    forces_csv : the ``forces.csv`` text, if any
+    """
+    from analysis.run_folder import FORCES_FILE, SCENE_FILE, SNAPSHOT_DIR, snapshot_path, write_snapshot
+
+    (folder / SNAPSHOT_DIR).mkdir(parents=True)
+    (folder / SCENE_FILE).write_text(scene_text)
+    for k, (depth, snapshot) in enumerate(sorted(snapshots.items())):
+        write_snapshot(snapshot_path(folder, depth), snapshot, depth, step=k, time=0.1 * k)
+    if forces_csv is not None:
+        (folder / FORCES_FILE).write_text(forces_csv)
+    return folder

@@ -1,7 +1,6 @@
 """`forcechains analyze RUN` on a run folder (built here, no engine needed)."""
 
 import csv
-import dataclasses
 import json
 import subprocess
 import sys
@@ -11,18 +10,13 @@ import pytest
 
 from analysis import find_force_chains
 from analysis.run_folder import read_run
-from builders import random_packing
+from builders import random_packing, write_run_folder
 
 
 @pytest.fixture
 def run_folder(tmp_path):
-    (tmp_path / "snapshots").mkdir()
-    (tmp_path / "scene.toml").write_text("[particles]\nthickness = 0.0254\n")
-    for k, depth in enumerate((0.02, 0.0, 0.01)):
-        snap = random_packing(np.random.default_rng(k), 9, 9)
-        arrays = {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap) if getattr(snap, f.name) is not None}
-        np.savez(tmp_path / "snapshots" / f"depth-{depth:.4f}.npz", depth=depth, step=k, time=0.1 * k, **arrays)
-    return tmp_path
+    snapshots = {depth: random_packing(np.random.default_rng(k), 9, 9) for k, depth in enumerate((0.02, 0.0, 0.01))}
+    return write_run_folder(tmp_path, snapshots, "[particles]\nthickness = 0.0254\n")
 
 
 def test_read_run_in_depth_order(run_folder):

@@ -8,14 +8,12 @@ import numpy as np
 
 from analysis import find_force_chains
 from analysis.compare import compare, jaccard
+from analysis.run_folder import write_analysis as write_document
 from builders import random_packing
 
 
 def write_analysis(path, result, depth=None):
-    document = result.to_json()
-    if depth is not None:
-        document["depth"] = depth
-    path.write_text(json.dumps(document))
+    write_document(path, result.to_json() | ({} if depth is None else {"depth": depth}))
 
 
 def test_compare_two_json_analyses(tmp_path):

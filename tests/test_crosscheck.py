@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 from analysis.snapshot import Snapshot
+from analysis.run_folder import RESTART_DIR, snapshot_stem
 from workflow import lammps_input as li
 from workflow import liggghts_input as gi
 from workflow.liggghts_model import lammps_model, read_matched_scene
@@ -75,7 +76,7 @@ def punch_face(scene, centres: np.ndarray, radii: np.ndarray) -> float:
 def liggghts_snapshot(scene, matched, folder: Path, centres, radii, y0: float, steps: int) -> Snapshot:
     """The bed in LIGGGHTS after `steps` steps from rest: its snapshot dumps, read back."""
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / gi.RESTART_DIR).mkdir(exist_ok=True)
+    (folder / RESTART_DIR).mkdir(exist_ok=True)
     gi.write_data_file(folder / gi.DATA_FILE, scene, centres, radii)
     gi.write_punch_stl(folder / gi.PUNCH_STL, scene)
     lines = [*gi.fresh(scene, matched), f"variable punch_y0 equal {y0!r}", *gi.punch(scene, matched, "${punch_y0}")]
@@ -261,7 +262,7 @@ def test_run_folder_equals_the_generic_readers(short_run):
 
     folder, scene = short_run
     for depth, stored in read_run(folder):
-        generic = generic_snapshot(scene, folder / li.snapshot_stem(depth))
+        generic = generic_snapshot(scene, folder / snapshot_stem(depth))
         for name in ("ids", "positions", "radii", "velocities", "box", "periodic"):
             np.testing.assert_array_equal(getattr(generic, name), getattr(stored, name), err_msg=name)
         assert keyed_pairs(generic).keys() == keyed_pairs(stored).keys()

@@ -28,7 +28,8 @@ from workflow import liggghts_input as gi
 from workflow.fill import overlap_energy, pair_overlaps
 from workflow.liggghts_model import matched_model
 from workflow.restitution import damping_ratio, lammps_coefficient
-from workflow.scene import POSITIONS_FILE, read_scene
+from analysis.run_folder import POSITIONS_FILE, snapshot_stem
+from workflow.scene import read_scene
 from workflow.stability import MAX_OVERLAP, check_stability
 
 from workflow_fixtures import hexagonal_bed, packing_scene, positions_variant, random_bed, variant, write_positions
@@ -73,7 +74,7 @@ def run(scene_file: Path) -> Path:
 
 def pair_parts(folder: Path, depth: float) -> tuple[np.ndarray, np.ndarray]:
     """Normal and tangential parts of every pair force of a snapshot, from LAMMPS' own contact dump."""
-    rows = np.loadtxt(f"{folder / li.snapshot_stem(depth)}.contacts.dump", skiprows=9, ndmin=2).reshape(-1, 6)
+    rows = np.loadtxt(f"{folder / snapshot_stem(depth)}.contacts.dump", skiprows=9, ndmin=2).reshape(-1, 6)
     return rows[:, 2:4], rows[:, 4:6]
 
 

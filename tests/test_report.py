@@ -1,13 +1,12 @@
 """`forcechains report` on built run folders: every figure, numbers equal to the analysis JSON."""
 
-import dataclasses
 import json
 import subprocess
 import sys
 
 import numpy as np
 
-from builders import random_packing
+from builders import random_packing, write_run_folder
 
 SCENE = """[scene]
 name = "built"
@@ -25,17 +24,10 @@ FIGURES = ("contacts-under-punch", "contacts-bed", "sigma3", "directions", "chai
 
 
 def build_run(folder, depths=(0.0, 0.01, 0.02), seed=0):
-    (folder / "snapshots").mkdir(parents=True)
-    (folder / "scene.toml").write_text(SCENE)
     rows = ["step,time,depth,punch_force_x,punch_force_y"]
-    for k, depth in enumerate(depths):
-        snap = random_packing(np.random.default_rng(seed + k), 10, 10)
-        arrays = {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap) if getattr(snap, f.name) is not None}
-        np.savez(folder / "snapshots" / f"depth-{depth:.4f}.npz", depth=depth, step=k, time=k, **arrays)
-    for step in range(30):
-        rows.append(f"{step},{step * 0.1},{step * 0.001},0.0,{2.0 * step}")
-    (folder / "forces.csv").write_text("\n".join(rows) + "\n")
-    return folder
+    rows += [f"{step},{step * 0.1},{step * 0.001},0.0,{2.0 * step}" for step in range(30)]
+    snapshots = {depth: random_packing(np.random.default_rng(seed + k), 10, 10) for k, depth in enumerate(depths)}
+    return write_run_folder(folder, snapshots, SCENE, "\n".join(rows) + "\n")
 
 
 def forcechains(*args):

@@ -18,7 +18,8 @@ from analysis.run_folder import read_run, read_run_scene
 from workflow import lammps_input as li
 from workflow.extract import box_of, local_atoms, local_pairs, local_walls, merge
 from workflow.fill import write_data_file
-from workflow.lammps_run import FINAL_DUMP, FORCES_FILE, Options, simulate
+from analysis.run_folder import FORCES_FILE, snapshot_stem
+from workflow.lammps_run import FINAL_DUMP, Options, simulate
 from workflow.scene import read_scene
 
 from workflow_fixtures import INPUTS, VENV_BIN, lammps_session, variant
@@ -62,7 +63,7 @@ def test_run_folder_has_every_depth_in_order(tiny_run):
         assert len(np.unique(np.sort(snapshot.pairs, axis=1), axis=0)) == len(snapshot.pairs)  # each pair once
         assert set(np.unique(snapshot.wall_ids)) <= {-1, -2, -3}
         assert (snapshot.wall_ids == -3).any() == (depth > 0)
-        stem = tiny_run / li.snapshot_stem(depth)
+        stem = tiny_run / snapshot_stem(depth)
         atoms = read_dump(Path(f"{stem}.atoms.dump"))
         assert np.array_equal(atoms[:, 0].astype(int), snapshot.ids)
         contacts = read_dump(Path(f"{stem}.contacts.dump")).reshape(-1, 6)
@@ -102,7 +103,7 @@ def test_contact_forces_add_up_to_lammps_forces(tiny_run, index):
     scene = read_scene(TINY)
     depth, snapshot = list(read_run(tiny_run))[index]
     weight = masses(scene, snapshot.radii) * scene.gravity
-    lammps_force = read_dump(Path(f"{tiny_run / li.snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
+    lammps_force = read_dump(Path(f"{tiny_run / snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
     error = np.linalg.norm(net_forces(snapshot, weight) - lammps_force, axis=1)
     assert error.max() < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()
 
@@ -111,7 +112,7 @@ def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
     rows = np.genfromtxt(tiny_run / FORCES_FILE, delimiter=",", names=True)
     by_step = {int(row["step"]): row for row in rows}
     for depth, snapshot in read_run(tiny_run):
-        step = int(np.load(tiny_run / f"{li.snapshot_stem(depth)}.npz")["step"])
+        step = int(np.load(tiny_run / f"{snapshot_stem(depth)}.npz")["step"])
         if depth == 0:
             continue
         punch = snapshot.wall_forces[snapshot.wall_ids == -3].sum(axis=0)
@@ -240,7 +241,7 @@ def test_two_ranks_complete_with_valid_snapshots_that_change_nothing(tmp_path):
     weight = masses(scene, bed.radii) * scene.gravity
     assert bed.wall_forces[:, 1].sum() == pytest.approx(weight.sum(), rel=0.05)
     depth, last = snapshots[-1]
-    lammps_force = read_dump(Path(f"{tmp_path / 'run' / li.snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
+    lammps_force = read_dump(Path(f"{tmp_path / 'run' / snapshot_stem(depth)}.atoms.dump"))[:, 9:11]
     weight = masses(scene, last.radii) * scene.gravity
     error = np.abs(net_forces(last, weight) - lammps_force).max()
     assert error < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()

@@ -19,7 +19,8 @@ from analysis.run_folder import read_run, read_run_scene
 from workflow import lammps_input as li
 from workflow import liggghts_input as gi
 from workflow.liggghts_model import gamma_n_for, parse_matched, read_matched_scene, reference_mass
-from workflow.liggghts_run import FORCES_FILE, Options, SimulationError, simulate
+from analysis.run_folder import FORCES_FILE, snapshot_stem
+from workflow.liggghts_run import Options, SimulationError, simulate
 from workflow.restitution import clipped_restitution
 from workflow.runstate import RunState
 from workflow.stl import box_triangles
@@ -140,7 +141,7 @@ def test_run_folder_reads_like_a_lammps_run(tiny_run):
     state = RunState.load(tiny_run)
     assert state.phase == "done"
     for depth, target in zip(scene.punch.depths, gi.depth_steps(scene)):
-        with np.load(tiny_run / f"{li.snapshot_stem(depth)}.npz") as data:
+        with np.load(tiny_run / f"{snapshot_stem(depth)}.npz") as data:
             assert int(data["step"]) == state.punch_step0 + target
     ids = {int(w) for _, snapshot in read_run(tiny_run) for w in snapshot.wall_ids}
     assert ids == {-1, -2, -3}

@@ -177,7 +177,7 @@ def test_read_run_refuses_a_folder_without_snapshots(tmp_path):
 def test_read_run_orders_snapshots_by_depth(tmp_path):
     from analysis.run_folder import read_run
     from analysis.snapshot import Snapshot
-    from workflow.snapshots import snapshot_path, write_npz
+    from analysis.run_folder import snapshot_path, write_snapshot
 
     (tmp_path / "snapshots").mkdir()
     for depth in (0.1, 0.0, 0.05):
@@ -192,7 +192,7 @@ def test_read_run_orders_snapshots_by_depth(tmp_path):
             wall_forces=[[0.0, 2.0]],
             wall_points=[[0.0, -0.001]],
         )
-        write_npz(snapshot_path(tmp_path, depth), snapshot, depth, step=int(depth * 1000), time=depth)
+        write_snapshot(snapshot_path(tmp_path, depth), snapshot, depth, step=int(depth * 1000), time=depth)
     assert not list(tmp_path.glob("snapshots/*.tmp"))
     runs = list(read_run(tmp_path))
     assert [d for d, _ in runs] == [0.0, 0.05, 0.1]

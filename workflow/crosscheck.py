@@ -25,6 +25,7 @@ import sys
 from pathlib import Path
 
 from analysis.compare import STATISTICS, compare
+from analysis.run_folder import ANALYSIS_DIR, STATE_FILE
 
 from .runstate import RunState
 from .simulate import seed_variant
@@ -42,15 +43,15 @@ def run_pair(scene: Path, seed: int, out: Path, ranks: int) -> dict[str, Path]:
     folders = {}
     for engine in ENGINES:
         folder = out / f"{engine}-seed{seed}"
-        finished = (folder / "state.json").exists() and RunState.load(folder).phase == "done"
+        finished = (folder / STATE_FILE).exists() and RunState.load(folder).phase == "done"
         if not finished:
-            if (folder / "state.json").exists():
+            if (folder / STATE_FILE).exists():
                 where = ["--resume", str(folder)]
             else:
                 where = [str(seed_variant(scene, seed, out / f"scene-seed{seed}.toml")), "--out", str(folder)]
             extra = ["--engine", engine, "--ranks", str(ranks)] if engine == "liggghts" else []
             forcechains("simulate", *where, *extra)
-        if not (folder / "analysis").exists():
+        if not (folder / ANALYSIS_DIR).exists():
             forcechains("analyze", str(folder))
         folders[engine] = folder
     return folders

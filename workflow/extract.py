@@ -18,9 +18,10 @@ from __future__ import annotations
 import numpy as np
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
+from analysis.run_folder import WALL_IDS
 from analysis.snapshot import Snapshot
 
-from .lammps_input import NAMES, WALL_IDS
+from .lammps_input import NAMES
 
 
 def _local_array(lmp, compute: str, columns: int) -> np.ndarray:

@@ -28,15 +28,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from analysis.run_folder import snapshot_stem
+
 from .liggghts_model import lammps_model, matched_model
 from .restitution import lammps_coefficient
 from .scene import Scene
 
-WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
-"""Fix ID of each wall -> its (negative) id in snapshots."""
-
 DATA_FILE = "fill.data"
-SNAPSHOT_DIR = "snapshots"
+"""The fill's LAMMPS data file; the fix ID of each wall is its name in `analysis.run_folder.WALL_IDS`."""
 
 
 @dataclass(frozen=True)
@@ -219,11 +218,6 @@ def depth_steps(scene: Scene) -> list[int]:
     assert p is not None
     per_step = p.velocity * scene.numerics.timestep
     return [round(d * scene.box.bed_height / per_step) for d in p.depths]
-
-
-def snapshot_stem(depth: float) -> str:
-    """File stem of the snapshot at ``depth`` (fraction of the bed height)."""
-    return f"{SNAPSHOT_DIR}/depth-{depth:.4f}"
 
 
 def dumps(scene: Scene, stem: str) -> list[str]:

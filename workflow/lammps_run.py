@@ -37,20 +37,27 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from analysis.run_folder import (
+    FORCES_FILE,
+    LOG_FILE,
+    RESTART_DIR,
+    SCENE_FILE,
+    SNAPSHOT_DIR,
+    snapshot_path,
+    write_snapshot,
+)
+
 from . import lammps_input as li
 from .fill import overlap_energy, write_data_file
 from .mpi import world
-from .runstate import SCENE_FILE, RunState
+from .runstate import RunState
 from .scene import Scene, copy_scene
-from .snapshots import snapshot_path, write_dump, write_npz
+from .snapshots import write_dump
 from .stability import Stability, check_stability
 
-LOG_FILE = "simulate.log"
 LAMMPS_LOG = "log.lammps"
-FORCES_FILE = "forces.csv"
 INPUT_FILE = "in.lammps"
 FINAL_DUMP = "final.atoms.dump"
-RESTART_DIR = "restart"
 PROBE_RESTART = f"{RESTART_DIR}/probe.restart"
 
 
@@ -81,7 +88,7 @@ class Options:
 def prepare_folder(scene: Scene, folder: Path) -> None:
     """Create a fresh run folder: scene copy (and its positions file), ``in.lammps``, ``fill.data``."""
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / li.SNAPSHOT_DIR).mkdir(exist_ok=True)
+    (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
     (folder / RESTART_DIR).mkdir(exist_ok=True)
     copy_scene(scene, folder / SCENE_FILE)
     (folder / INPUT_FILE).write_text(li.input_script(scene))
@@ -422,7 +429,7 @@ class _Driver:
         if self.rank == 0:
             snapshot = merge(parts, box, periodic).validate()
             step = self.step
-            write_npz(snapshot_path(self.folder, depth), snapshot, depth, step, step * self.scene.numerics.timestep)
+            write_snapshot(snapshot_path(self.folder, depth), snapshot, depth, step, step * self.scene.numerics.timestep)
             self.log.info(
                 "snapshot at depth %.4f (step %d): %d disks, %d contacts, %d wall contacts",
                 depth,

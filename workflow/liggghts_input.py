@@ -55,9 +55,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .fill import fill_positions
+from analysis.run_folder import RESTART_DIR, snapshot_stem
+
 from . import lammps_input
-from .lammps_input import snapshot_stem
+from .fill import fill_positions
 from .liggghts_model import Matched
 from .scene import Scene
 from .stl import write_box_stl
@@ -65,7 +66,6 @@ from .stl import write_box_stl
 DATA_FILE = "fill.data"
 PUNCH_STL = "punch.stl"
 FINAL_DUMP = "final.atoms.dump"
-RESTART_DIR = "restart"
 MARKER = "forcechains:"
 HALF_THICKNESS = 0.05
 """m: half thickness in z of the punch mesh (thinner meshes fail an assertion in LIGGGHTS 3.8)."""

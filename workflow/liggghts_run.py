@@ -44,15 +44,24 @@ import numpy as np
 from tqdm import tqdm
 
 from analysis.errors import InputError
+from analysis.run_folder import (
+    FORCES_FILE,
+    LOG_FILE,
+    RESTART_DIR,
+    SCENE_FILE,
+    SNAPSHOT_DIR,
+    STATE_FILE,
+    snapshot_path,
+    snapshot_stem,
+    write_snapshot,
+)
 
 from . import liggghts_input as gi
 from .fill import fill_positions, overlap_energy
-from .lammps_input import SNAPSHOT_DIR, snapshot_stem
 from .liggghts_model import Matched, check_stability
 from .liggghts_snapshots import read_snapshot
-from .runstate import SCENE_FILE, STATE_FILE, RunState
+from .runstate import RunState
 from .scene import Scene, copy_scene
-from .snapshots import snapshot_path, write_npz
 
 LIGGGHTS = "liggghts"
 MPIRUN = "/usr/bin/mpirun"
@@ -61,10 +70,8 @@ INPUT_FILE = "in.liggghts"
 RESUME_FILE = "in.resume.liggghts"
 SCREEN_FILE = "screen.log"
 STDERR_FILE = "stderr.log"
-LOG_FILE = "log.liggghts"
+LIGGGHTS_LOG = "log.liggghts"
 RESUME_LOG_FILE = "log.resume.liggghts"
-DRIVER_LOG = "simulate.log"
-FORCES_FILE = "forces.csv"
 POLL_SECONDS = 0.2
 NEXT_PHASE = {"settle_fill": "settle_level", "settle_level": "indent", "indent": "done"}
 _LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms")
@@ -129,7 +136,7 @@ def prepare_folder(scene: Scene, matched: Matched, folder: Path, snapshots: bool
     """
     folder.mkdir(parents=True, exist_ok=True)
     (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
-    (folder / gi.RESTART_DIR).mkdir(exist_ok=True)
+    (folder / RESTART_DIR).mkdir(exist_ok=True)
     copy_scene(scene, folder / SCENE_FILE)
     skipped = set() if snapshots or scene.punch is None else set(scene.punch.depths)
     (folder / INPUT_FILE).write_text(gi.input_script(scene, matched, skipped))
@@ -181,7 +188,7 @@ def simulate(scene: Scene, matched: Matched, folder: Path, resume: bool = False,
             return state
         done = {d for d in (scene.punch.depths if scene.punch else ()) if snapshot_path(folder, d).exists()}
         if state.restart is None:
-            script, log = INPUT_FILE, LOG_FILE
+            script, log = INPUT_FILE, LIGGGHTS_LOG
         else:
             punch_start = None if state.punch_y0 is None else (state.punch_y0, state.punch_step0)
             (folder / RESUME_FILE).write_text(gi.resume_script(scene, matched, state.phase, punch_start, done))
@@ -194,7 +201,7 @@ def simulate(scene: Scene, matched: Matched, folder: Path, resume: bool = False,
         budget = 2.0 * (initial_energy(scene) + overlap_energy(scene))  # overlaps of [fill] positions are released
         state = RunState(energy_budget=budget, particles=scene.particles.count)
         state.save(folder)
-        script, log = INPUT_FILE, LOG_FILE
+        script, log = INPUT_FILE, LIGGGHTS_LOG
     follower = _Follower(scene, folder, state, options, report.lines())
     follower.run(command(script, log, options.ranks), folder / log)
     return state
@@ -302,7 +309,7 @@ class _Follower:
         s = self.state
         if words[0] == "phase" and words[2] == "done":
             phase, step = words[1], int(words[3])
-            s.phase, s.restart, s.step, s.chunks = NEXT_PHASE[phase], f"{gi.RESTART_DIR}/{phase}.restart", step, 0
+            s.phase, s.restart, s.step, s.chunks = NEXT_PHASE[phase], f"{RESTART_DIR}/{phase}.restart", step, 0
             if phase == "indent" or (phase == "settle_level" and self.scene.punch is None):
                 s.phase = "done"
             s.save(self.folder)
@@ -398,7 +405,7 @@ class _Follower:
         if path.exists():
             return
         step, snapshot = read_snapshot(self.scene, self.folder / snapshot_stem(depth))
-        write_npz(path, snapshot, depth, step, step * self.scene.numerics.timestep)
+        write_snapshot(path, snapshot, depth, step, step * self.scene.numerics.timestep)
         self.log.info(
             "snapshot at depth %.4f (step %d): %d disks, %d contacts, %d wall contacts",
             depth,
@@ -450,7 +457,7 @@ def _logger(folder: Path) -> logging.Logger:
     logger = logging.getLogger(f"forcechains.liggghts.{folder}")
     logger.setLevel(logging.INFO)
     logger.propagate = False
-    handler = logging.FileHandler(folder / DRIVER_LOG)
+    handler = logging.FileHandler(folder / LOG_FILE)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
     logger.addHandler(handler)
     return logger

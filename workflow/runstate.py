@@ -9,15 +9,12 @@ atomically, only after the restart file it names is complete.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from analysis.errors import InputError
+from analysis.run_folder import STATE_FILE, write_atomically
 
-STATE_FILE = "state.json"
-SCENE_FILE = "scene.toml"
-"""The run folder's copy of its scene file."""
 PHASES = ("settle_fill", "settle_level", "indent", "done")
 
 
@@ -70,9 +67,7 @@ class RunState:
 
     def save(self, folder: Path) -> None:
         """Write ``state.json`` atomically."""
-        temporary = folder / (STATE_FILE + ".tmp")
-        temporary.write_text(json.dumps(asdict(self), indent=2) + "\n")
-        os.replace(temporary, folder / STATE_FILE)
+        write_atomically(folder / STATE_FILE, json.dumps(asdict(self), indent=2) + "\n")
 
     @classmethod
     def load(cls, folder: Path) -> "RunState":

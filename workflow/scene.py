@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import InputError
+from analysis.run_folder import POSITIONS_FILE
 
 from .restitution import lammps_coefficient
 
@@ -482,8 +483,6 @@ def _particles(particles_t: _Table, packing: Packing | None, where: str) -> Part
     return particles
 
 
-POSITIONS_FILE = "positions.csv"
-"""A run folder's copy of the scene's ``[fill] positions`` file."""
 _POSITIONS_KEY = re.compile(r"""(?m)^(\s*positions\s*=\s*)("[^"\n]*"|'[^'\n]*')""")
 
 

@@ -11,17 +11,16 @@
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import sys
 from pathlib import Path
 
 from analysis.errors import InputError
+from analysis.run_folder import SCENE_FILE, STATE_FILE, write_atomically
 
 from . import liggghts_input, liggghts_model
 from .lammps_input import input_script
 from .liggghts_run import INPUT_FILE as LIGGGHTS_INPUT
-from .runstate import STATE_FILE
 from .scene import read_scene
 from .stability import check_stability
 
@@ -75,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         if args.scene is not None or args.out is not None:
             raise InputError("--resume RUN takes its scene from RUN; give no SCENE or --out")
         folders = sorted(args.resume.glob("seed-*/")) or [args.resume]
-        return max(_simulate(read_scene(folder / "scene.toml"), folder, True, args) for folder in folders)
+        return max(_simulate(read_scene(folder / SCENE_FILE), folder, True, args) for folder in folders)
     if args.scene is None:
         raise InputError("give a SCENE file, or --resume RUN")
     scene = read_scene(args.scene)
@@ -97,12 +96,7 @@ def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
     variant, count = re.subn(r"(?m)^(\s*seed\s*=\s*)\d+", lambda m: f"{m.group(1)}{seed}", text, count=1)
     if count != 1:
         raise InputError(f"{scene_file}: no 'seed = N' line in [scene] to vary")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # Every MPI rank writes the same text: through a file of its own and a rename,
-    # so that no rank ever reads another's half-written file.
-    temporary = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    temporary.write_text(variant)
-    os.replace(temporary, path)
+    write_atomically(path, variant)  # every MPI rank writes it, each through a file of its own
     return path
 
 

@@ -19,13 +19,18 @@ from pathlib import Path
 import numpy as np
 
 from analysis import accuracy
-from analysis.compare import read_run_analyses
 from analysis.finder import find_force_chains
 from analysis.io.lammps import read_lammps
-from analysis.run_folder import read_forces, read_run_scene, read_snapshot_file, snapshot_files
+from analysis.run_folder import (
+    read_forces,
+    read_run_analyses,
+    read_run_scene,
+    read_snapshot_file,
+    snapshot_files,
+    snapshot_path,
+)
 
 from .runstate import RunState
-from .snapshots import snapshot_path
 from .study_plan import Run, Setting
 from .study_runner import Outcome
 

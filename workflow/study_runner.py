@@ -26,12 +26,10 @@ from pathlib import Path
 import tomli_w
 from tqdm import tqdm
 
-from analysis.cli import write_atomically
 from analysis.errors import InputError
+from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, write_atomically
 
-from .lammps_input import SNAPSHOT_DIR
-from .lammps_run import RESTART_DIR
-from .runstate import PHASES, SCENE_FILE, RunState
+from .runstate import PHASES, RunState
 from .study_plan import BASE, Run
 
 OUTCOME_SUFFIX = ".outcome.json"
@@ -107,7 +105,7 @@ def execute(run: Run, work: Path) -> Outcome:
     folder = work / run.folder
     log = work / f"{run.folder}.log"
     simulate = ["simulate"]
-    if (folder / "state.json").exists():
+    if (folder / STATE_FILE).exists():
         simulate += ["--resume", str(folder)]
     elif run.branch is not None:
         branch(work / BASE, run.branch, run.data, folder)
