@@ -23,8 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from workflow.lammps_run import INPUT_FILE, LAMMPS_LOG, prepare_folder
-from workflow.scene import read_scene
+from workflow.lammps.driver import LAMMPS_LOG
+from workflow.lammps.run import INPUT_FILE, prepare_folder
+from workflow.scene_file import read_scene
 
 LOOP = re.compile(r"Loop time of \S+ on \d+ procs for (\d+) steps with (\d+) atoms")
 BIN = Path(sys.executable).parent

@@ -26,13 +26,13 @@ import pytest
 
 from analysis.snapshot import Snapshot
 from analysis.run_folder import RESTART_DIR, snapshot_stem
-from workflow import lammps_input as li
-from workflow import liggghts_input as gi
-from workflow.liggghts_model import lammps_model, read_matched_scene
-from workflow.liggghts_run import SCREEN_FILE
-from workflow.liggghts_snapshots import read_snapshot
+from workflow.lammps import commands as lammps_commands
+from workflow.liggghts import commands as liggghts_commands
+from workflow.liggghts import data as liggghts_data
+from workflow.liggghts.process import SCREEN_FILE
+from workflow.liggghts.snapshots import read_snapshot
 
-from workflow_fixtures import lammps_session, variant
+from workflow_fixtures import lammps_session, read_matched_scene, variant
 
 pytestmark = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)")
 
@@ -77,10 +77,10 @@ def liggghts_snapshot(scene, matched, folder: Path, centres, radii, y0: float, s
     """The bed in LIGGGHTS after `steps` steps from rest: its snapshot dumps, read back."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / RESTART_DIR).mkdir(exist_ok=True)
-    gi.write_data_file(folder / gi.DATA_FILE, scene, centres, radii)
-    gi.write_punch_stl(folder / gi.PUNCH_STL, scene)
-    lines = [*gi.fresh(scene, matched), f"variable punch_y0 equal {y0!r}", *gi.punch(scene, matched, "${punch_y0}")]
-    lines += [f"run {steps}", "run 0", *gi.dumps(scene, "bed")]  # the set-up: every force from the full-step velocities
+    liggghts_data.write_data_file(folder / liggghts_data.DATA_FILE, scene, centres, radii)
+    liggghts_data.write_punch_stl(folder / liggghts_data.PUNCH_STL, scene)
+    lines = [*liggghts_commands.fresh(scene, matched), f"variable punch_y0 equal {y0!r}", *liggghts_commands.punch(scene, matched, "${punch_y0}")]
+    lines += [f"run {steps}", "run 0", *liggghts_commands.dumps(scene, "bed")]  # the set-up: every force from the full-step velocities
     (folder / "in.liggghts").write_text("\n".join(lines) + "\n")
     result = subprocess.run(
         ["stdbuf", "-oL", "liggghts", "-in", "in.liggghts", "-screen", SCREEN_FILE, "-log", "log.liggghts"],
@@ -93,33 +93,22 @@ def liggghts_snapshot(scene, matched, folder: Path, centres, radii, y0: float, s
 
 
 def lammps_snapshot(scene, matched, folder: Path, centres, radii, y0: float, steps: int) -> Snapshot:
-    """The bed in LAMMPS (the matched model as `lammps_model` writes it) after `steps` steps from rest."""
-    from workflow.extract import box_of, local_atoms, local_pairs, local_walls, merge
+    """The bed in LAMMPS (the matched model as `workflow.lammps.commands.granular_model` writes it) after `steps` steps from rest."""
+    from workflow.lammps.extract import box_of, local_atoms, local_pairs, local_walls, merge
 
     folder.mkdir(parents=True, exist_ok=True)
-    data = folder / li.DATA_FILE
+    data = folder / lammps_commands.DATA_FILE
     lines = ["bed", "", f"{len(radii)} atoms", "1 atom types", "", f"0 {scene.box.width!r} xlo xhi"]
     lines += [f"0 {scene.box.fill_height!r} ylo yhi", "-0.01 0.01 zlo zhi", "", "Atoms # sphere", ""]
     lines += [f"{k + 1} 1 {2 * r:.17g} 1.0 {x:.17g} {y:.17g} 0" for k, (r, (x, y)) in enumerate(zip(radii, centres))]
     data.write_text("\n".join(lines) + "\n")
-    frictions = (scene.contact.friction, scene.contact.wall_friction)
-    swaps = {li.granular_model(scene, mu): lammps_model(matched, mu) for mu in frictions}
-
-    def matched_commands(commands: list[str]) -> list[str]:
-        out = []
-        for command in commands:
-            for old, new in swaps.items():
-                command = command.replace(old, new)
-            out.append(command.replace("nve/sphere disc", "nve/sphere"))
-        return out
-
     lmp = lammps_session(folder)
     try:
         with contextlib.chdir(folder):
-            commands = li.header(scene) + li.create(scene) + li.interactions(scene) + li.punch(scene, repr(y0), "0")
-            for command in matched_commands(commands) + [li.run(steps, pre=True), li.run(0, pre=True)]:
+            commands = lammps_commands.header(scene) + lammps_commands.create(scene) + lammps_commands.interactions(scene) + lammps_commands.punch(scene, repr(y0), "0")
+            for command in commands + [lammps_commands.run(steps, pre=True), lammps_commands.run(0, pre=True)]:
                 lmp.command(command)
-            walls = ["punch", *li.fixed_walls(scene)]
+            walls = ["punch", *lammps_commands.fixed_walls(scene)]
             part = local_atoms(lmp) | local_walls(lmp, walls) | local_pairs(lmp)
             box, periodic = box_of(lmp)
     finally:
@@ -217,12 +206,13 @@ def test_one_step_forces_agree(engines):
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory) -> tuple[Path, object]:
     """A LIGGGHTS run of the tiny matched scene to 2% depth."""
-    from workflow.liggghts_run import Options, simulate
+    from workflow.engine import Options
+    from workflow.liggghts.run import simulate
 
     root = tmp_path_factory.mktemp("short-run")
     path = variant(root / "scene.toml", drop=("rolling",), **MATCHED_TABLES, punch={"depths": [0.0, 0.01, 0.02]})
     scene, matched = read_matched_scene(path)
-    simulate(scene, matched, root / "run", options=Options(progress=False))
+    simulate(scene, root / "run", options=Options(progress=False))
     return root / "run", scene
 
 
@@ -232,11 +222,11 @@ def generic_snapshot(scene, stem: Path) -> Snapshot:
     from analysis.io.liggghts import read_liggghts
 
     atoms, pairs, walls = (stem.with_name(f"{stem.name}.{kind}.dump") for kind in ("atoms", "pairs", "walls"))
-    snapshot = read_liggghts(atoms, pairs, walls, keywords=gi.PAIR_KEYWORDS, wall_keywords=gi.WALL_KEYWORDS)
-    snapshot.wall_ids = np.where(snapshot.wall_ids == -1, gi.PUNCH_ID, snapshot.wall_ids)  # mesh 0 is the punch here
+    snapshot = read_liggghts(atoms, pairs, walls, keywords=liggghts_data.PAIR_KEYWORDS, wall_keywords=liggghts_data.WALL_KEYWORDS)
+    snapshot.wall_ids = np.where(snapshot.wall_ids == -1, liggghts_data.PUNCH_ID, snapshot.wall_ids)  # mesh 0 is the punch here
     parts = [snapshot]
-    for name, position in gi.primitive_walls(scene).items():
-        style, wall_id = gi.PRIMITIVE_WALLS[name]
+    for name, position in liggghts_data.primitive_walls(scene).items():
+        style, wall_id = liggghts_data.PRIMITIVE_WALLS[name]
         point = f"cx={position!r},cy=y" if style == "xplane" else f"cx=x,cy={position!r}"
         mapping = f"id1=id,touching=v_touch_{name},fx=f_force_{name}[1],fy=f_force_{name}[2],{point},wall={wall_id}"
         parts.append(read_lammps(atoms, walls=atoms, wall_columns=mapping))

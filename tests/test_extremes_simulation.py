@@ -23,13 +23,14 @@ from analysis.errors import InputError
 from analysis.reference import reference_force_chains
 from analysis.run_folder import read_run
 from workflow import cli
-from workflow import lammps_input as li
-from workflow import liggghts_input as gi
+from workflow.lammps import commands as lammps_commands
+from workflow.liggghts import commands as liggghts_commands
+from workflow.liggghts import data as liggghts_data
 from workflow.fill import overlap_energy, pair_overlaps
-from workflow.liggghts_model import matched_model
+from workflow.contact import matched_model
 from workflow.restitution import damping_ratio, lammps_coefficient
 from analysis.run_folder import POSITIONS_FILE, snapshot_stem
-from workflow.scene import read_scene
+from workflow.scene_file import read_scene
 from workflow.stability import MAX_OVERLAP, check_stability
 
 from workflow_fixtures import hexagonal_bed, packing_scene, positions_variant, random_bed, variant, write_positions
@@ -65,7 +66,8 @@ def bed_scene(folder: Path, drop: tuple[str, ...] = (), **tables) -> Path:
 
 def run(scene_file: Path) -> Path:
     """Simulate the scene into ``run/`` beside it (one process, no progress bars); return the run folder."""
-    from workflow.lammps_run import Options, simulate
+    from workflow.engine import Options
+    from workflow.lammps.run import simulate
 
     folder = scene_file.parent / "run"
     simulate(read_scene(scene_file), folder, options=Options(progress=False))
@@ -290,8 +292,8 @@ def test_run_folder_holds_the_positions_and_resumes_from_them(tmp_path):
     ``fill.data`` holds exactly the file's disks (full precision), so a
     run and its resume start from the same packing.
     """
-    from workflow import liggghts_run
-    from workflow.lammps_run import prepare_folder
+    from workflow.lammps.run import prepare_folder
+    from workflow.liggghts.run import prepare_folder as prepare_liggghts_folder
 
     centres, radii, width = random_bed(4, 3)
     box = {"width": width, "bed_height": 0.02, "fill_height": 0.045}
@@ -303,13 +305,13 @@ def test_run_folder_holds_the_positions_and_resumes_from_them(tmp_path):
     )
     matched = read_scene(matched_file)
     prepare_folder(scene, tmp_path / "lammps")
-    liggghts_run.prepare_folder(matched, matched_model(matched), tmp_path / "liggghts")
+    prepare_liggghts_folder(matched, matched_model(matched), tmp_path / "liggghts")
     for folder, data_columns in ((tmp_path / "lammps", (4, 5)), (tmp_path / "liggghts", (4, 5))):
         copy = read_scene(folder / "scene.toml")
         assert copy.fill.positions.path == folder / POSITIONS_FILE
         assert (folder / POSITIONS_FILE).read_bytes() == scene.fill.positions.path.read_bytes()
         assert np.array_equal(copy.fill.positions.centres, centres) and np.array_equal(copy.fill.positions.radii, radii)
-        atoms = np.loadtxt(folder / li.DATA_FILE, skiprows=11)
+        atoms = np.loadtxt(folder / lammps_commands.DATA_FILE, skiprows=11)
         assert np.array_equal(atoms[:, list(data_columns)], centres) and np.array_equal(atoms[:, 2], 2 * radii)
     assert 'positions = "positions.csv"' in (tmp_path / "lammps" / "scene.toml").read_text()
 
@@ -323,23 +325,23 @@ def test_side_friction_reaches_the_side_walls_only(tmp_path):
     input keeps two types.
     """
     scene = read_scene(variant(tmp_path / "s.toml", walls={"side_friction": 0.0}))
-    text = li.input_script(scene)
+    text = lammps_commands.input_script(scene)
     assert re.search(r"fix sides all wall/gran granular .*linear_history \S+ \S+ 0\.0 .*xplane", text)
     assert re.search(r"fix bottom all wall/gran granular .*linear_history \S+ \S+ 0\.1 .*yplane", text)
     assert re.search(r"fix punch all wall/gran/region granular .*linear_history \S+ \S+ 0\.1 ", text)
-    default = li.input_script(read_scene(variant(tmp_path / "d.toml")))
-    assert default == li.input_script(read_scene(variant(tmp_path / "d.toml", walls={"side_friction": 0.1})))
+    default = lammps_commands.input_script(read_scene(variant(tmp_path / "d.toml")))
+    assert default == lammps_commands.input_script(read_scene(variant(tmp_path / "d.toml", walls={"side_friction": 0.1})))
     with pytest.raises(InputError, match=r"\[walls\] side_friction needs sides = true"):
         read_scene(variant(tmp_path / "p.toml", walls={"sides": False, "side_friction": 0.0}))
 
     matched = read_scene(variant(tmp_path / "m.toml", base="punch-default-matched", walls={"side_friction": 0.0}))
-    text = gi.input_script(matched, matched_model(matched))
+    text = liggghts_commands.input_script(matched, matched_model(matched))
     assert "peratomtypepair 3 0.1 0.1 0.0 0.1 0.1 0.0 0.0 0.0 0.0" in text  # coefficientFriction, disk-wall-side
     assert "primitive type 3 xplane" in text and "primitive type 2 yplane" in text
-    gi.write_data_file(tmp_path / "fill.data", matched)
+    liggghts_data.write_data_file(tmp_path / "fill.data", matched)
     assert "3 atom types" in (tmp_path / "fill.data").read_text()
     plain = read_scene(variant(tmp_path / "n.toml", base="punch-default-matched"))
-    assert "peratomtypepair 2 " in gi.input_script(plain, matched_model(plain)) and gi.atom_types(plain) == 2
+    assert "peratomtypepair 2 " in liggghts_commands.input_script(plain, matched_model(plain)) and liggghts_data.atom_types(plain) == 2
 
 
 # -- real LAMMPS runs ----------------------------------------------------------------------------
@@ -649,7 +651,8 @@ def test_liggghts_starts_from_positions_with_frictionless_side_walls(tmp_path):
     forces (fy on an x plane) are exactly 0 in every snapshot, the
     bottom's are not.
     """
-    from workflow.liggghts_run import Options, simulate
+    from workflow.engine import Options
+    from workflow.liggghts.run import simulate
 
     centres, radii, width = random_bed(8, 7)
     tables = {
@@ -660,8 +663,8 @@ def test_liggghts_starts_from_positions_with_frictionless_side_walls(tmp_path):
     }
     scene = read_scene(packing_scene(tmp_path, centres, radii, base="punch-default-matched", **tables))
     folder = tmp_path / "run"
-    assert simulate(scene, matched_model(scene), folder, options=Options(progress=False)).phase == "done"
-    assert "3 atom types" in (folder / gi.DATA_FILE).read_text()
+    assert simulate(scene, folder, options=Options(progress=False)).phase == "done"
+    assert "3 atom types" in (folder / liggghts_data.DATA_FILE).read_text()
     assert np.array_equal(read_scene(folder / "scene.toml").fill.positions.centres, centres)
     side, bottom = [], []
     for _, snapshot in read_run(folder):

@@ -50,7 +50,7 @@ write_dump all local {folder}/contacts.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf
 
 def _lammps():
     """A LAMMPS instance on this process, the MPI library of the `mpich` wheel preloaded."""
-    from workflow.mpi import preload_mpi
+    from workflow.lammps.mpi import preload_mpi
 
     preload_mpi()
     from lammps import lammps

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from analysis import InputError, read_run
-from workflow.scene import read_scene
+from workflow.scene_file import read_scene
 from workflow.simulate import seed_variant
 
 TINY = Path(__file__).resolve().parents[1] / "inputs" / "punch-tiny.toml"

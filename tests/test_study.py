@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from analysis import accuracy
 from analysis.snapshot import Snapshot
-from workflow.scene import parse_scene
+from workflow.scene_file import parse_scene
 from workflow.stability import stability
 from workflow.study import pareto_front
 from workflow.study_plan import PlanOptions, plan, scaled, softened, with_dt_ratio

@@ -15,12 +15,13 @@ import numpy as np
 import pytest
 
 from analysis.run_folder import read_run, read_run_scene
-from workflow import lammps_input as li
-from workflow.extract import box_of, local_atoms, local_pairs, local_walls, merge
-from workflow.fill import write_data_file
+from workflow.lammps import commands as lammps_commands
+from workflow.lammps.extract import box_of, local_atoms, local_pairs, local_walls, merge
 from analysis.run_folder import FORCES_FILE, snapshot_stem
-from workflow.lammps_run import FINAL_DUMP, Options, simulate
-from workflow.scene import read_scene
+from workflow.engine import Options
+from workflow.lammps.driver import FINAL_DUMP
+from workflow.lammps.run import simulate
+from workflow.scene_file import read_scene
 
 from workflow_fixtures import INPUTS, VENV_BIN, lammps_session, variant
 
@@ -68,7 +69,7 @@ def test_run_folder_has_every_depth_in_order(tiny_run):
         assert np.array_equal(atoms[:, 0].astype(int), snapshot.ids)
         contacts = read_dump(Path(f"{stem}.contacts.dump")).reshape(-1, 6)
         assert len(contacts) == len(snapshot.pairs)
-    assert (tiny_run / "in.lammps").read_text() == li.input_script(scene)
+    assert (tiny_run / "in.lammps").read_text() == lammps_commands.input_script(scene)
 
 
 def test_settled_bed_is_carried_by_the_walls(tiny_run, tmp_path, monkeypatch):
@@ -85,7 +86,7 @@ def test_settled_bed_is_carried_by_the_walls(tiny_run, tmp_path, monkeypatch):
     lmp = lammps_session(tmp_path)
     monkeypatch.chdir(tiny_run)
     try:
-        for command in li.resume(scene, "restart/settle_level.restart") + li.interactions(scene):
+        for command in lammps_commands.resume(scene, "restart/settle_level.restart") + lammps_commands.interactions(scene):
             lmp.command(command)
         lmp.command("run 0 pre yes post no")
         loads = []
@@ -144,7 +145,7 @@ def test_stress_atom_equals_contact_sums(tiny_run, tmp_path, monkeypatch):
     lmp = lammps_session(tmp_path)
     monkeypatch.chdir(tiny_run)
     try:
-        for command in li.resume(scene, "restart/settle_level.restart") + li.interactions(scene):
+        for command in lammps_commands.resume(scene, "restart/settle_level.restart") + lammps_commands.interactions(scene):
             lmp.command(command)
         lmp.command("compute pair_stress all stress/atom NULL pair")
         lmp.command("compute stress_sum all reduce sum c_pair_stress[1]")
@@ -154,7 +155,7 @@ def test_stress_atom_equals_contact_sums(tiny_run, tmp_path, monkeypatch):
         from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
 
         part = local_atoms(lmp)
-        part.update(local_pairs(lmp) | local_walls(lmp, li.fixed_walls(scene)))
+        part.update(local_pairs(lmp) | local_walls(lmp, lammps_commands.fixed_walls(scene)))
         snapshot = merge([part], *box_of(lmp))
         stress = np.array(lmp.numpy.extract_compute("pair_stress", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))
         order = np.argsort(np.array(lmp.numpy.extract_atom("id")[: len(stress)]))
@@ -185,10 +186,10 @@ def test_dropped_disk_rebounds_with_the_restitution(tmp_path, monkeypatch):
     )
     scene = read_scene(scene_file)
     monkeypatch.chdir(tmp_path)
-    write_data_file(tmp_path / li.DATA_FILE, scene)
+    lammps_commands.write_data_file(tmp_path / lammps_commands.DATA_FILE, scene)
     lmp = lammps_session(tmp_path)
     try:
-        for command in li.header(scene) + li.create(scene) + li.interactions(scene):
+        for command in lammps_commands.header(scene) + lammps_commands.create(scene) + lammps_commands.interactions(scene):
             lmp.command(command)
         lmp.command("run 0 pre yes post no")
         from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
@@ -220,8 +221,9 @@ def forcechains(*args: str, ranks: int = 1, **kwargs) -> subprocess.Popen:
 BARE_RUN = """
 import sys
 from pathlib import Path
-from workflow.lammps_run import Options, simulate
-from workflow.scene import read_scene
+from workflow.engine import Options
+from workflow.lammps.run import simulate
+from workflow.scene_file import read_scene
 simulate(read_scene(sys.argv[1]), Path(sys.argv[2]), options=Options(snapshots=False, progress=False))
 """
 
@@ -284,7 +286,7 @@ def test_existing_run_folder_is_not_overwritten(tiny_run):
 
 def test_unstable_time_step_stops_with_a_clear_message(tmp_path):
     """Forced past the guard (dt/t_c ~ 1), the run stops on the energy budget or lost atoms."""
-    from workflow.lammps_run import SimulationError
+    from workflow.engine import SimulationError
 
     scene = read_scene(variant(tmp_path / "s.toml", drop=("rolling",), particles={"thickness": 0.0005}))
     with pytest.raises(SimulationError, match=r"(energy budget|Lost atoms).*step \d+|step \d+.*(Lost atoms|energy)"):

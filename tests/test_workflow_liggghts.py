@@ -16,16 +16,18 @@ import pytest
 
 from analysis.errors import InputError
 from analysis.run_folder import read_run, read_run_scene
-from workflow import lammps_input as li
-from workflow import liggghts_input as gi
-from workflow.liggghts_model import gamma_n_for, parse_matched, read_matched_scene, reference_mass
+from workflow.liggghts import commands as liggghts_commands
+from workflow.liggghts import data as liggghts_data
 from analysis.run_folder import FORCES_FILE, snapshot_stem
-from workflow.liggghts_run import Options, SimulationError, simulate
+from workflow.contact import gamma_n_for, matched_model, reference_mass
+from workflow.engine import Options, SimulationError, depth_steps
+from workflow.liggghts.run import simulate
+from workflow.scene_file import parse_scene
 from workflow.restitution import clipped_restitution
 from workflow.runstate import RunState
-from workflow.stl import box_triangles
+from workflow.liggghts.stl import box_triangles
 
-from workflow_fixtures import INPUTS, ROOT, scene_data, variant
+from workflow_fixtures import INPUTS, ROOT, read_matched_scene, scene_data, variant
 
 needs_liggghts = pytest.mark.skipif(
     shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)"
@@ -50,7 +52,7 @@ def tiny_run(tmp_path_factory) -> Path:
         pytest.skip("LIGGGHTS is not installed (apt-get install liggghts)")
     folder = tmp_path_factory.mktemp("liggghts-tiny")
     scene, matched = read_matched_scene(matched_variant(folder / "scene.toml"))
-    simulate(scene, matched, folder / "run", options=Options(progress=False))
+    simulate(scene, folder / "run", options=Options(progress=False))
     return folder / "run"
 
 
@@ -74,7 +76,7 @@ def test_matched_scene_refuses_keys_it_cannot_honour(table, key, value):
     if table == "contact":
         data["contact"][key] = value
     with pytest.raises(InputError, match=key):
-        parse_matched(data)
+        matched_model(parse_scene(data))
 
 
 def test_matched_rolling_spring_is_kt_for_lammps(tmp_path):
@@ -85,7 +87,7 @@ def test_matched_rolling_spring_is_kt_for_lammps(tmp_path):
 
 def test_gamma_n_gives_mean_disks_the_restitution(tmp_path):
     scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
-    zeta = matched.gamma_n * math.sqrt(reference_mass(scene)) / (2 * math.sqrt(matched.kn))
+    zeta = matched.gamma_n * math.sqrt(reference_mass(scene.particles)) / (2 * math.sqrt(matched.kn))
     coefficient = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
     assert clipped_restitution(coefficient) == pytest.approx(scene.contact.restitution, rel=1e-9)
     assert gamma_n_for(scene) == matched.gamma_n
@@ -100,20 +102,15 @@ def test_input_has_only_the_ingredients_the_scene_switches_on(tmp_path):
     bare, matched = read_matched_scene(
         matched_variant(tmp_path / "bare.toml", drop=("rolling", "gravity", "punch"), walls={"sides": False})
     )
-    script = commands(gi.input_script(bare, matched))
+    script = commands(liggghts_commands.input_script(bare, matched))
     for absent in ("rolling_friction", "coefficientRollingFriction", "gravity", "xplane", "punch", "mesh"):
         assert absent not in script
     assert "boundary p f p" in script and "yplane" in script
     full, matched = read_matched_scene(matched_variant(tmp_path / "full.toml"))
-    script = commands(gi.input_script(full, matched))
+    script = commands(liggghts_commands.input_script(full, matched))
     for present in ("rolling_friction epsd2", "fix gravity", "fix left", "fix right", "fix bottom", "mesh/surface/stress"):
         assert present in script
     assert script.count(".atoms.dump id type") == len(full.punch.depths)
-
-
-def test_depth_steps_are_those_of_the_lammps_route(tmp_path):
-    scene, _ = read_matched_scene(matched_variant(tmp_path / "s.toml"))
-    assert gi.depth_steps(scene) == li.depth_steps(scene)
 
 
 def test_punch_stl_is_a_closed_outward_box():
@@ -140,7 +137,7 @@ def test_run_folder_reads_like_a_lammps_run(tiny_run):
     assert read_run_scene(tiny_run)["contact"]["model"] == "matched"
     state = RunState.load(tiny_run)
     assert state.phase == "done"
-    for depth, target in zip(scene.punch.depths, gi.depth_steps(scene)):
+    for depth, target in zip(scene.punch.depths, depth_steps(scene)):
         with np.load(tiny_run / f"{snapshot_stem(depth)}.npz") as data:
             assert int(data["step"]) == state.punch_step0 + target
     ids = {int(w) for _, snapshot in read_run(tiny_run) for w in snapshot.wall_ids}
@@ -168,9 +165,9 @@ def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
     scene, _ = read_matched_scene(tiny_run / "scene.toml")
     rows = np.loadtxt(tiny_run / FORCES_FILE, delimiter=",", skiprows=1)
     state = RunState.load(tiny_run)
-    for (depth, snapshot), target in list(zip(read_run(tiny_run), gi.depth_steps(scene)))[2:]:
+    for (depth, snapshot), target in list(zip(read_run(tiny_run), depth_steps(scene)))[2:]:
         row = rows[rows[:, 0] == state.punch_step0 + target][0]
-        on_punch = -snapshot.wall_forces[snapshot.wall_ids == gi.PUNCH_ID].sum(axis=0)
+        on_punch = -snapshot.wall_forces[snapshot.wall_ids == liggghts_data.PUNCH_ID].sum(axis=0)
         assert row[4] > 0
         assert row[3:5] == pytest.approx(on_punch, rel=0.05, abs=0.02 * row[4])
 
@@ -194,12 +191,12 @@ def test_dropped_disk_rebounds_with_the_model_restitution(tmp_path):
         )
     )
     r = scene.particles.radius_mean
-    gi.write_data_file(tmp_path / gi.DATA_FILE, scene, np.array([[0.05, 1.01 * r]]), np.array([r]))
-    lines = [*gi.fresh(scene, matched), "velocity all set 0.0 -0.1 0.0", "run 4000", *gi.dumps(scene, "drop")]
+    liggghts_data.write_data_file(tmp_path / liggghts_data.DATA_FILE, scene, np.array([[0.05, 1.01 * r]]), np.array([r]))
+    lines = [*liggghts_commands.fresh(scene, matched), "velocity all set 0.0 -0.1 0.0", "run 4000", *liggghts_commands.dumps(scene, "drop")]
     (tmp_path / "in.liggghts").write_text("\n".join(lines) + "\n")
     subprocess.run(["liggghts", "-in", "in.liggghts", "-screen", "screen.log", "-log", "log.liggghts"], cwd=tmp_path, check=True)
     atoms = np.loadtxt(tmp_path / "drop.atoms.dump", skiprows=9, ndmin=2)
-    zeta = matched.gamma_n * math.sqrt(2 * reference_mass(scene)) / (2 * math.sqrt(matched.kn))
+    zeta = matched.gamma_n * math.sqrt(2 * reference_mass(scene.particles)) / (2 * math.sqrt(matched.kn))
     expected = clipped_restitution(math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)))
     assert atoms[0, 7] / 0.1 == pytest.approx(expected, rel=0.01)
 
@@ -207,18 +204,18 @@ def test_dropped_disk_rebounds_with_the_model_restitution(tmp_path):
 @needs_liggghts
 def test_liggghts_error_becomes_one_clear_message(tmp_path, monkeypatch):
     scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
-    monkeypatch.setattr(gi, "input_script", lambda scene, matched, done: "units si\nfrobnicate all\n")
+    monkeypatch.setattr(liggghts_commands, "input_script", lambda scene, matched, done: "units si\nfrobnicate all\n")
     with pytest.raises(SimulationError, match=r"Unknown command: frobnicate all.*screen\.log"):
-        simulate(scene, matched, tmp_path / "run", options=Options(progress=False))
+        simulate(scene, tmp_path / "run", options=Options(progress=False))
 
 
 @needs_liggghts
 def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
     scene, matched = read_matched_scene(tiny_run / "scene.toml")
-    simulate(scene, matched, tmp_path / "run", options=Options(progress=False, snapshots=False))
+    simulate(scene, tmp_path / "run", options=Options(progress=False, snapshots=False))
     assert not list((tmp_path / "run").glob("snapshots/*"))
-    with_snapshots = np.loadtxt(tiny_run / gi.FINAL_DUMP, skiprows=9)
-    without = np.loadtxt(tmp_path / "run" / gi.FINAL_DUMP, skiprows=9)
+    with_snapshots = np.loadtxt(tiny_run / liggghts_data.FINAL_DUMP, skiprows=9)
+    without = np.loadtxt(tmp_path / "run" / liggghts_data.FINAL_DUMP, skiprows=9)
     np.testing.assert_array_equal(with_snapshots, without)
 
 
@@ -226,7 +223,7 @@ def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
 def test_existing_run_folder_is_not_overwritten(tiny_run):
     scene, matched = read_matched_scene(tiny_run / "scene.toml")
     with pytest.raises(InputError, match="already holds a run"):
-        simulate(scene, matched, tiny_run, options=Options(progress=False))
+        simulate(scene, tiny_run, options=Options(progress=False))
 
 
 @needs_liggghts
@@ -234,9 +231,9 @@ def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
     scene_file = tiny_run / "scene.toml"
     folder = tmp_path / "run"
     code = (
-        "from pathlib import Path; from workflow.liggghts_model import read_matched_scene; "
-        "from workflow.liggghts_run import Options, simulate; "
-        f"s, m = read_matched_scene({str(scene_file)!r}); simulate(s, m, Path({str(folder)!r}), options=Options(progress=False))"
+        "from pathlib import Path; from workflow.scene_file import read_scene; "
+        "from workflow.engine import Options; from workflow.liggghts.run import simulate; "
+        f"simulate(read_scene({str(scene_file)!r}), Path({str(folder)!r}), options=Options(progress=False))"
     )
     run = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, start_new_session=True)
     deadline = time.monotonic() + 120
@@ -248,7 +245,7 @@ def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
     scene, matched = read_matched_scene(scene_file)
     assert 3 <= len(killed_with) < len(scene.punch.depths), "the kill came too late"
     mtimes = {name: (folder / "snapshots" / name).stat().st_mtime_ns for name in killed_with}
-    simulate(scene, matched, folder, resume=True, options=Options(progress=False))
+    simulate(scene, folder, resume=True, options=Options(progress=False))
     assert all((folder / "snapshots" / name).stat().st_mtime_ns == mtimes[name] for name in killed_with)
     resumed, straight = dict(read_run(folder)), dict(read_run(tiny_run))
     assert list(resumed) == list(straight)
@@ -260,7 +257,7 @@ def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
 def test_two_ranks_complete_with_valid_snapshots(tmp_path):
     path = matched_variant(tmp_path / "s.toml", punch={"depths": [0.0, 0.01, 0.02]})
     scene, matched = read_matched_scene(path)
-    simulate(scene, matched, tmp_path / "run", options=Options(progress=False, ranks=2))
+    simulate(scene, tmp_path / "run", options=Options(progress=False, ranks=2))
     snapshots = list(read_run(tmp_path / "run"))
     assert [d for d, _ in snapshots] == [0.0, 0.01, 0.02]
     assert all(len(s.pairs) > s.n_particles for _, s in snapshots)

@@ -11,10 +11,11 @@ from hypothesis import strategies as st
 
 from analysis.errors import InputError
 from workflow import cli
-from workflow import lammps_input as li
+from workflow.lammps import commands as lammps_commands
 from workflow.fill import fill_positions
 from workflow.restitution import clipped_restitution, lammps_coefficient
-from workflow.scene import parse_scene, read_scene
+from workflow.scene_file import parse_scene, read_scene
+from workflow.contact import HookeRestitution, Matched
 from workflow.stability import check_stability, collision_time, stability
 
 from workflow_fixtures import INPUTS, scene_data, variant
@@ -42,10 +43,16 @@ def test_paper_scene_is_table_one():
 
 
 def test_collision_time_of_undamped_and_damped_springs():
-    assert collision_time(1.0, 1.0, 1.0) == pytest.approx(math.pi)
+    def law(kn: float, coefficient: float) -> HookeRestitution:
+        return HookeRestitution(kn, kn, coefficient, 0.0, 0.1, 0.1, 0.1, None, 0.0, None)
+
+    assert collision_time(law(1.0, 1.0), 1.0) == pytest.approx(math.pi)
     e = 0.5
     zeta = -math.log(e) / math.sqrt(math.pi**2 + math.log(e) ** 2)
-    assert collision_time(2.0, 8.0, e) == pytest.approx(math.pi / (2.0 * math.sqrt(1 - zeta**2)))
+    assert collision_time(law(8.0, e), 2.0) == pytest.approx(math.pi / (2.0 * math.sqrt(1 - zeta**2)))
+    overdamped = Matched(kn=1.0, kt=1.0, gamma_n=10.0, friction=0.1, wall_friction=0.1, rolling_friction=None,
+                         side_friction=0.1)
+    assert collision_time(overdamped, 1.0) is None
 
 
 def test_clipped_dashpot_coefficient_for_the_paper_restitution():
@@ -110,11 +117,11 @@ def test_missing_key_and_table_are_named():
 
 
 def test_input_emits_only_what_the_scene_switches_on(tmp_path):
-    full = li.input_script(read_scene(INPUTS / "punch-tiny.toml"))
+    full = lammps_commands.input_script(read_scene(INPUTS / "punch-tiny.toml"))
     assert "rolling sds" in full and "fix gravity" in full and "region punch" in full
     assert "boundary f f p" in full and "fix sides" in full and "density/disc" in full
     assert "fix integrate all nve/sphere disc" in full and "thermo_modify lost error" in full
-    bare = li.input_script(read_scene(variant(tmp_path / "s.toml", drop=("rolling", "punch"), walls={"sides": False})))
+    bare = lammps_commands.input_script(read_scene(variant(tmp_path / "s.toml", drop=("rolling", "punch"), walls={"sides": False})))
     assert "rolling sds" not in bare and "region punch" not in bare and "fix sides" not in bare
     assert "boundary p f p" in bare
 
@@ -127,7 +134,7 @@ def test_rolling_stiffness_maps_to_k_roll():
 
 def test_depth_steps_are_exact_steps_of_each_depth():
     scene = read_scene(INPUTS / "punch-tiny.toml")
-    steps = li.depth_steps(scene)
+    steps = lammps_commands.depth_steps(scene)
     travel = np.array(steps) * scene.punch.velocity * scene.numerics.timestep / scene.box.bed_height
     assert steps[0] == 0
     error = np.abs(travel - np.array(scene.punch.depths)) * scene.box.bed_height

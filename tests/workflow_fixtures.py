@@ -154,9 +154,18 @@ def random_bed(
 
 def lammps_session(folder: Path):
     """A LAMMPS instance on this process alone, logging into ``folder``."""
-    from workflow.mpi import preload_mpi
+    from workflow.lammps.mpi import preload_mpi
 
     preload_mpi()
     from lammps import lammps
 
     return lammps(cmdargs=["-log", str(folder / "log.lammps"), "-screen", "none", "-nocite"])
+
+
+def read_matched_scene(path: Path):
+    """A scene on the engine-matched model and its law: ``(Scene, workflow.contact.Matched)``."""
+    from workflow.contact import matched_model
+    from workflow.scene_file import read_scene
+
+    scene = read_scene(path)
+    return scene, matched_model(scene)

@@ -28,7 +28,7 @@ from analysis.compare import STATISTICS, compare
 from analysis.run_folder import ANALYSIS_DIR, STATE_FILE
 
 from .runstate import RunState
-from .simulate import seed_variant
+from .scene_file import seed_variant
 
 ENGINES = ("lammps", "liggghts")
 

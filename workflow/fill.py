@@ -173,39 +173,3 @@ def fill_positions(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     gap = np.column_stack([0.5 * cell - radii, 0.5 * pitch - radii])
     centres += scene.fill.jitter * gap * rng.uniform(-1.0, 1.0, (p.count, 2))
     return centres, radii
-
-
-def write_data_file(path: Path, scene: Scene) -> int:
-    """Write the initial disks (`fill_positions`) as a LAMMPS ``atom_style sphere`` data file.
-
-    The per-atom density column is the material density; the input script
-    then sets disk masses with ``set density/disc`` (density x thickness).
-
-    Returns
-    -------
-    int
-        The number of disks written.
-    """
-    centres, radii = fill_positions(scene)
-    half_z = scene.particles.radius_max
-    origin = f"disks of {scene.fill.positions.path.name}" if scene.fill.positions else f"seed {scene.seed}"
-    lines = [
-        f"forcechains fill of scene {scene.name} ({origin})",
-        "",
-        f"{len(radii)} atoms",
-        "1 atom types",
-        "",
-        f"0 {scene.box.width!r} xlo xhi",
-        f"0 {scene.box.fill_height!r} ylo yhi",
-        f"{-half_z!r} {half_z!r} zlo zhi",
-        "",
-        "Atoms # sphere",
-        "",
-    ]
-    density = scene.particles.density
-    lines += [
-        f"{k + 1} 1 {2 * r:.17g} {density:.17g} {x:.17g} {y:.17g} 0"
-        for k, (r, (x, y)) in enumerate(zip(radii, centres))
-    ]
-    path.write_text("\n".join(lines) + "\n")
-    return len(radii)

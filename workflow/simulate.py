@@ -11,18 +11,15 @@
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import SCENE_FILE, STATE_FILE, write_atomically
+from analysis.run_folder import SCENE_FILE, STATE_FILE
 
-from . import liggghts_input, liggghts_model
-from .lammps_input import input_script
-from .liggghts_run import INPUT_FILE as LIGGGHTS_INPUT
-from .scene import read_scene
-from .stability import check_stability
+from .engine import Options, SimulationError
+from .engines import engine_named, engine_of_run
+from .scene_file import read_scene, seed_variant
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -90,50 +87,25 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
-    """Write a copy of `scene_file` with ``[scene] seed = seed`` (comments kept) to `path`."""
-    text = scene_file.read_text()
-    variant, count = re.subn(r"(?m)^(\s*seed\s*=\s*)\d+", lambda m: f"{m.group(1)}{seed}", text, count=1)
-    if count != 1:
-        raise InputError(f"{scene_file}: no 'seed = N' line in [scene] to vary")
-    write_atomically(path, variant)  # every MPI rank writes it, each through a file of its own
-    return path
-
-
 def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> int:
     """Run (or resume, or with --dry-run print) one scene in one folder with the chosen engine."""
-    liggghts = args.engine == "liggghts" or (resume and (folder / LIGGGHTS_INPUT).exists())
-    if liggghts and args.no_snapshots:
+    engine = engine_of_run(folder, args.engine) if resume else engine_named(args.engine)
+    if engine.name != "lammps" and args.no_snapshots:
         raise InputError("--no-snapshots is for the LAMMPS engine only")
-    if liggghts:
-        matched = liggghts_model.matched_model(scene)
-        report = liggghts_model.check_stability(scene, matched, args.max_dt_ratio)
-    else:
-        report = check_stability(scene, args.max_dt_ratio)
+    report = engine.check(scene, args.max_dt_ratio)
     if args.dry_run:
-        print(liggghts_input.input_script(scene, matched) if liggghts else input_script(scene), end="")
+        print(engine.input_script(scene), end="")
         print("# " + "\n# ".join(report.lines()))
         return 0
     if not resume and (folder / STATE_FILE).exists():
         raise InputError(f"{folder} already holds a run: resume it with --resume {folder}, or choose another --out")
-
-    if liggghts:  # a subprocess: this process is rank 0
-        from . import liggghts_run as engine
-
-        rank, run = 0, lambda: engine.simulate(
-            scene, matched, folder, resume=resume,
-            options=engine.Options(max_dt_ratio=args.max_dt_ratio, ranks=args.ranks))
-    else:
-        from . import lammps_run as engine
-        from .mpi import world
-
-        rank, run = world().Get_rank(), lambda: engine.simulate(
-            scene, folder, resume=resume, options=engine.Options(max_dt_ratio=args.max_dt_ratio, snapshots=not args.no_snapshots))
+    rank = engine.rank()
     if rank == 0:
         print("\n".join(report.lines()), file=sys.stderr)
+    options = Options(max_dt_ratio=args.max_dt_ratio, snapshots=not args.no_snapshots, ranks=args.ranks)
     try:
-        state = run()
-    except engine.SimulationError as error:
+        state = engine.simulate(scene, folder, resume=resume, options=options)
+    except SimulationError as error:
         print(f"forcechains simulate: error: {error}", file=sys.stderr)
         return 1
     if rank == 0:

@@ -1,14 +1,15 @@
-"""Time-step guards: collision times and the rolling-spring period against dt.
+"""Time-step guards: collision times and the rolling-spring period against dt, for any contact law.
 
-For the linear (Hooke) normal spring with the dashpot LAMMPS' ``damping
-coeff_restitution`` chooses for the coefficient it is given
-(`workflow.restitution`), a contact of effective mass m and stiffness k is
-a damped oscillator of damping ratio zeta and t_c = pi / (omega_0
-sqrt(1 - zeta^2)), omega_0 = sqrt(k / m), is its collision time.
-The stiffest cases are the two smallest disks (m = m_min / 2) and the
-smallest disk on a wall (m = m_min). The rolling spring turns the smallest
-disk (moment of inertia m_min r_min^2 / 2) with stiffness K_rot at
-omega = sqrt(K_rot / I); velocity Verlet needs omega dt < 2.
+A contact law (`workflow.contact`) gives its stiffest normal branch k and
+the damping ratio zeta of a contact of effective mass m; the contact is
+then a damped oscillator with collision time t_c = pi / (omega_0 sqrt(1 -
+zeta^2)), omega_0 = sqrt(k / m). The stiffest cases are the two smallest
+disks (m = m_min / 2) and the smallest disk on a wall (m = m_min); an
+overdamped contact (zeta >= 1) has no collision to resolve. The rolling
+spring turns the smallest disk (moment of inertia c m_min r_min^2, c the
+law's inertia factor) with torque stiffness K at omega = sqrt(K / I);
+velocity Verlet needs omega dt < 2. A tangential dashpot must stay below
+its explicit limit (`tangential_dashpot`).
 
 The punch must not be faster than the bed can respond: a disk struck at
 speed v by a wall is pressed in by v t_c / pi within one wall collision
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 
 from analysis.errors import InputError
 
-from .restitution import damping_ratio, lammps_coefficient
+from .contact import ContactLaw, law_of
 from .scene import Scene
 
 VERLET_LIMIT = 2.0
@@ -90,50 +91,56 @@ class Stability:
         return max(self.pair, self.wall or 0.0)
 
 
-def collision_time(mass: float, stiffness: float, coefficient: float) -> float:
-    """pi / omega_d, s, of a linear-spring contact of effective ``mass``.
+def collision_time(law: ContactLaw, mass: float) -> float | None:
+    """pi / omega_d, s, of a contact of effective `mass` (kg) on the law's stiffest normal branch; None if overdamped."""
+    zeta = law.damping_ratio(mass)
+    if zeta >= 1.0:
+        return None
+    omega0 = math.sqrt(law.normal_stiffness / mass)
+    return math.pi / (omega0 * math.sqrt(1.0 - zeta**2))
 
-    ``coefficient`` is the restitution given to LAMMPS' ``coeff_restitution``
-    damping, which sets the damping ratio.
-    """
-    omega0 = math.sqrt(stiffness / mass)
-    return math.pi / (omega0 * math.sqrt(1.0 - damping_ratio(coefficient) ** 2))
+
+def _ratio(dt: float, law: ContactLaw, mass: float) -> float:
+    """dt / t_c of a contact of effective `mass`: 0 when it is overdamped (nothing faster than undamped)."""
+    period = collision_time(law, mass)
+    return 0.0 if period is None else dt / period
 
 
-def stability(scene: Scene) -> Stability:
-    """dt against the collision times and rolling period of ``scene``."""
-    dt, p, c = scene.numerics.timestep, scene.particles, scene.contact
-    coefficient = lammps_coefficient(c.restitution)
-    pair = dt / collision_time(0.5 * p.mass_min, c.kn, coefficient)
-    wall = dt / collision_time(p.mass_min, c.kn, coefficient) if scene.walls.bottom or scene.walls.sides else None
+def stability(scene: Scene, law: ContactLaw | None = None) -> Stability:
+    """dt against the collision times and rolling period of ``scene`` under its contact law (or `law`)."""
+    law = law or law_of(scene)
+    dt, p = scene.numerics.timestep, scene.particles
+    walls = scene.walls.bottom or scene.walls.sides or scene.punch is not None
+    pair = _ratio(dt, law, 0.5 * p.mass_min)
+    wall = _ratio(dt, law, p.mass_min) if walls else None
     rolling = None
-    if scene.rolling is not None:
-        inertia = 0.5 * p.mass_min * p.radius_min**2
-        rolling = dt * math.sqrt(scene.rolling.stiffness / inertia)
+    torque_stiffness = None if scene.rolling is None else law.rolling_torque_stiffness(p.radius_min)
+    if torque_stiffness is not None:
+        rolling = dt * math.sqrt(torque_stiffness / (law.inertia * p.mass_min * p.radius_min**2))
     punch = None
     if scene.punch is not None:
-        punch = punch_overlap(scene, collision_time(p.mass_min, c.kn, coefficient))
-    return Stability(pair, wall, rolling, punch, tangential_dashpot(scene, coefficient))
+        strike = collision_time(law, p.mass_min) or math.pi / math.sqrt(law.normal_stiffness / p.mass_min)
+        punch = punch_overlap(scene, strike)
+    return Stability(pair, wall, rolling, punch, tangential_dashpot(scene, law))
 
 
-def tangential_dashpot(scene: Scene, coefficient: float) -> float | None:
+def tangential_dashpot(scene: Scene, law: ContactLaw) -> float | None:
     """eta_t dt / m_t for two smallest disks: their tangential dashpot against its explicit limit 2.
 
-    LAMMPS' ``coeff_restitution`` gives the normal dashpot eta_n = 2 zeta
-    sqrt(m* kn) (m* the effective mass), and ``linear_history kt x mu`` the
-    tangential one eta_t = x eta_n. A tangential force F on two disks
-    (I = m r^2 / 2) changes the slip velocity of their contact point at the
-    rate F (1/m_i + 1/m_j)(1 + r^2 m / I) = 3 F / m*, so m_t = m* / 3 and
-    eta_t dt / m_t = 3 x 2 zeta omega_0 dt, omega_0 = sqrt(kn / m*). A
-    sticking contact's dashpot overshoots when this passes 2 (fewer
-    contacts per disk allow less). None for a model without a tangential
-    dashpot (model = "matched") or with x = 0.
+    The normal dashpot is eta_n = 2 zeta sqrt(m* kn) (m* the effective
+    mass), and LAMMPS' ``linear_history kt x mu`` makes the tangential one
+    eta_t = x eta_n. A tangential force F on two disks (I = m r^2 / 2)
+    changes the slip velocity of their contact point at the rate F (1/m_i +
+    1/m_j)(1 + r^2 m / I) = 3 F / m*, so m_t = m* / 3 and eta_t dt / m_t = 3
+    x 2 zeta omega_0 dt, omega_0 = sqrt(kn / m*). A sticking contact's
+    dashpot overshoots when this passes 2 (fewer contacts per disk allow
+    less). None for a law without a tangential dashpot.
     """
-    if scene.contact.model == "matched" or scene.contact.tangential_damping == 0:
+    if law.tangential_dashpot is None:
         return None
     reduced = 0.5 * scene.particles.mass_min
-    omega0 = math.sqrt(scene.contact.kn / reduced)
-    return 3.0 * scene.contact.tangential_damping * 2.0 * damping_ratio(coefficient) * omega0 * scene.numerics.timestep
+    omega0 = math.sqrt(law.normal_stiffness / reduced)
+    return 3.0 * law.tangential_dashpot * 2.0 * law.damping_ratio(reduced) * omega0 * scene.numerics.timestep
 
 
 def punch_overlap(scene: Scene, wall_collision_time: float) -> float:
@@ -142,39 +149,23 @@ def punch_overlap(scene: Scene, wall_collision_time: float) -> float:
     return scene.punch.velocity * wall_collision_time / math.pi / scene.particles.radius_min
 
 
-def check_stability(scene: Scene, max_ratio: float | None = None) -> Stability:
-    """Refuse a time step that is too large; return the report otherwise.
+def check_stability(scene: Scene, max_ratio: float | None = None, law: ContactLaw | None = None) -> Stability:
+    """Refuse a time step or punch too fast for the scene's contact law (or `law`); return the report otherwise.
 
-    Parameters
-    ----------
-    scene : Scene
-    max_ratio : float, optional
-        Bound on dt / t_c; the scene's ``[numerics] max_dt_ratio`` by default.
+    dt / t_c must stay below `max_ratio`, else the scene's ``[numerics]
+    max_dt_ratio``; the rolling spring below the Verlet limit; the
+    tangential dashpot below 2 (`tangential_dashpot`), unless `max_ratio`
+    overrides the time-step bounds (it scales with dt / t_c: 1.79 at
+    0.179); the punch's overlap in one collision time below `MAX_OVERLAP` of
+    the smallest radius.
 
     Raises
     ------
     InputError
-        When dt / t_c reaches the bound, the rolling spring the Verlet
-        limit, or the punch's overlap in one collision time `MAX_OVERLAP`,
-        with the numbers and what to change.
+        At any of these bounds, with the numbers and what to change.
     """
-    if scene.contact.model == "matched":
-        from . import liggghts_model  # it imports this module
-
-        return liggghts_model.check_stability(scene, liggghts_model.matched_model(scene), max_ratio)
-    return refuse_unstable(scene, stability(scene), max_ratio, "lower [numerics] timestep or [rolling] stiffness")
-
-
-def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, rolling_remedy: str) -> Stability:
-    """Return `report`, or raise InputError when dt / t_c, the rolling spring or the punch is at or past its bound.
-
-    dt / t_c must stay below `max_ratio`, else the scene's ``[numerics]
-    max_dt_ratio``; the rolling spring below the Verlet limit
-    (`rolling_remedy` says what to change); the tangential dashpot below
-    2 (`tangential_dashpot`), unless `max_ratio` overrides the time-step
-    bounds (it scales with dt / t_c: 1.79 at 0.179); the punch's overlap in one collision time
-    below `MAX_OVERLAP` of the smallest radius.
-    """
+    law = law or law_of(scene)
+    report = stability(scene, law)
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
     if report.worst >= bound:
         raise InputError(
@@ -185,7 +176,7 @@ def refuse_unstable(scene: Scene, report: Stability, max_ratio: float | None, ro
     if report.rolling is not None and report.rolling >= VERLET_LIMIT:
         raise InputError(
             f"rolling spring on the smallest disk has omega dt = {report.rolling:.3f} >= {VERLET_LIMIT:g} "
-            f"(velocity Verlet diverges): {rolling_remedy}"
+            f"(velocity Verlet diverges): {law.rolling_remedy}"
         )
     if max_ratio is None and report.tangential is not None and report.tangential >= VERLET_LIMIT:
         raise InputError(

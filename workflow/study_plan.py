@@ -36,7 +36,7 @@ from typing import Any
 
 from analysis.errors import InputError
 
-from .scene import parse_scene
+from .scene_file import parse_scene
 from .stability import stability
 
 SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha")

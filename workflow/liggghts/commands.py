@@ -1,15 +1,15 @@
-"""Scene -> LIGGGHTS input: the ``in.liggghts`` of a run folder, its data file and punch mesh.
+"""Scene -> LIGGGHTS commands: the ``in.liggghts`` of a run folder (its data file and mesh: `workflow.liggghts.data`).
 
 The script runs the whole scene on its own (``liggghts -in in.liggghts`` in
 the run folder): fill, settle, level, settle, indent, with a snapshot (three
-dumps) at each indentation depth. `workflow.liggghts_run` starts it as a
+dumps) at each indentation depth. `workflow.liggghts.run` starts it as a
 subprocess and follows its log. Only the ingredients the scene switches on
-are emitted, as in `workflow.lammps_input`. The indent is a new simulation
+are emitted, as in `workflow.lammps.commands`. The indent is a new simulation
 (``clear``, then the ``settle_level`` restart file): ``compute
 wall/gran/local`` must be defined, after its mesh wall, before a
 simulation's first run.
 
-Contact model: the engine-matched one (`workflow.liggghts_model`):
+Contact model: the engine-matched one (`workflow.contact.Matched`):
 ``pair_style gran model hooke/stiffness tangential history rolling_friction
 epsd2`` with ``limitForce on`` (the dashpot never pulls), its coefficients
 in ``fix property/global ... peratomtypepair N`` (type 1: disks, type 2:
@@ -51,111 +51,30 @@ restart file), the punch start, each snapshot.
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
-
 from analysis.run_folder import RESTART_DIR, snapshot_stem
 
-from . import lammps_input
-from .fill import fill_positions
-from .liggghts_model import Matched
-from .scene import Scene
-from .stl import write_box_stl
-
-DATA_FILE = "fill.data"
-PUNCH_STL = "punch.stl"
-FINAL_DUMP = "final.atoms.dump"
-MARKER = "forcechains:"
-HALF_THICKNESS = 0.05
-"""m: half thickness in z of the punch mesh (thinner meshes fail an assertion in LIGGGHTS 3.8)."""
-BOX_HALF_Z = 0.1
-"""m: half extent of the simulation box in z (must contain the mesh)."""
-DISK_TYPE, WALL_TYPE, SIDE_TYPE = 1, 2, 3
-
-PRIMITIVE_WALLS = {"bottom": ("yplane", -1), "left": ("xplane", -2), "right": ("xplane", -2)}
-"""Primitive wall fix -> (LIGGGHTS wall style, wall id in snapshots)."""
-PUNCH_ID = -3
-PAIR_COLUMNS = ("p1x", "p1y", "p1z", "p2x", "p2y", "p2z", "id1", "id2", "periodic", "fx", "fy", "fz", "delta", "cx", "cy", "cz")
-"""Columns of ``compute pair/gran/local id pos force contactPoint delta`` in the order LIGGGHTS writes them."""
-WALL_COLUMNS = ("cx", "cy", "cz", "px", "py", "pz", "mesh", "tri", "id1", "fx", "fy", "fz", "delta")
-"""Columns of ``compute wall/gran/local id pos force delta``: contact point, particle position,
-mesh, triangle and particle ids, force on the particle, overlap."""
-PAIR_KEYWORDS = ("id", "pos", "force", "contactPoint", "delta")
-WALL_KEYWORDS = ("id", "pos", "force", "delta")
-
-
-_g = lammps_input.number
-
-
-def atom_types(scene: Scene) -> int:
-    """Number of atom types: disks and walls, plus the side walls when their friction differs (`SIDE_TYPE`)."""
-    return SIDE_TYPE if scene.walls.side_friction != scene.contact.wall_friction else WALL_TYPE
-
-
-def wall_type(scene: Scene, name: str) -> int:
-    """Atom type of primitive wall `name` (a key of `PRIMITIVE_WALLS`)."""
-    return SIDE_TYPE if atom_types(scene) == SIDE_TYPE and name != "bottom" else WALL_TYPE
-
-
-def primitive_walls(scene: Scene) -> dict[str, float]:
-    """Primitive wall fix ID -> plane position (m), for the walls the scene has."""
-    walls = {"bottom": 0.0} if scene.walls.bottom else {}
-    if scene.walls.sides:
-        walls.update(left=0.0, right=scene.box.width)
-    return walls
-
-
-def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None, radii: np.ndarray | None = None) -> int:
-    """Disks as a LIGGGHTS ``atom_style granular`` data file: the fill grid, or the given ones.
-
-    The density column is rho x thickness (kg/m^2): LIGGGHTS' 2D ``read_data``
-    sets the mass to pi r^2 times it. Atom types: disks (1), walls (2) and,
-    with a side-wall friction of their own, side walls (3) (`atom_types`).
-
-    Parameters
-    ----------
-    path : Path
-    scene : Scene
-    centres, radii : (N, 2) and (N,) float64, m, optional
-        The disks; by default the jittered grid of `workflow.fill.fill_positions`.
-
-    Returns
-    -------
-    int
-        The number of disks written.
-    """
-    if centres is None or radii is None:
-        centres, radii = fill_positions(scene)
-    areal = scene.particles.density * scene.particles.thickness
-    lines = [
-        f"forcechains disks of scene {scene.name} (seed {scene.seed}); density column = rho x thickness, kg/m^2",
-        "",
-        f"{len(radii)} atoms",
-        f"{atom_types(scene)} atom types",
-        "",
-        f"0 {scene.box.width!r} xlo xhi",
-        f"0 {scene.box.fill_height!r} ylo yhi",
-        f"{-BOX_HALF_Z!r} {BOX_HALF_Z!r} zlo zhi",
-        "",
-        "Atoms",
-        "",
-    ]
-    lines += [
-        f"{k + 1} {DISK_TYPE} {2 * r:.17g} {areal:.17g} {x:.17g} {y:.17g} 0"
-        for k, (r, (x, y)) in enumerate(zip(radii, centres))
-    ]
-    path.write_text("\n".join(lines) + "\n")
-    return len(radii)
-
-
-def write_punch_stl(path: Path, scene: Scene) -> None:
-    """The punch as a closed box, face at y = 0 (the script moves it to its start)."""
-    p = scene.punch
-    assert p is not None
-    centre, half = 0.5 * scene.box.width, 0.5 * p.width
-    lower = np.array([centre - half, 0.0, -HALF_THICKNESS])
-    write_box_stl(path, lower, np.array([centre + half, p.height, HALF_THICKNESS]), "punch")
+from .. import script
+from ..contact import Matched
+from ..engine import depth_steps
+from ..scene import Scene
+from ..script import number, thermo_style
+from .data import (
+    DATA_FILE,
+    DISK_TYPE,
+    FINAL_DUMP,
+    MARKER,
+    PAIR_COLUMNS,
+    PAIR_KEYWORDS,
+    PRIMITIVE_WALLS,
+    PUNCH_STL,
+    SIDE_TYPE,
+    WALL_COLUMNS,
+    WALL_KEYWORDS,
+    WALL_TYPE,
+    atom_types,
+    primitive_walls,
+    wall_type,
+)
 
 
 def header(scene: Scene) -> list[str]:
@@ -189,7 +108,7 @@ def _per_type_pair(name: str, types: int, pair: float, wall: float, side: float)
         for i in range(1, types + 1)
         for j in range(1, types + 1)
     ]
-    return f"fix m_{name} all property/global {name} peratomtypepair {types} " + " ".join(map(_g, matrix))
+    return f"fix m_{name} all property/global {name} peratomtypepair {types} " + " ".join(map(number, matrix))
 
 
 def properties(scene: Scene, matched: Matched) -> list[str]:
@@ -212,16 +131,16 @@ def properties(scene: Scene, matched: Matched) -> list[str]:
 def interactions(scene: Scene, matched: Matched) -> list[str]:
     """Pair style, properties, integrator, walls, gravity, computes and thermo."""
     cmds = [
-        f"neighbor {_g(scene.numerics.skin)} bin",
+        f"neighbor {number(scene.numerics.skin)} bin",
         "neigh_modify delay 0",
         f"pair_style gran {model(matched)} limitForce on",
         "pair_coeff * *",
         *properties(scene, matched),
-        f"timestep {_g(scene.numerics.timestep)}",
+        f"timestep {number(scene.numerics.timestep)}",
         "fix integrate all nve/sphere  # sphere inertia 2/5 m r^2 (LIGGGHTS has no disk option)",
     ]
     if scene.gravity is not None:
-        cmds.append(f"fix gravity all gravity {_g(scene.gravity)} vector 0 -1 0")
+        cmds.append(f"fix gravity all gravity {number(scene.gravity)} vector 0 -1 0")
     cmds += [
         "compute radius all property/atom radius  # atom variables of LIGGGHTS 3.8 know no 'radius'",
         "compute radius_max all reduce max c_radius  # in thermo: keeps c_radius current between runs",
@@ -229,10 +148,10 @@ def interactions(scene: Scene, matched: Matched) -> list[str]:
     for name, position in primitive_walls(scene).items():
         style = PRIMITIVE_WALLS[name][0]
         cmds += [
-            f"fix {name} all wall/gran {model(matched)} primitive type {wall_type(scene, name)} {style} {_g(position)} "
+            f"fix {name} all wall/gran {model(matched)} primitive type {wall_type(scene, name)} {style} {number(position)} "
             "store_force yes limitForce on",
             f"compute {name}_force all reduce sum f_force_{name}[1] f_force_{name}[2]",
-            f"variable touch_{name} atom (c_radius-abs({'x' if style == 'xplane' else 'y'}-{_g(position)}))>0",
+            f"variable touch_{name} atom (c_radius-abs({'x' if style == 'xplane' else 'y'}-{number(position)}))>0",
         ]
     cmds += [
         "fix planar all enforce2d",
@@ -244,15 +163,10 @@ def interactions(scene: Scene, matched: Matched) -> list[str]:
     if scene.punch is not None:
         half, centre = 0.5 * scene.punch.width, 0.5 * scene.box.width
         cmds += [
-            f"variable top atom (abs(x-{_g(centre)})<({_g(half)}+c_radius))*(y+c_radius)",
+            f"variable top atom (abs(x-{number(centre)})<({number(half)}+c_radius))*(y+c_radius)",
             "compute top all reduce max v_top",
         ]
     return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo_columns(scene, indent=False))]
-
-
-def thermo_style(columns: list[str]) -> list[str]:
-    """``thermo_style custom`` and the ``thermo_modify`` it resets (lost atoms are an error)."""
-    return ["thermo_style custom " + " ".join(columns), "thermo_modify lost error norm no flush yes"]
 
 
 def thermo_columns(scene: Scene, indent: bool) -> list[str]:
@@ -271,7 +185,7 @@ def marker(event: str, *variables: str) -> str:
 
 def settle_loop(scene: Scene, label: str) -> list[str]:
     """Run in chunks until the mean kinetic energy per disk is below the threshold (or max time)."""
-    return lammps_input.settle_loop(scene, label, run_command=f"run {scene.settle.chunk}")
+    return script.settle_loop(scene, label, f"run {scene.settle.chunk}")
 
 
 def end_phase(phase: str) -> list[str]:
@@ -284,14 +198,8 @@ def end_phase(phase: str) -> list[str]:
 
 
 def level(scene: Scene) -> list[str]:
-    """Delete the disks reaching above the bed height."""
-    return [
-        f"variable above atom (y+c_radius)>{_g(scene.box.bed_height)}",
-        "group above variable above",
-        "delete_atoms group above compress no",
-        "group above delete",
-        "variable above delete",
-    ]
+    """Delete the disks reaching above the bed height (LIGGGHTS' atom variables know the radius as ``c_radius``)."""
+    return script.level(scene, "c_radius")
 
 
 def resume(restart: str) -> list[str]:
@@ -321,21 +229,13 @@ def punch(scene: Scene, matched: Matched, y0: str) -> list[str]:
     return [
         f"fix punchmesh all mesh/surface/stress file {PUNCH_STL} type {WALL_TYPE} move 0.0 {y0} 0.0",
         f"fix punch all wall/gran {model(matched)} mesh n_meshes 1 meshes punchmesh limitForce on",
-        f"fix punchmove all move/mesh mesh punchmesh linear 0.0 -{_g(p.velocity)} 0.0",
+        f"fix punchmove all move/mesh mesh punchmesh linear 0.0 -{number(p.velocity)} 0.0",
         f"compute walls all wall/gran/local {' '.join(WALL_KEYWORDS)}",
         "unfix planar",
         "fix planar all enforce2d",
         f"thermo {p.log_every}",
         *thermo_style(thermo_columns(scene, indent=True)),
     ]
-
-
-def depth_steps(scene: Scene) -> list[int]:
-    """Steps after the punch start at which each snapshot depth is reached (as `workflow.lammps_input`)."""
-    p = scene.punch
-    assert p is not None
-    per_step = p.velocity * scene.numerics.timestep
-    return [round(d * scene.box.bed_height / per_step) for d in p.depths]
 
 
 def dumps(scene: Scene, stem: str) -> list[str]:
@@ -427,7 +327,7 @@ def input_script(scene: Scene, matched: Matched, done: set[float] = frozenset())
         f"# forcechains scene '{scene.name}': 2D flat punch after Peters et al., PRE 72, 041307 (2005).",
         "# Generated by `forcechains simulate --engine liggghts`; run it in the run folder:",
         "#   liggghts -in in.liggghts -screen screen.log     (-screen none crashes on reading an STL)",
-        "# Contact model: engine-matched (workflow/liggghts_model.py); type 1 disks, type 2 walls.",
+        "# Contact model: engine-matched (workflow/contact.py); type 1 disks, type 2 walls.",
         f"# gamma_n = {matched.gamma_n:.6g} 1/s: two disks of mean radius rebound with e = {scene.contact.restitution:.6g}",
         "",
         *fresh(scene, matched),

@@ -1,8 +1,8 @@
 """LIGGGHTS snapshot dumps -> `analysis.Snapshot` -> the run folder's NPZ.
 
-`workflow.liggghts_input` writes three dumps per depth (``atoms``,
+`workflow.liggghts.commands` writes three dumps per depth (``atoms``,
 ``pairs``, ``walls``, full precision). Here they become one `Snapshot` in
-the layout of the LAMMPS route (`workflow.snapshots.write_npz`): particles
+the layout of the LAMMPS route (`analysis.run_folder.write_snapshot`): particles
 sorted by id; pair contacts with the total force on the first disk and the
 contact point LIGGGHTS reports; wall contacts with ids -1 (bottom), -2
 (sides), -3 (punch). A disk touches a primitive wall where its overlap r -
@@ -21,8 +21,8 @@ import numpy as np
 from analysis.errors import InputError
 from analysis.snapshot import Snapshot
 
-from .liggghts_input import PAIR_COLUMNS, PRIMITIVE_WALLS, PUNCH_ID, WALL_COLUMNS, primitive_walls
-from .scene import Scene
+from ..scene import Scene
+from .data import PAIR_COLUMNS, PRIMITIVE_WALLS, PUNCH_ID, WALL_COLUMNS, primitive_walls
 
 HEADER_LINES = 9
 

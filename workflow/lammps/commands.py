@@ -1,6 +1,6 @@
-"""Scene -> LAMMPS commands, and the standalone ``in.lammps`` of a run.
+"""Scene -> LAMMPS commands, the standalone ``in.lammps`` of a run, and its data file.
 
-The driver (`workflow.lammps_run`) and the input script written into the run
+The driver (`workflow.lammps.driver`) and the input script written into the run
 folder use the same command blocks, so a LAMMPS user can rerun a scene with
 the plain ``lmp -in in.lammps`` and get the same physics. Only the
 ingredients a scene switches on are emitted: no rolling friction without
@@ -17,22 +17,27 @@ bottom and the punch, ``[walls] side_friction`` on the side walls);
 ``rolling sds k_roll gamma mu_roll`` the rolling spring, k_roll =
 K_rot / R_eff^2 (see `workflow.scene.Rolling`). Disks: ``set density/disc``
 with density x thickness gives m = rho t pi r^2 and ``fix nve/sphere disc``
-the disk inertia m r^2 / 2. With ``[contact] model = "matched"`` the model
-is the one LIGGGHTS expresses too (`workflow.liggghts_model.lammps_model`:
-``damping mass_velocity``, no tangential or rolling dashpot, ``rolling sds``
-with k_roll = kt) and the inertia the sphere's, 2/5 m r^2 (``fix
-nve/sphere`` without ``disc``): LIGGGHTS has no disk inertia.
+the disk inertia m r^2 / 2. With ``[contact] model = "matched"``
+(`workflow.contact.Matched`) the model is the one LIGGGHTS expresses too
+(``hooke kn gamma_n damping mass_velocity limit_damping``, no tangential or
+rolling dashpot, ``rolling sds`` with k_roll = kt) and the inertia the
+sphere's, 2/5 m r^2 (``fix nve/sphere`` without ``disc``): LIGGGHTS has no
+disk inertia.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from analysis.run_folder import snapshot_stem
 
-from .liggghts_model import lammps_model, matched_model
-from .restitution import lammps_coefficient
-from .scene import Scene
+from .. import script
+from ..contact import DISK_INERTIA, HookeRestitution, Matched, law_of
+from ..engine import depth_steps
+from ..fill import fill_positions
+from ..scene import Scene
+from ..script import number, thermo_style
 
 DATA_FILE = "fill.data"
 """The fill's LAMMPS data file; the fix ID of each wall is its name in `analysis.run_folder.WALL_IDS`."""
@@ -52,26 +57,25 @@ class Names:
 NAMES = Names()
 
 
-def number(value: float) -> str:
-    """A float as LAMMPS input text, exact (repr)."""
-    return repr(float(value))
-
-
-_g = number
-
-
 def granular_model(scene: Scene, friction: float) -> str:
-    """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction."""
-    if scene.contact.model == "matched":
-        return lammps_model(matched_model(scene), friction)
-    c = scene.contact
+    """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction, under the scene's contact law."""
+    law = law_of(scene)
+    if isinstance(law, Matched):
+        model = (
+            f"hooke {law.kn!r} {law.gamma_n!r} damping mass_velocity limit_damping "
+            f"tangential linear_history {law.kt!r} 0.0 {friction!r}"
+        )
+        if law.rolling_friction is not None:
+            model += f" rolling sds {law.kt!r} 0.0 {law.rolling_friction!r}"
+        return model
+    assert isinstance(law, HookeRestitution)
     model = (
-        f"hooke {_g(c.kn)} {_g(lammps_coefficient(c.restitution))} damping coeff_restitution limit_damping "
-        f"tangential linear_history {_g(c.kt)} {_g(c.tangential_damping)} {_g(friction)}"
+        f"hooke {number(law.kn)} {number(law.coefficient)} damping coeff_restitution limit_damping "
+        f"tangential linear_history {number(law.kt)} {number(law.tangential_damping)} {number(friction)}"
     )
     if scene.rolling is not None:
         r = scene.rolling
-        model += f" rolling sds {_g(r.k_roll(scene.particles))} {_g(r.damping)} {_g(r.friction)}"
+        model += f" rolling sds {number(r.k_roll(scene.particles))} {number(r.damping)} {number(r.friction)}"
     return model
 
 
@@ -98,7 +102,7 @@ def create(scene: Scene) -> list[str]:
     areal = scene.particles.density * scene.particles.thickness
     return [
         f"read_data {DATA_FILE}",
-        f"set group all density/disc {_g(areal)}  # rho x thickness, kg/m^2",
+        f"set group all density/disc {number(areal)}  # rho x thickness, kg/m^2",
     ]
 
 
@@ -113,19 +117,19 @@ def interactions(scene: Scene) -> list[str]:
     cmds = [
         "pair_style granular",
         f"pair_coeff * * {granular_model(scene, scene.contact.friction)}",
-        f"neighbor {_g(scene.numerics.skin)} bin",
+        f"neighbor {number(scene.numerics.skin)} bin",
         "neigh_modify delay 0 every 1 check yes",
-        f"timestep {_g(scene.numerics.timestep)}",
-        "fix integrate all nve/sphere" + ("" if scene.contact.model == "matched" else " disc"),
+        f"timestep {number(scene.numerics.timestep)}",
+        "fix integrate all nve/sphere" + (" disc" if law_of(scene).inertia == DISK_INERTIA else ""),
     ]
     if scene.gravity is not None:
-        cmds.append(f"fix gravity all gravity {_g(scene.gravity)} vector 0 -1 0")
+        cmds.append(f"fix gravity all gravity {number(scene.gravity)} vector 0 -1 0")
     wall_model = granular_model(scene, scene.contact.wall_friction)
     if scene.walls.bottom:
         cmds.append(f"fix bottom all wall/gran granular {wall_model} yplane 0 NULL contacts")
     if scene.walls.sides:
         side_model = granular_model(scene, scene.walls.side_friction)
-        cmds.append(f"fix sides all wall/gran granular {side_model} xplane 0 {_g(scene.box.width)} contacts")
+        cmds.append(f"fix sides all wall/gran granular {side_model} xplane 0 {number(scene.box.width)} contacts")
     cmds += [
         "fix planar all enforce2d",
         f"compute {n.ke} all ke",
@@ -142,16 +146,11 @@ def interactions(scene: Scene) -> list[str]:
         half = 0.5 * scene.punch.width
         centre = 0.5 * scene.box.width
         cmds += [
-            f"variable {n.top} atom (abs(x-{_g(centre)})<({_g(half)}+radius))*(y+radius)",
+            f"variable {n.top} atom (abs(x-{number(centre)})<({number(half)}+radius))*(y+radius)",
             f"compute {n.top} all reduce max v_{n.top}",
         ]
         thermo.append(f"c_{n.top}")
     return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo)]
-
-
-def thermo_style(columns: list[str]) -> list[str]:
-    """``thermo_style custom`` and the ``thermo_modify`` it resets (lost atoms are an error)."""
-    return ["thermo_style custom " + " ".join(columns), "thermo_modify lost error norm no flush yes"]
 
 
 def level(scene: Scene) -> list[str]:
@@ -161,13 +160,7 @@ def level(scene: Scene) -> list[str]:
     domain is split along x) and LAMMPS refuses ``change_box`` after
     ``read_restart``, which a resumed run would need.
     """
-    return [
-        f"variable above atom (y+radius)>{_g(scene.box.bed_height)}",
-        "group above variable above",
-        "delete_atoms group above compress no",
-        "group above delete",
-        "variable above delete",
-    ]
+    return script.level(scene, "radius")
 
 
 def punch(scene: Scene, y0: str, step0: str, lead: float = 0.0) -> list[str]:
@@ -191,13 +184,13 @@ def punch(scene: Scene, y0: str, step0: str, lead: float = 0.0) -> list[str]:
     p = scene.punch
     assert p is not None
     centre, half = 0.5 * scene.box.width, 0.5 * p.width
-    shifted = f"+{_g(lead)}" if lead else ""
+    shifted = f"+{number(lead)}" if lead else ""
     return [
         f"variable punch_y0 equal {y0}{shifted}",
         f"variable punch_step0 equal {step0}",
-        f"variable punch_dy equal -{_g(p.velocity)}*(step-v_punch_step0)*dt" + (f"-{_g(lead)}" if lead else ""),
-        f"variable depth equal -(v_punch_dy{shifted})/{_g(scene.box.bed_height)}",
-        f"region punch block {_g(centre - half)} {_g(centre + half)} ${{punch_y0}} $(v_punch_y0+{_g(p.height)}) "
+        f"variable punch_dy equal -{number(p.velocity)}*(step-v_punch_step0)*dt" + (f"-{number(lead)}" if lead else ""),
+        f"variable depth equal -(v_punch_dy{shifted})/{number(scene.box.bed_height)}",
+        f"region punch block {number(centre - half)} {number(centre + half)} ${{punch_y0}} $(v_punch_y0+{number(p.height)}) "
         "INF INF side out move NULL v_punch_dy NULL units box",
         f"fix punch all wall/gran/region granular {granular_model(scene, scene.contact.wall_friction)} "
         "region punch contacts",
@@ -210,14 +203,6 @@ def punch(scene: Scene, y0: str, step0: str, lead: float = 0.0) -> list[str]:
             + [f"c_{w}_force[{k}]" for w in fixed_walls(scene) for k in (1, 2)]
         ),
     ]
-
-
-def depth_steps(scene: Scene) -> list[int]:
-    """Steps after the punch start at which each snapshot depth is reached."""
-    p = scene.punch
-    assert p is not None
-    per_step = p.velocity * scene.numerics.timestep
-    return [round(d * scene.box.bed_height / per_step) for d in p.depths]
 
 
 def dumps(scene: Scene, stem: str) -> list[str]:
@@ -239,23 +224,9 @@ def run(steps: int, pre: bool) -> str:
     return f"run {steps} pre {'yes' if pre else 'no'} post no"
 
 
-def settle_loop(scene: Scene, label: str, run_command: str | None = None) -> list[str]:
-    """A LAMMPS (or LIGGGHTS) loop: run in chunks until the mean kinetic energy is low enough.
-
-    `run_command` runs one chunk; by default LAMMPS' ``run N pre yes post no``.
-    """
-    s = scene.settle
-    chunks = max(1, round(s.max_time / (s.chunk * scene.numerics.timestep)))
-    return [
-        f"variable {label} loop {chunks}",
-        f"label {label}_next",
-        run_command or run(s.chunk, pre=True),
-        f'if "${{ke_mean}} < {_g(s.mean_ke)}" then "jump SELF {label}_done"',
-        f"next {label}",
-        f"jump SELF {label}_next",
-        f"label {label}_done",
-        f"variable {label} delete",
-    ]
+def settle_loop(scene: Scene, label: str) -> list[str]:
+    """Run in chunks of ``run N pre yes post no`` until the mean kinetic energy is low enough (or max time)."""
+    return script.settle_loop(scene, label, run(scene.settle.chunk, pre=True))
 
 
 def input_script(scene: Scene) -> str:
@@ -292,3 +263,39 @@ def input_script(scene: Scene) -> str:
             done = step
     lines.append("")
     return "\n".join(lines)
+
+
+def write_data_file(path: Path, scene: Scene) -> int:
+    """Write the initial disks (`fill_positions`) as a LAMMPS ``atom_style sphere`` data file.
+
+    The per-atom density column is the material density; the input script
+    then sets disk masses with ``set density/disc`` (density x thickness).
+
+    Returns
+    -------
+    int
+        The number of disks written.
+    """
+    centres, radii = fill_positions(scene)
+    half_z = scene.particles.radius_max
+    origin = f"disks of {scene.fill.positions.path.name}" if scene.fill.positions else f"seed {scene.seed}"
+    lines = [
+        f"forcechains fill of scene {scene.name} ({origin})",
+        "",
+        f"{len(radii)} atoms",
+        "1 atom types",
+        "",
+        f"0 {scene.box.width!r} xlo xhi",
+        f"0 {scene.box.fill_height!r} ylo yhi",
+        f"{-half_z!r} {half_z!r} zlo zhi",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
+    density = scene.particles.density
+    lines += [
+        f"{k + 1} 1 {2 * r:.17g} {density:.17g} {x:.17g} {y:.17g} 0"
+        for k, (r, (x, y)) in enumerate(zip(radii, centres))
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return len(radii)

@@ -9,7 +9,7 @@ property/local``), and its wall contacts from the walls' ``contacts`` arrays
 Reading atoms and wall contacts leaves the simulation untouched; reading
 pair contacts does not: ``compute pair/local`` calls the granular pair
 style's ``single()``, which rescales the tangential history of sliding
-contacts. `workflow.lammps_run` therefore reads pairs from a throw-away
+contacts. `workflow.lammps.probe` therefore reads pairs from a throw-away
 probe instance.
 """
 
@@ -21,7 +21,7 @@ from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 from analysis.run_folder import WALL_IDS
 from analysis.snapshot import Snapshot
 
-from .lammps_input import NAMES
+from .commands import NAMES
 
 
 def _local_array(lmp, compute: str, columns: int) -> np.ndarray:

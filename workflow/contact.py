@@ -1,0 +1,230 @@
+"""The contact laws a scene can ask for (``[contact] model``), as engine-independent numbers.
+
+A law is the force of a contact as a function of its overlap, its history
+and its relative motion, the same for every engine that runs it; each
+engine's input module (`workflow.lammps.input`, `workflow.liggghts.input`)
+writes it in its own command language, and says which laws it can express.
+`law_of` gives the law of a scene; `workflow.stability` bounds the time step
+from the numbers a law gives here (`ContactLaw`), once for every law.
+
+``model = "lammps"`` (`HookeRestitution`, the default; LAMMPS only)
+    Linear normal spring kn with the dashpot LAMMPS' ``damping
+    coeff_restitution`` chooses for a coefficient e_c, clipped so that it
+    never pulls (``limit_damping``); e_c is set so that a collision
+    rebounds with the scene's ``restitution`` despite the clipping
+    (`workflow.restitution`), whatever the masses: the damping ratio is the
+    same for every contact. Tangential spring kt with a dashpot
+    ``tangential_damping`` x the normal one, capped at friction x F_n.
+    Rolling: a spring of torque stiffness ``[rolling] stiffness`` (N m/rad)
+    for two disks of mean radius, a dashpot, a Coulomb limit. Disk inertia
+    m r^2 / 2.
+
+``model = "matched"`` (`Matched`; LAMMPS and LIGGGHTS)
+    The law both engines express exactly:
+
+    * normal: F_n = max(0, kn delta - gamma_n m* v_n), gamma_n in 1/s, m*
+      the effective mass (m_i m_j / (m_i + m_j); m_i on a wall), gamma_n set
+      so that two disks of mean radius rebound with the scene's
+      ``restitution`` (the dashpot clipped as above); lighter pairs rebound
+      more, heavier ones less, the damping ratio growing as sqrt(m*);
+    * tangential: a spring kt on the accumulated tangential displacement,
+      capped at friction x F_n, no dashpot;
+    * rolling: a torsion spring kt R*^2 on the relative rotation, R* = r_i
+      r_j / (r_i + r_j) (r_i on a wall), torque capped at mu_roll F_n R*,
+      no dashpot;
+    * inertia: LIGGGHTS' ``fix nve/sphere`` has no disk option, so both
+      engines use the sphere moment of inertia 2/5 m r^2, with disk masses
+      rho t pi r^2.
+
+    What stays different between the engines (not expressible in the
+    other): LAMMPS caps the tangential spring plus dashpot, LIGGGHTS the
+    spring alone (identical without a tangential dashpot); the punch is a
+    LAMMPS region wall (nearest point of the block) against a LIGGGHTS
+    triangle mesh, on whose corner a disk may touch two triangles; both
+    rotate the tangential history into the current tangent plane, LAMMPS
+    before, LIGGGHTS after the increment, and accumulate the rolling
+    history as a displacement (LAMMPS) or a torque (LIGGGHTS): round-off
+    per step, so trajectories diverge as DEM does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from analysis.errors import InputError
+
+from .restitution import damping_ratio, lammps_coefficient
+from .scene import Particles, Scene
+
+HOOKE_RESTITUTION = "lammps"
+MATCHED = "matched"
+MODELS = (HOOKE_RESTITUTION, MATCHED)
+"""The values of ``[contact] model``."""
+DISK_INERTIA = 0.5
+"""I / (m r^2) of a disk (LAMMPS ``fix nve/sphere disc``)."""
+SPHERE_INERTIA = 0.4
+"""I / (m r^2) of LIGGGHTS' ``fix nve/sphere`` (and LAMMPS' without ``disc``)."""
+
+
+@dataclass(frozen=True)
+class HookeRestitution:
+    """``model = "lammps"``: linear spring, restitution dashpot, tangential dashpot, free rolling spring.
+
+    Attributes
+    ----------
+    kn, kt : float, N/m
+    coefficient : float
+        e_c given to LAMMPS' ``coeff_restitution`` (rebound e with clipping).
+    tangential_damping : float
+        Tangential dashpot over the normal one.
+    friction, wall_friction, side_friction : float
+        Between disks; on the bottom and the punch; on the side walls.
+    rolling_stiffness : float or None, N m/rad
+        Torque stiffness of the rolling spring for two mean disks; None without rolling resistance.
+    rolling_damping : float, N s/m
+    rolling_friction : float or None
+    """
+
+    kn: float
+    kt: float
+    coefficient: float
+    tangential_damping: float
+    friction: float
+    wall_friction: float
+    side_friction: float
+    rolling_stiffness: float | None
+    rolling_damping: float
+    rolling_friction: float | None
+
+    inertia = DISK_INERTIA
+    rolling_remedy = "lower [numerics] timestep or [rolling] stiffness"
+
+    @property
+    def normal_stiffness(self) -> float:
+        """The stiffest normal branch, N/m: kn."""
+        return self.kn
+
+    def damping_ratio(self, mass: float) -> float:
+        """Normal damping ratio of a contact of effective `mass` (kg): the same for all, from e_c."""
+        return damping_ratio(self.coefficient)
+
+    def rolling_torque_stiffness(self, radius: float) -> float | None:
+        """Torque stiffness, N m/rad, resisting the rolling of a disk of `radius` on a wall (None: no rolling)."""
+        return self.rolling_stiffness
+
+    @property
+    def tangential_dashpot(self) -> float | None:
+        """The tangential dashpot over the normal one (None without one)."""
+        return self.tangential_damping or None
+
+
+@dataclass(frozen=True)
+class Matched:
+    """``model = "matched"``: the law LAMMPS and LIGGGHTS both express exactly.
+
+    Attributes
+    ----------
+    kn, kt : float, N/m
+    gamma_n : float, 1/s
+        Normal dashpot per unit effective mass.
+    friction, wall_friction : float
+    rolling_friction : float or None
+        mu_roll; None without rolling resistance.
+    side_friction : float
+        Friction of the side walls (``[walls] side_friction``, by default ``wall_friction``).
+    """
+
+    kn: float
+    kt: float
+    gamma_n: float
+    friction: float
+    wall_friction: float
+    rolling_friction: float | None
+    side_friction: float
+
+    inertia = SPHERE_INERTIA
+    rolling_remedy = "lower [numerics] timestep"
+    tangential_dashpot = None
+
+    @property
+    def normal_stiffness(self) -> float:
+        """The stiffest normal branch, N/m: kn."""
+        return self.kn
+
+    def damping_ratio(self, mass: float) -> float:
+        """gamma_n sqrt(m*) / (2 sqrt(kn)) for a contact of effective `mass` (kg)."""
+        return self.gamma_n * math.sqrt(mass) / (2.0 * math.sqrt(self.kn))
+
+    def rolling_torque_stiffness(self, radius: float) -> float | None:
+        """kt R*^2, N m/rad, for a disk of `radius` on a wall (R* = r); None without rolling resistance."""
+        return None if self.rolling_friction is None else self.kt * radius**2
+
+
+ContactLaw = HookeRestitution | Matched
+
+
+def reference_mass(particles: Particles) -> float:
+    """Effective mass, kg, of two disks of mean radius (the pair `Matched.gamma_n` is set for)."""
+    return 0.5 * particles.density * particles.thickness * math.pi * particles.radius_mean**2
+
+
+def gamma_n_for(scene: Scene) -> float:
+    """gamma_n, 1/s, giving two mean disks the scene's restitution with a clipped dashpot."""
+    zeta = damping_ratio(lammps_coefficient(scene.contact.restitution))
+    return 2.0 * zeta * math.sqrt(scene.contact.kn / reference_mass(scene.particles))
+
+
+def matched_rolling_stiffness(kt: float, particles: Particles) -> float:
+    """The torque stiffness of two mean disks under the matched rolling spring kt R*^2, R* = r_mean / 2, N m/rad.
+
+    It makes `workflow.scene.Rolling.k_roll` equal kt, the spring LAMMPS' ``rolling sds`` needs.
+    """
+    return kt * (0.5 * particles.radius_mean) ** 2
+
+
+def law_of(scene: Scene) -> ContactLaw:
+    """The contact law of a scene's ``[contact]`` (and ``[rolling]``, ``[walls]``) tables."""
+    c, rolling = scene.contact, scene.rolling
+    if c.model == MATCHED:
+        return Matched(
+            kn=c.kn,
+            kt=c.kt,
+            gamma_n=gamma_n_for(scene),
+            friction=c.friction,
+            wall_friction=c.wall_friction,
+            rolling_friction=None if rolling is None else rolling.friction,
+            side_friction=scene.walls.side_friction,
+        )
+    return HookeRestitution(
+        kn=c.kn,
+        kt=c.kt,
+        coefficient=lammps_coefficient(c.restitution),
+        tangential_damping=c.tangential_damping,
+        friction=c.friction,
+        wall_friction=c.wall_friction,
+        side_friction=scene.walls.side_friction,
+        rolling_stiffness=None if rolling is None else rolling.stiffness,
+        rolling_damping=0.0 if rolling is None else rolling.damping,
+        rolling_friction=None if rolling is None else rolling.friction,
+    )
+
+
+def matched_model(scene: Scene, where: str | None = None) -> Matched:
+    """The matched law of a scene, for an engine that runs no other (LIGGGHTS).
+
+    Raises
+    ------
+    InputError
+        When the scene's ``[contact] model`` is not ``"matched"``.
+    """
+    if scene.contact.model != MATCHED:
+        raise InputError(
+            f"{where or scene.source or 'scene'}: LIGGGHTS runs only the engine-matched contact model; add "
+            f'model = "matched" to [contact] (got {scene.contact.model!r}): its dashpot is gamma_n m* (restitution '
+            "then holds for two mean disks), it has no tangential dashpot and its rolling spring is kt R*^2 "
+            "(see workflow.contact)"
+        )
+    law = law_of(scene)
+    assert isinstance(law, Matched)
+    return law

@@ -1,0 +1,182 @@
+"""What both engines' drivers share, and the interface `forcechains simulate` calls them through.
+
+An engine (`workflow.lammps.ENGINE`, `workflow.liggghts.ENGINE`; by name in
+`workflow.engines`) turns a scene into a run folder (`analysis.run_folder`):
+it says which contact law it runs the scene with (or refuses it), checks the
+time step, writes its input script, and runs or resumes the phases fill,
+settle, level, settle, indent with snapshots at each depth. Both drivers
+keep ``forces.csv`` (`ForcesLog`), guard the kinetic energy
+(`check_energy`), log to ``simulate.log`` (`run_logger`) and show progress
+bars (`progress_bar`) in the same way.
+
+``forces.csv`` columns: step, time (s), depth (fraction of the bed height),
+then for the punch and each fixed wall the force of the bed on it (N, x and
+y): minus the sum of its contact forces on the disks.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+from tqdm import tqdm
+
+from analysis.run_folder import FORCES_FILE, LOG_FILE
+
+from .contact import ContactLaw
+from .runstate import RunState
+from .scene import Scene
+from .stability import Stability
+
+
+class SimulationError(RuntimeError):
+    """The simulation went wrong (the engine stopped, lost atoms, NaN, energy blow-up); the message says where."""
+
+
+@dataclass
+class Options:
+    """How to run, beyond the scene.
+
+    Attributes
+    ----------
+    max_dt_ratio : float or None
+        Override of the scene's bound on dt / t_c.
+    snapshots : bool
+        Extract and write snapshots (False only to check, or time, what they cost).
+    progress : bool or None
+        tqdm progress bars; None shows them on a terminal only.
+    ranks : int
+        MPI ranks of an engine run as a subprocess (LIGGGHTS); LAMMPS runs on
+        the ranks it is started on (``mpiexec -n K``).
+    """
+
+    max_dt_ratio: float | None = None
+    snapshots: bool = True
+    progress: bool | None = None
+    ranks: int = 1
+
+
+class Engine(Protocol):
+    """A DEM engine as `forcechains simulate` uses it."""
+
+    name: str
+    input_file: str
+    """The input script it writes into a run folder (its presence marks the folder as this engine's)."""
+
+    def law(self, scene: Scene) -> ContactLaw:
+        """The contact law it runs `scene` with; `analysis.errors.InputError` if it cannot express it."""
+
+    def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
+        """The stability report; `analysis.errors.InputError` for an unsafe time step or punch."""
+
+    def input_script(self, scene: Scene) -> str:
+        """The input script of a whole run of `scene`."""
+
+    def rank(self) -> int:
+        """This process's rank (0 writes the files and prints)."""
+
+    def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
+        """Run (or resume) `scene` in run `folder`; `SimulationError` when the engine or a guard stops it."""
+
+
+def depth_steps(scene: Scene) -> list[int]:
+    """Steps after the punch start at which each snapshot depth is reached."""
+    p = scene.punch
+    assert p is not None
+    per_step = p.velocity * scene.numerics.timestep
+    return [round(d * scene.box.bed_height / per_step) for d in p.depths]
+
+
+def punch_depth(scene: Scene, step0: int, step: int) -> float:
+    """Depth of the punch at `step` (it started at `step0`), as a fraction of the bed height."""
+    p = scene.punch
+    assert p is not None
+    return p.velocity * (step - step0) * scene.numerics.timestep / scene.box.bed_height
+
+
+def check_energy(kinetic: float, state: RunState, step: int, report: list[str]) -> None:
+    """Stop a run whose kinetic energy (J) is NaN or above its energy budget (`RunState.energy_budget`).
+
+    Raises
+    ------
+    SimulationError
+        Naming the step and the stability report's lines.
+    """
+    where = f"at step {step} ({'; '.join(report)})"
+    if not math.isfinite(kinetic):
+        raise SimulationError(f"kinetic energy is {kinetic} {where}: the integration diverged")
+    if kinetic > state.energy_budget:
+        raise SimulationError(
+            f"kinetic energy {kinetic:.4g} J exceeds the energy budget {state.energy_budget:.4g} J "
+            f"(twice the initial energy plus the punch work) {where}: the integration is unstable"
+        )
+
+
+def add_punch_work(state: RunState, scene: Scene, punch_force_y: float, steps: int) -> None:
+    """Raise the energy budget by twice the work the punch did (|F_y| v dt per step) over `steps` steps."""
+    assert scene.punch is not None
+    work = abs(punch_force_y) * scene.punch.velocity * steps * scene.numerics.timestep
+    state.energy_budget += 2.0 * work
+
+
+class ForcesLog:
+    """``forces.csv`` of a run folder: one row per logged step of the indent (see the module docstring)."""
+
+    def __init__(self, folder: Path, walls: list[str]) -> None:
+        self.path, self.walls = folder / FORCES_FILE, walls
+
+    def start(self) -> None:
+        """Write the header, unless the file exists (a resumed run appends to it)."""
+        if not self.path.exists():
+            header = ["step", "time", "depth"] + [f"{w}_force_{a}" for w in self.walls for a in "xy"]
+            self.path.write_text(",".join(header) + "\n")
+
+    def append(self, step: int, time: float, depth: float, forces: list[tuple[float, float]]) -> None:
+        """One row: the force (N, x and y) of the bed on each of `walls`, in order."""
+        row = [str(step), repr(time), repr(depth)] + [repr(float(value)) for force in forces for value in force]
+        with open(self.path, "a") as stream:
+            stream.write(",".join(row) + "\n")
+
+    def truncate(self, step: int) -> None:
+        """Drop the rows after `step` (a resumed run repeats them)."""
+        if not self.path.exists():
+            return
+        lines = self.path.read_text().splitlines(keepends=True)
+        self.path.write_text("".join(lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= step]))
+
+
+def run_logger(folder: Path | None, echo_warnings: bool) -> logging.Logger:
+    """The logger of a run: everything to ``simulate.log`` in `folder` (None: nowhere), warnings also to stderr."""
+    logger = logging.getLogger(f"forcechains.simulate.{folder}")
+    logger.setLevel(logging.INFO)
+    logger.propagate = False
+    if folder is not None:
+        to_file = logging.FileHandler(folder / LOG_FILE)
+        to_file.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        logger.addHandler(to_file)
+        if echo_warnings:
+            to_stderr = logging.StreamHandler(sys.stderr)
+            to_stderr.setLevel(logging.WARNING)
+            to_stderr.setFormatter(logging.Formatter("forcechains simulate: %(levelname)s: %(message)s"))
+            logger.addHandler(to_stderr)
+    return logger
+
+
+def close_logger(logger: logging.Logger) -> None:
+    """Close and detach every handler of a `run_logger`."""
+    for handler in list(logger.handlers):
+        handler.close()
+        logger.removeHandler(handler)
+
+
+def progress_bar(options: Options, description: str, total: float, unit: str, shown: bool = True) -> tqdm:
+    """A tqdm bar as `options.progress` asks (None: on a terminal only); never shown where `shown` is False."""
+    if not shown or options.progress is False:
+        disable = True
+    else:
+        disable = None if options.progress is None else False
+    return tqdm(total=total, desc=description, unit=unit, disable=disable, leave=True)

@@ -1,0 +1,107 @@
+"""Run a punch scene in LAMMPS through its Python interface, on every MPI rank of ``mpiexec -n K``.
+
+`simulate` prepares the run folder (`analysis.run_folder`: the scene copy,
+``in.lammps``, ``fill.data``), then drives the phases
+(`workflow.lammps.driver`) on every rank; rank 0 writes the files. Restart
+files are written at each phase end and every ``restart_every`` seconds of
+wall time; ``state.json`` (`workflow.runstate`) says where to continue, so a
+killed run resumes losing at most one restart interval. Guards stop the run
+with a `workflow.engine.SimulationError` on lost atoms, a NaN kinetic
+energy, or a kinetic energy above the run's energy budget.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+
+from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR
+
+from ..contact import ContactLaw, law_of
+from ..engine import Options
+from ..runstate import RunState
+from ..scene import Scene
+from ..scene_file import copy_scene
+from ..stability import Stability, check_stability
+from . import commands
+from .driver import Driver
+from .mpi import world
+
+INPUT_FILE = "in.lammps"
+
+
+def prepare_folder(scene: Scene, folder: Path) -> None:
+    """Create a fresh run folder: scene copy (and its positions file), ``in.lammps``, ``fill.data``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
+    (folder / RESTART_DIR).mkdir(exist_ok=True)
+    copy_scene(scene, folder / SCENE_FILE)
+    (folder / INPUT_FILE).write_text(commands.input_script(scene))
+    commands.write_data_file(folder / commands.DATA_FILE, scene)
+
+
+def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
+    """Run (or resume) ``scene`` in run ``folder``; collective over MPI ranks.
+
+    Parameters
+    ----------
+    scene : Scene
+    folder : Path
+        The run folder; for a fresh run it is created (or must hold no run).
+    resume : bool
+        Continue the run recorded in ``folder/state.json``.
+    options : Options, optional
+
+    Returns
+    -------
+    RunState
+        The final state (phase ``done``).
+
+    Raises
+    ------
+    analysis.errors.InputError
+        When the time step is unsafe for the scene.
+    workflow.engine.SimulationError
+        When LAMMPS fails or a guard trips.
+    """
+    options = options or Options()
+    report = check_stability(scene, options.max_dt_ratio)
+    comm = world()
+    folder = folder.resolve()
+    if comm.Get_rank() == 0 and not resume:
+        prepare_folder(scene, folder)
+    comm.Barrier()
+    state = RunState.load(folder) if resume else RunState()
+    driver = Driver(scene, folder, options, comm, state, report.lines())
+    with contextlib.chdir(folder):
+        try:
+            driver.run(resume)
+        finally:
+            driver.close()
+    return driver.state
+
+
+class LammpsEngine:
+    """LAMMPS (GRANULAR package) in this process, on the MPI ranks it was started on."""
+
+    name = "lammps"
+    input_file = INPUT_FILE
+
+    def law(self, scene: Scene) -> ContactLaw:
+        """Every law of `workflow.contact`: LAMMPS expresses them all."""
+        return law_of(scene)
+
+    def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
+        return check_stability(scene, max_dt_ratio, self.law(scene))
+
+    def input_script(self, scene: Scene) -> str:
+        return commands.input_script(scene)
+
+    def rank(self) -> int:
+        return world().Get_rank()
+
+    def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
+        return simulate(scene, folder, resume, options)
+
+
+ENGINE = LammpsEngine()

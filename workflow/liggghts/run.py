@@ -1,0 +1,174 @@
+"""Run a punch scene in LIGGGHTS: a subprocess on ``in.liggghts``, followed through its log.
+
+`simulate` writes the run folder (`prepare_folder`), starts LIGGGHTS there
+(`workflow.liggghts.process`) and follows its log (`workflow.liggghts.follower`).
+The run folder then holds what a LAMMPS run folder holds (``scene.toml``,
+``snapshots/depth-*.npz`` with the LIGGGHTS dumps beside them,
+``forces.csv``, ``state.json``, ``restart/``), plus ``in.liggghts``,
+``fill.data``, ``punch.stl`` and the logs.
+
+Resume: restart files are written at the end of each phase; `simulate`
+with ``resume=True`` writes ``in.resume.liggghts``, which continues from the
+last of them (the indent from its beginning, skipping the snapshots already
+written). A killed run thus loses at most the phase it was in.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from analysis.errors import InputError
+from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
+
+from ..contact import Matched, matched_model
+from ..engine import ForcesLog, Options, SimulationError, close_logger, run_logger
+from ..fill import fill_positions, overlap_energy
+from ..runstate import RunState
+from ..scene import Scene
+from ..scene_file import copy_scene
+from ..stability import Stability, check_stability
+from . import commands, data
+from .follower import Follower
+from .process import command, error_message, run_following
+
+INPUT_FILE = "in.liggghts"
+RESUME_FILE = "in.resume.liggghts"
+LIGGGHTS_LOG = "log.liggghts"
+RESUME_LOG_FILE = "log.resume.liggghts"
+
+
+def prepare_folder(scene: Scene, matched: Matched, folder: Path, snapshots: bool = True) -> None:
+    """A fresh run folder: scene copy, ``in.liggghts`` (without snapshots if asked), ``fill.data``, ``punch.stl``.
+
+    The scene copy comes with its ``[fill] positions`` file (`workflow.scene_file.copy_scene`).
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
+    (folder / RESTART_DIR).mkdir(exist_ok=True)
+    copy_scene(scene, folder / SCENE_FILE)
+    skipped = set() if snapshots or scene.punch is None else set(scene.punch.depths)
+    (folder / INPUT_FILE).write_text(commands.input_script(scene, matched, skipped))
+    data.write_data_file(folder / data.DATA_FILE, scene)
+    if scene.punch is not None:
+        data.write_punch_stl(folder / data.PUNCH_STL, scene)
+
+
+def initial_energy(scene: Scene) -> float:
+    """Potential energy of the fill grid, J (it starts at rest)."""
+    if scene.gravity is None:
+        return 0.0
+    centres, radii = fill_positions(scene)
+    p = scene.particles
+    return float(np.sum(p.density * p.thickness * math.pi * radii**2 * centres[:, 1])) * scene.gravity
+
+
+def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
+    """Run (or resume) `scene` (``[contact] model = "matched"``) with LIGGGHTS in run `folder`.
+
+    Parameters
+    ----------
+    scene : Scene
+    folder : Path
+        The run folder; created for a fresh run.
+    resume : bool
+        Continue the run recorded in ``folder/state.json``.
+    options : Options, optional
+
+    Returns
+    -------
+    RunState
+        The final state (phase ``done``).
+
+    Raises
+    ------
+    InputError
+        For a scene LIGGGHTS cannot run, an unsafe time step, or when LIGGGHTS is missing.
+    workflow.engine.SimulationError
+        When LIGGGHTS stops with an error or a guard trips.
+    """
+    options = options or Options()
+    matched = matched_model(scene)
+    report = check_stability(scene, options.max_dt_ratio, matched).lines()
+    folder = folder.resolve()
+    if resume:
+        state = RunState.load(folder)
+        if state.phase == "done":
+            return state
+        done = {d for d in (scene.punch.depths if scene.punch else ()) if snapshot_path(folder, d).exists()}
+        if state.restart is None:
+            script, log = INPUT_FILE, LIGGGHTS_LOG
+        else:
+            punch_start = None if state.punch_y0 is None else (state.punch_y0, state.punch_step0)
+            (folder / RESUME_FILE).write_text(commands.resume_script(scene, matched, state.phase, punch_start, done))
+            script, log = RESUME_FILE, RESUME_LOG_FILE
+        if state.phase == "indent" and state.punch_step0 is not None:  # a resumed indent starts over
+            ForcesLog(folder, []).truncate(state.punch_step0)
+    else:
+        if (folder / STATE_FILE).exists():
+            raise InputError(f"{folder} already holds a run: resume it, or choose another folder")
+        prepare_folder(scene, matched, folder, options.snapshots)
+        budget = 2.0 * (initial_energy(scene) + overlap_energy(scene))  # overlaps of [fill] positions are released
+        state = RunState(energy_budget=budget, particles=scene.particles.count)
+        state.save(folder)
+        script, log = INPUT_FILE, LIGGGHTS_LOG
+    _run(scene, folder, state, options, report, command(script, log, options.ranks), folder / log)
+    return state
+
+
+def _run(scene: Scene, folder: Path, state: RunState, options: Options, report: list[str], cmd: list[str],
+         log: Path) -> None:
+    """Run LIGGGHTS and follow its log; a failure is logged and raised as `SimulationError`."""
+    logger = run_logger(folder, echo_warnings=False)
+    follower = Follower(scene, folder, state, options, report, logger)
+    for line in report:
+        logger.info("%s", line)
+    logger.info("running %s in %s", " ".join(cmd), folder)
+    started = time.monotonic()
+    try:
+        process = run_following(cmd, folder, log, follower.line)
+        if process.returncode != 0:
+            raise SimulationError(error_message(folder, log, process.returncode, f"step {state.step} ({'; '.join(report)})"))
+        if follower.loop_seconds > 0:
+            logger.info(
+                "LIGGGHTS ran %.3g atom-steps in %.1f s of loop time (%.1f s wall): %.3g atom-steps/s",
+                follower.atom_steps,
+                follower.loop_seconds,
+                time.monotonic() - started,
+                follower.atom_steps / follower.loop_seconds,
+            )
+    except SimulationError as error:
+        logger.error("%s", error)
+        raise
+    finally:
+        follower.close()
+        close_logger(logger)
+
+
+class LiggghtsEngine:
+    """Debian's LIGGGHTS 3.8, as a subprocess (`workflow.liggghts.process`)."""
+
+    name = "liggghts"
+    input_file = INPUT_FILE
+
+    def law(self, scene: Scene) -> Matched:
+        """The engine-matched law only (`workflow.contact.matched_model` refuses the others)."""
+        return matched_model(scene)
+
+    def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
+        return check_stability(scene, max_dt_ratio, self.law(scene))
+
+    def input_script(self, scene: Scene) -> str:
+        return commands.input_script(scene, self.law(scene))
+
+    def rank(self) -> int:
+        return 0  # a subprocess: this process is its only driver
+
+    def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
+        return simulate(scene, folder, resume, options)
+
+
+ENGINE = LiggghtsEngine()

@@ -1,0 +1,371 @@
+"""Scene files: a punch experiment described in TOML, read into a `workflow.scene.Scene`.
+
+`read_scene` rejects unknown keys, missing keys, wrong types and impossible
+values with an `analysis.errors.InputError` naming the file, table and key.
+``[fill] positions`` starts a run from the disks of a CSV file instead of
+the jittered grid (`workflow.fill.read_packing`). `copy_scene` writes a run
+folder's copy of a scene so that the copy reads as the scene;
+`seed_variant` a copy with another fill seed.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from analysis.errors import InputError
+from analysis.run_folder import POSITIONS_FILE, write_atomically
+
+from .contact import MATCHED, MODELS, matched_rolling_stiffness
+from .fill import read_packing
+from .restitution import lammps_coefficient
+from .scene import (
+    GRID_JITTER,
+    GRID_SPACING,
+    Box,
+    Contact,
+    Fill,
+    Numerics,
+    Packing,
+    Particles,
+    Punch,
+    Rolling,
+    Scene,
+    Settle,
+    Walls,
+    grid_shape,
+)
+
+
+class _Table:
+    """Typed access to one TOML table, with error messages naming file and key."""
+
+    def __init__(self, data: dict[str, Any], name: str, where: str) -> None:
+        if not isinstance(data, dict):
+            raise InputError(f"{where}: [{name}] must be a table")
+        self.data, self.name, self.where, self.used = data, name, where, set()
+
+    def _get(self, key: str, default: Any, kinds: tuple[type, ...], kind_name: str) -> Any:
+        self.used.add(key)
+        if key not in self.data:
+            if default is _REQUIRED:
+                raise InputError(f"{self.where}: [{self.name}] is missing {key!r}")
+            return default
+        value = self.data[key]
+        if isinstance(value, bool) and bool not in kinds or not isinstance(value, kinds):
+            raise InputError(f"{self.where}: [{self.name}] {key} must be {kind_name}, got {value!r}")
+        return value
+
+    def number(self, key: str, default: Any = None, *, positive: bool = True, at_most: float | None = None) -> float:
+        value = self._get(key, _REQUIRED if default is None else default, (int, float), "a number")
+        value = float(value)
+        if not math.isfinite(value) or (positive and value <= 0) or (not positive and value < 0):
+            bound = "> 0" if positive else ">= 0"
+            raise InputError(f"{self.where}: [{self.name}] {key} must be finite and {bound}, got {value!r}")
+        if at_most is not None and value > at_most:
+            raise InputError(f"{self.where}: [{self.name}] {key} must be <= {at_most}, got {value!r}")
+        return value
+
+    def integer(self, key: str, default: Any = None, minimum: int = 1) -> int:
+        value = self._get(key, _REQUIRED if default is None else default, (int,), "an integer")
+        if value < minimum:
+            raise InputError(f"{self.where}: [{self.name}] {key} must be >= {minimum}, got {value!r}")
+        return value
+
+    def flag(self, key: str, default: bool) -> bool:
+        return self._get(key, default, (bool,), "true or false")
+
+    def text(self, key: str, default: Any = None) -> str:
+        return self._get(key, _REQUIRED if default is None else default, (str,), "a string")
+
+    def numbers(self, key: str) -> list[float]:
+        values = self._get(key, _REQUIRED, (list,), "a list of numbers")
+        if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            raise InputError(f"{self.where}: [{self.name}] {key} must be a non-empty list of numbers")
+        return [float(v) for v in values]
+
+    def done(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            raise InputError(f"{self.where}: [{self.name}] has unknown key(s) {', '.join(unknown)}")
+
+
+_REQUIRED = object()
+_TABLES = ("scene", "box", "particles", "contact", "rolling", "gravity", "walls", "punch", "fill", "settle", "numerics")
+
+
+def read_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file (see ``inputs/punch-*.toml`` for commented examples).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    InputError
+        On unreadable TOML, unknown or missing keys, wrong types or values.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such scene file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML: {error}") from None
+    return parse_scene(data, where=str(path), source=path)
+
+
+def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None = None) -> Scene:
+    """Validate an already parsed scene (the dict `tomllib` returns)."""
+    unknown = sorted(set(data) - set(_TABLES))
+    if unknown:
+        raise InputError(f"{where}: unknown table(s) {', '.join(unknown)}")
+
+    def table(name: str) -> _Table:
+        return _Table(data.get(name, {}), name, where)
+
+    scene_t = table("scene")
+    name, seed = scene_t.text("name"), scene_t.integer("seed", 1, minimum=0)
+    scene_t.done()
+
+    box_t = table("box")
+    box = Box(
+        width=box_t.number("width"), bed_height=box_t.number("bed_height"), fill_height=box_t.number("fill_height")
+    )
+    box_t.done()
+    if box.fill_height < box.bed_height:
+        raise InputError(f"{where}: [box] fill_height must be >= bed_height")
+
+    fill = _fill(table("fill"), box, where, source)
+    particles = _particles(table("particles"), fill.positions, where)
+
+    contact_t = table("contact")
+    model = contact_t.text("model", "lammps")
+    if model not in MODELS:
+        raise InputError(f"{where}: [contact] model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
+    matched = model == MATCHED
+    contact = Contact(
+        kn=contact_t.number("kn"),
+        kt=contact_t.number("kt"),
+        restitution=contact_t.number("restitution", at_most=1.0),
+        tangential_damping=contact_t.number("tangential_damping", 0.0 if matched else None, positive=False),
+        friction=contact_t.number("friction", positive=False),
+        wall_friction=contact_t.number("wall_friction", positive=False),
+        model=model,
+    )
+    contact_t.done()
+    if matched and contact.tangential_damping != 0:
+        raise InputError(f"{where}: [contact] tangential_damping must be 0 (or absent) with model = \"matched\"")
+    try:
+        lammps_coefficient(contact.restitution)
+    except ValueError as error:
+        raise InputError(f"{where}: [contact] {error}") from None
+
+    rolling = None
+    if "rolling" in data:
+        rolling_t = table("rolling")
+        if matched:
+            for key in ("stiffness", "damping"):
+                if key in rolling_t.data:
+                    raise InputError(
+                        f"{where}: [rolling] {key} is not a key of model = \"matched\" (its rolling spring is "
+                        "kt R*^2, undamped); give only friction"
+                    )
+            stiffness, damping = matched_rolling_stiffness(contact.kt, particles), 0.0
+        else:
+            stiffness, damping = rolling_t.number("stiffness"), rolling_t.number("damping", positive=False)
+        rolling = Rolling(stiffness=stiffness, friction=rolling_t.number("friction", positive=False), damping=damping)
+        rolling_t.done()
+
+    gravity = None
+    if "gravity" in data:
+        gravity_t = table("gravity")
+        gravity = gravity_t.number("g")
+        gravity_t.done()
+
+    walls_t = table("walls")
+    walls = Walls(
+        bottom=walls_t.flag("bottom", True),
+        sides=walls_t.flag("sides", True),
+        side_friction=walls_t.number("side_friction", contact.wall_friction, positive=False),
+    )
+    walls_t.done()
+    if not walls.sides and "side_friction" in walls_t.data:
+        raise InputError(f"{where}: [walls] side_friction needs sides = true")
+    if gravity is not None and not walls.bottom:
+        raise InputError(f"{where}: [gravity] needs [walls] bottom = true (the disks would fall out of the box)")
+
+    punch = None
+    if "punch" in data:
+        punch_t = table("punch")
+        depths = tuple(punch_t.numbers("depths"))
+        punch = Punch(
+            width=punch_t.number("width"),
+            velocity=punch_t.number("velocity"),
+            height=punch_t.number("height"),
+            depths=depths,
+            log_every=punch_t.integer("log_every", 200),
+        )
+        punch_t.done()
+        if any(b <= a for a, b in zip(depths, depths[1:])) or depths[0] < 0 or depths[-1] >= 1:
+            raise InputError(f"{where}: [punch] depths must increase, within [0, 1) of the bed height")
+        if len({f"{d:.4f}" for d in depths}) < len(depths):
+            raise InputError(f"{where}: [punch] depths must differ by at least 1e-4 (they name the snapshot files)")
+        if punch.width >= box.width:
+            raise InputError(f"{where}: [punch] width must be smaller than the box width")
+        if punch.height <= punch.final_depth * box.bed_height:
+            raise InputError(f"{where}: [punch] height must exceed its final depth (disks would pass over it)")
+
+    settle_t = table("settle")
+    settle = Settle(
+        mean_ke=settle_t.number("mean_ke"),
+        chunk=settle_t.integer("chunk", 2000),
+        max_time=settle_t.number("max_time"),
+    )
+    settle_t.done()
+
+    numerics_t = table("numerics")
+    numerics = Numerics(
+        timestep=numerics_t.number("timestep"),
+        skin=numerics_t.number("skin", 0.2 * particles.radius_min),
+        max_dt_ratio=numerics_t.number("max_dt_ratio", 0.2),
+        restart_every=numerics_t.number("restart_every", 300.0),
+        processors=numerics_t.text("processors", "* 1 1"),
+    )
+    numerics_t.done()
+
+    scene = Scene(name, seed, box, particles, contact, rolling, gravity, walls, punch, fill, settle, numerics, source)
+    if fill.positions is None:
+        _check_fill_fits(scene, where)
+    elif punch is not None:
+        _check_punch_over_disks(scene, where)
+    return scene
+
+
+def _check_punch_over_disks(scene: Scene, where: str) -> None:
+    """Refuse a punch whose face is over no disk of ``[fill] positions`` (it would start at y = 0, pressing nothing).
+
+    A disk is under the face when its centre is within the face's half width plus its radius of the box
+    centre, the rule by which the punch finds its start (`workflow.lammps.commands.interactions`).
+    """
+    packing, punch = scene.fill.positions, scene.punch
+    assert packing is not None and punch is not None
+    centre, half = 0.5 * scene.box.width, 0.5 * punch.width
+    if not np.any(np.abs(packing.centres[:, 0] - centre) < half + packing.radii):
+        raise InputError(
+            f"{where}: [punch] face (x from {centre - half:.4g} to {centre + half:.4g} m) is over no disk of "
+            f"[fill] positions {packing.path}: widen [punch] width or put disks under it"
+        )
+
+
+def _fill(fill_t: _Table, box: Box, where: str, source: Path | None) -> Fill:
+    """``[fill]``: the grid's spacing and jitter, or ``positions``, a CSV file relative to the scene file."""
+    if "positions" not in fill_t.data:
+        jitter = fill_t.number("jitter", GRID_JITTER, positive=False, at_most=1.0)
+        fill = Fill(spacing=fill_t.number("spacing", GRID_SPACING), jitter=jitter)
+        fill_t.done()
+        if fill.spacing <= 1.0:
+            raise InputError(f"{where}: [fill] spacing must be > 1 (grid pitch over the largest diameter)")
+        return fill
+    for key in ("spacing", "jitter"):
+        if key in fill_t.data:
+            raise InputError(f"{where}: [fill] {key} shapes the grid fill; it does not apply with positions")
+    path = Path(fill_t.text("positions"))
+    fill_t.done()
+    if not path.is_absolute() and source is not None:
+        path = source.parent / path
+    return Fill(spacing=GRID_SPACING, jitter=GRID_JITTER, positions=read_packing(path, box, where))
+
+
+def _particles(particles_t: _Table, packing: Packing | None, where: str) -> Particles:
+    """``[particles]``; with a packing, its count and radius range (the scene's, if given, must agree)."""
+    if packing is None:
+        count, radius_min, radius_max = (
+            particles_t.integer("count"),
+            particles_t.number("radius_min"),
+            particles_t.number("radius_max"),
+        )
+    else:
+        count, radius_min, radius_max = len(packing.radii), float(packing.radii.min()), float(packing.radii.max())
+        for key, value in (("count", count), ("radius_min", radius_min), ("radius_max", radius_max)):
+            if key in particles_t.data:
+                given = particles_t.integer(key) if key == "count" else particles_t.number(key)
+                if given != value:
+                    raise InputError(
+                        f"{where}: [particles] {key} = {given!r} disagrees with [fill] positions "
+                        f"{packing.path} ({value!r}); leave it out or make it agree"
+                    )
+    particles = Particles(
+        count=count,
+        radius_min=radius_min,
+        radius_max=radius_max,
+        density=particles_t.number("density"),
+        thickness=particles_t.number("thickness"),
+    )
+    particles_t.done()
+    if particles.radius_max < particles.radius_min:
+        raise InputError(f"{where}: [particles] radius_max must be >= radius_min")
+    return particles
+
+
+_POSITIONS_KEY = re.compile(r"""(?m)^(\s*positions\s*=\s*)("[^"\n]*"|'[^'\n]*')""")
+
+
+def copy_scene(scene: Scene, path: Path) -> None:
+    """Copy the scene file to `path` (a run folder's ``scene.toml``) so that the copy reads as the scene.
+
+    With ``[fill] positions`` the CSV file is copied beside it as
+    `POSITIONS_FILE` and the copy's ``positions`` names that copy, so that
+    the run folder holds everything a resumed run reads.
+
+    Raises
+    ------
+    InputError
+        When the ``positions`` line cannot be rewritten (a form other than
+        ``positions = "file.csv"`` on a line of its own in ``[fill]``).
+    """
+    assert scene.source is not None
+    packing = scene.fill.positions
+    if packing is None:
+        shutil.copyfile(scene.source, path)
+        return
+    shutil.copyfile(packing.path, path.parent / POSITIONS_FILE)
+    text, count = _POSITIONS_KEY.subn(lambda m: f'{m.group(1)}"{POSITIONS_FILE}"', scene.source.read_text())
+    path.write_text(text)
+    copy = read_scene(path).fill.positions if count == 1 else None
+    if copy is None or copy.path != path.parent / POSITIONS_FILE:
+        raise InputError(
+            f"{scene.source}: [fill] positions must be written positions = \"file.csv\" on a line of its own "
+            "(the run folder's copy of the scene points it at its copy of the file)"
+        )
+
+
+def _check_fill_fits(scene: Scene, where: str) -> None:
+    columns, rows, pitch = grid_shape(scene)
+    if columns < 1 or rows * pitch > scene.box.fill_height:
+        raise InputError(
+            f"{where}: {scene.particles.count} disks on a grid of pitch {pitch:.4g} m need a box of "
+            f"{rows * pitch:.4g} m, more than [box] fill_height = {scene.box.fill_height:.4g} m"
+        )
+
+
+def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
+    """Write a copy of `scene_file` with ``[scene] seed = seed`` (comments kept) to `path`."""
+    text = scene_file.read_text()
+    variant, count = re.subn(r"(?m)^(\s*seed\s*=\s*)\d+", lambda m: f"{m.group(1)}{seed}", text, count=1)
+    if count != 1:
+        raise InputError(f"{scene_file}: no 'seed = N' line in [scene] to vary")
+    write_atomically(path, variant)  # every MPI rank writes it, each through a file of its own
+    return path
