@@ -4,7 +4,6 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 RANKS  ?= 2
-MPI    := $(BIN)/mpiexec -n $(RANKS)
 RUNS   ?= runs
 SCENE  ?= inputs/punch-default.toml
 RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
@@ -32,24 +31,15 @@ test-slow: setup
 bench: setup
 	$(BIN)/python -m benchmarks.run
 
-# simulate (resuming if the run folder exists), analyse and report one scene.
-define pipeline
-	@if [ -f $(2)/state.json ]; then $(MPI) $(BIN)/forcechains simulate --resume $(2); \
-	else $(MPI) $(BIN)/forcechains simulate $(1) --out $(2); fi
-	$(BIN)/forcechains analyze $(2)
-	$(BIN)/forcechains report $(2)
-endef
-
+# simulate (resuming if the run folder holds a run), analyse and report one scene (forcechains.pipeline).
 # make run SCENE=inputs/punch-tiny.toml runs another scene the same way.
 run: setup
-	$(call pipeline,$(SCENE),$(RUN_DIR))
-	@echo "report: $(RUN_DIR)/report/report.md (and report.html)"
+	$(BIN)/forcechains run $(SCENE) --out $(RUN_DIR) --ranks $(RANKS)
 
 paper: setup
-	$(call pipeline,inputs/punch-paper.toml,$(RUNS)/punch-paper)
-	@echo "report: $(RUNS)/punch-paper/report/report.md (and report.html)"
+	$(BIN)/forcechains run inputs/punch-paper.toml --out $(RUNS)/punch-paper --ranks $(RANKS)
 
-# Speed against accuracy on the default scene (issue 7): about 30 core-minutes, resumable.
+# Speed against accuracy on the default scene: about 30 core-minutes, resumable.
 study: setup
 	$(BIN)/forcechains study inputs/punch-default.toml --work $(RUNS)/study --out docs/study --workers $(RANKS)
 

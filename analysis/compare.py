@@ -1,4 +1,4 @@
-"""`forcechains compare A B`: two analyses of the same scene side by side.
+"""Two analyses of the same scene side by side (`forcechains compare A B`).
 
 A and B are each a run folder analysed by `forcechains analyze RUN` (its
 ``analysis/depth-*.json``) or one JSON file written by `forcechains analyze
@@ -11,8 +11,6 @@ membership.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 from pathlib import Path
 
@@ -171,30 +169,3 @@ def plot(comparison: dict, path: Path) -> None:
     axes[0].legend(fontsize=8)
     figure.savefig(path, dpi=120)
     plt.close(figure)
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "compare",
-        help="compare two analyses side by side",
-        description="Compare two analyses of the same scene (run folders analysed by `forcechains analyze "
-        "RUN`, or JSON files of `forcechains analyze --json`): chain statistics side by side, a "
-        "two-sample test of the chain lengths, and the per-particle Jaccard agreement where ids match.",
-    )
-    parser.add_argument("a", type=Path, metavar="A", help="run folder or analysis JSON")
-    parser.add_argument("b", type=Path, metavar="B", help="run folder or analysis JSON")
-    parser.add_argument("--out", type=Path, default=Path("compare.md"), help="Markdown report (default compare.md)")
-    parser.add_argument("--plot", type=Path, help="PNG plot (default: the --out name with .png)")
-    parser.add_argument("--json", type=Path, help="the comparison as JSON, for machines")
-    parser.set_defaults(run=run)
-
-
-def run(args: argparse.Namespace) -> int:
-    comparison = compare(args.a, args.b)
-    text = markdown(comparison)
-    args.out.write_text(text)
-    plot(comparison, args.plot or args.out.with_suffix(".png"))
-    if args.json:
-        args.json.write_text(json.dumps(comparison, indent=1))
-    print(text)
-    return 0

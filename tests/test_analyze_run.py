@@ -24,7 +24,7 @@ def test_read_run_in_depth_order(run_folder):
 
 
 def test_analyze_run_writes_json_per_depth_and_summary(run_folder):
-    done = subprocess.run([sys.executable, "-m", "workflow.cli", "analyze", str(run_folder), "--viewers"],
+    done = subprocess.run([sys.executable, "-m", "forcechains", "analyze", str(run_folder), "--viewers"],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     out = run_folder / "analysis"
@@ -41,7 +41,7 @@ def test_analyze_run_writes_json_per_depth_and_summary(run_folder):
 
 def test_analyze_empty_folder_is_a_clear_error(tmp_path):
     (tmp_path / "scene.toml").write_text("[particles]\nthickness = 1.0\n")
-    done = subprocess.run([sys.executable, "-m", "workflow.cli", "analyze", str(tmp_path)], capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-m", "forcechains", "analyze", str(tmp_path)], capture_output=True, text=True)
     assert done.returncode == 2 and "no snapshots" in done.stderr and "Traceback" not in done.stderr
 
 
@@ -53,7 +53,7 @@ def _outputs(folder):
 def test_workers_and_dask_give_the_serial_result(run_folder, tmp_path):
     import shutil
 
-    from analysis.cli import analyze_run
+    from analysis.runner import analyze_run
 
     analyze_run(run_folder)
     serial = _outputs(run_folder)
@@ -68,10 +68,10 @@ def test_workers_and_dask_give_the_serial_result(run_folder, tmp_path):
 
 
 def test_region_following_the_punch(run_folder):
-    from analysis.cli import Options, analyze_run
+    from analysis.runner import AnalysisOptions, analyze_run
 
     (run_folder / "scene.toml").write_text("[particles]\nthickness = 0.0254\n[box]\nbed_height = 100.0\n")
-    analyze_run(run_folder, Options(region=((-1.0, 4.0), (30.0, 30.0)), follow_punch=True))
+    analyze_run(run_folder, AnalysisOptions(region=((-1.0, 4.0), (30.0, 30.0)), follow_punch=True))
     counts = {}
     for depth, snap in read_run(run_folder):
         shift = 100.0 * depth

@@ -36,12 +36,12 @@ def test_compare_run_folders_by_depth_and_cli(tmp_path):
             snap = random_packing(np.random.default_rng(k), 10, 10)
             write_analysis(tmp_path / name / "analysis" / f"depth-{depth:.4f}.json", find_force_chains(snap, alpha=alpha), depth)
     out = tmp_path / "cmp.md"
-    done = subprocess.run([sys.executable, "-m", "workflow.cli", "compare", str(tmp_path / "run_a"), str(tmp_path / "run_b"),
+    done = subprocess.run([sys.executable, "-m", "forcechains", "compare", str(tmp_path / "run_a"), str(tmp_path / "run_b"),
                            "--out", str(out), "--json", str(tmp_path / "cmp.json")], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert set(json.loads((tmp_path / "cmp.json").read_text())["pairs"]) == {"0.00%", "1.00%"}
     assert "| 1.00% |" in out.read_text() and out.with_suffix(".png").stat().st_size > 1000
-    missing = subprocess.run([sys.executable, "-m", "workflow.cli", "compare", str(tmp_path), str(tmp_path / "run_b")],
+    missing = subprocess.run([sys.executable, "-m", "forcechains", "compare", str(tmp_path), str(tmp_path / "run_b")],
                              capture_output=True, text=True)
     assert missing.returncode == 2 and "run `forcechains analyze" in missing.stderr and "Traceback" not in missing.stderr
 

@@ -10,7 +10,7 @@
 3. The dumps of a LIGGGHTS run read through the generic readers
    (`analysis.io.liggghts`, `analysis.io.lammps`) give the run folder's snapshot.
 
-2. Same scene, same statistics (slow): `workflow.crosscheck` on the
+2. Same scene, same statistics (slow): `forcechains.crosscheck` on the
    default scene with the matched model, 3 seeds per engine.
 """
 
@@ -275,7 +275,7 @@ def test_engines_agree_on_chain_statistics():
     statistic) cells; we ask for two thirds. The runs stay in
     ``runs/crosscheck`` (finished ones are not rerun).
     """
-    from workflow.crosscheck import crosscheck
+    from forcechains.crosscheck import crosscheck
     from workflow.scene import Contact
 
     if "model" not in Contact.__dataclass_fields__:

@@ -21,7 +21,7 @@ def write(tmp_path: Path, particles: str = PARTICLES, contacts: str = CONTACTS) 
 
 
 def forcechains(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "workflow.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "forcechains", *args], capture_output=True, text=True)
 
 
 def test_read_csv_and_cli_json(tmp_path):

@@ -22,7 +22,7 @@ from analysis import find_force_chains
 from analysis.errors import InputError
 from analysis.reference import reference_force_chains
 from analysis.run_folder import read_run
-from workflow import cli
+from forcechains import cli
 from workflow.lammps import commands as lammps_commands
 from workflow.liggghts import commands as liggghts_commands
 from workflow.liggghts import data as liggghts_data

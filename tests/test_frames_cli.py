@@ -14,7 +14,7 @@ STEPS = (0, 2000, 4000)
 
 
 def forcechains(*args):
-    return subprocess.run([sys.executable, "-m", "workflow.cli", "analyze", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "forcechains", "analyze", *args], capture_output=True, text=True)
 
 
 def test_every_frame_in_parallel_equals_each_frame_alone(tmp_path):

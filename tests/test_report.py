@@ -31,7 +31,7 @@ def build_run(folder, depths=(0.0, 0.01, 0.02), seed=0):
 
 
 def forcechains(*args):
-    return subprocess.run([sys.executable, "-m", "workflow.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "forcechains", *args], capture_output=True, text=True)
 
 
 def test_report_has_every_figure_and_the_analysis_numbers(tmp_path):

@@ -8,7 +8,7 @@ import pytest
 
 from analysis import InputError, read_run
 from workflow.scene_file import read_scene
-from workflow.simulate import seed_variant
+from workflow.scene_file import seed_variant
 
 TINY = Path(__file__).resolve().parents[1] / "inputs" / "punch-tiny.toml"
 
@@ -26,13 +26,13 @@ def test_seed_variant_changes_only_the_seed(tmp_path):
 
 def test_two_seeds_give_two_different_valid_runs(tmp_path):
     out = tmp_path / "seeds"
-    done = subprocess.run([sys.executable, "-m", "workflow.cli", "simulate", str(TINY), "--out", str(out), "--seeds", "2"],
+    done = subprocess.run([sys.executable, "-m", "forcechains", "simulate", str(TINY), "--out", str(out), "--seeds", "2"],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     runs = [dict(read_run(out / f"seed-{seed}")) for seed in (1, 2)]
     assert all(len(run) == 11 for run in runs)
     first, second = runs[0][0.0], runs[1][0.0]
     assert first.n_particles != second.n_particles or (first.positions != second.positions).any()
-    again = subprocess.run([sys.executable, "-m", "workflow.cli", "simulate", "--resume", str(out)],
+    again = subprocess.run([sys.executable, "-m", "forcechains", "simulate", "--resume", str(out)],
                            capture_output=True, text=True)
     assert again.returncode == 0 and again.stderr.count("phase done") == 2

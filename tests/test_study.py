@@ -14,8 +14,8 @@ from analysis import accuracy
 from analysis.snapshot import Snapshot
 from workflow.scene_file import parse_scene
 from workflow.stability import stability
-from workflow.study import pareto_front
-from workflow.study_plan import PlanOptions, plan, scaled, softened, with_dt_ratio
+from forcechains.study.tables import pareto_front
+from forcechains.study.plan import PlanOptions, plan, scaled, softened, with_dt_ratio
 
 from workflow_fixtures import INPUTS, scene_data
 
@@ -139,7 +139,7 @@ def test_study_of_the_tiny_scene_writes_its_tables(tmp_path, capsys):
     forced run is refused by the rolling-spring guard and says so.
     """
     pytest.importorskip("lammps")
-    from workflow import cli
+    from forcechains import cli
 
     out = tmp_path / "out"
     status = cli.main([

@@ -279,7 +279,7 @@ def test_resume_after_kill_completes_the_same_depths(tmp_path):
 
 
 def test_existing_run_folder_is_not_overwritten(tiny_run):
-    from workflow import cli
+    from forcechains import cli
 
     assert cli.main(["simulate", str(TINY), "--out", str(tiny_run)]) == 2
 
@@ -314,10 +314,10 @@ def test_branch_from_the_end_of_settling_reproduces_the_indentation(tiny_run, tm
 
     Same scene, same restart: the branch must give the base run's snapshots
     bit for bit (one rank, walls: the restart reorders nothing), which
-    checks both the branch (`workflow.study_runner.branch`) and that a resume
+    checks both the branch (`forcechains.study.runner.branch`) and that a resume
     at that point does not take depth 0 for done.
     """
-    from workflow.study_runner import branch
+    from forcechains.study.runner import branch
 
     folder = tmp_path / "branch"
     branch(tiny_run, "settle_level", tomllib.loads((tiny_run / "scene.toml").read_text()), folder)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from analysis.errors import InputError
-from workflow import cli
+from forcechains import cli
 from workflow.lammps import commands as lammps_commands
 from workflow.fill import fill_positions
 from workflow.restitution import clipped_restitution, lammps_coefficient

@@ -49,7 +49,7 @@ class RunState:
     phase_ends : dict
         For each finished phase, the ``step`` it ended at and the
         ``energy_budget`` then (J): what a run branched from that phase's
-        restart file starts with (`workflow.study`).
+        restart file starts with (`forcechains.study`).
     """
 
     phase: str = "settle_fill"

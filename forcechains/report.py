@@ -1,4 +1,4 @@
-"""`forcechains report RUN [RUN ...]`: the paper's Section VI from analysed run folders.
+"""The report of analysed run folders (`forcechains report RUN [RUN ...]`): the paper's Section VI.
 
 One run folder gives the figures and a table per depth; several (seeds of
 one scene) add mean +- standard deviation of every statistic and error bars
@@ -9,20 +9,19 @@ otherwise.
 
 from __future__ import annotations
 
-import argparse
 import base64
 import html
-import importlib.metadata
-import platform
 import re
 import time
 from pathlib import Path
 
 import numpy as np
 
-from . import plots
-from .finder import find_force_chains
-from .run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
+from analysis import plots
+from analysis.finder import find_force_chains
+from analysis.run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
+
+from .environment import SOFTWARE, installed_versions, python_and_machine
 
 PAPER = {
     "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
@@ -40,10 +39,6 @@ TABLE = (
     ("decay_length", "decay length", "{:.2f}"),
     ("punch_force", "punch force (N)", "{:.3g}"),
 )
-
-
-SOFTWARE = ("forcechains", "lammps", "numpy", "scipy", "numba", "matplotlib")
-"""The packages whose versions a report names."""
 
 
 def _run_statistics(folder: Path) -> dict[float, dict]:
@@ -206,24 +201,13 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
     lines += ["", "## Scene", "", "```toml", (folders[0] / SCENE_FILE).read_text().strip(), "```", ""]
     lines += ["## Software and timing", ""]
     lines += [f"* {version}" for version in installed_versions(SOFTWARE)]
-    lines.append(f"* Python {platform.python_version()} on {platform.machine()}")
+    lines.append(f"* {python_and_machine()}")
     for folder in folders:
         seconds = (read_state(folder) or {}).get("wall_seconds", {})
         if seconds:
             lines.append(f"* wall time of `{folder.name}`: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
     lines.append(f"* this report: {report_seconds:.1f} s")
     return "\n".join(lines) + "\n"
-
-
-def installed_versions(packages: tuple[str, ...]) -> list[str]:
-    """``"name version"`` of each installed package of ``packages``, in order; missing ones left out."""
-    versions = []
-    for package in packages:
-        try:
-            versions.append(f"{package} {importlib.metadata.version(package)}")
-        except importlib.metadata.PackageNotFoundError:
-            pass
-    return versions
 
 
 def _html(markdown: str, figures: list[Path]) -> str:
@@ -268,23 +252,3 @@ def _inline(text: str) -> str:
     text = html.escape(text)
     text = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", text)
     return re.sub(r"`(.+?)`", r"<code>\1</code>", text)
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "report",
-        help="figures and a report of analysed run folders",
-        description="The paper's Section VI from run folders of `forcechains simulate` analysed by "
-        "`forcechains analyze RUN`: figures (PNG), report.md and report.html. Several RUNs (seeds of one "
-        "scene) give mean +- standard deviation and error bars.",
-    )
-    parser.add_argument("runs", nargs="+", type=Path, metavar="RUN", help="analysed run folder(s)")
-    parser.add_argument("--out", type=Path, help="output folder (default: RUN/report of the first RUN)")
-    parser.add_argument("--alpha", type=float, default=45.0, help="search angle for the maps, degrees (default 45)")
-    parser.set_defaults(run=run)
-
-
-def run(args: argparse.Namespace) -> int:
-    path = build_report(args.runs, args.out or args.runs[0] / "report", args.alpha)
-    print(f"report: {path} (and {path.with_suffix('.html')})")
-    return 0

@@ -16,10 +16,7 @@ from pathlib import Path
 
 from analysis.errors import InputError
 from analysis.run_folder import SCENE_FILE, STATE_FILE
-
-from .engine import Options, SimulationError
-from .engines import engine_named, engine_of_run
-from .scene_file import read_scene, seed_variant
+from workflow.engines import ENGINES
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -50,7 +47,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--engine",
-        choices=("lammps", "liggghts"),
+        choices=tuple(ENGINES),
         default="lammps",
         help="LAMMPS (in this process, on its MPI ranks) or LIGGGHTS (a subprocess; needs [contact] "
         'model = "matched"); --resume takes it from the run folder',
@@ -65,6 +62,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from workflow.scene_file import read_scene, seed_variant
+
     if args.seeds < 1:
         raise InputError(f"--seeds must be >= 1, got {args.seeds}")
     if args.resume is not None:
@@ -89,6 +88,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> int:
     """Run (or resume, or with --dry-run print) one scene in one folder with the chosen engine."""
+    from workflow.engine import Options, SimulationError
+    from workflow.engines import engine_named, engine_of_run
+
     engine = engine_of_run(folder, args.engine) if resume else engine_named(args.engine)
     if engine.name != "lammps" and args.no_snapshots:
         raise InputError("--no-snapshots is for the LAMMPS engine only")

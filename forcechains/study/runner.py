@@ -1,8 +1,8 @@
 """Run the simulations of a study plan: branches from the base run, several at a time.
 
-Each run of `workflow.study_plan` gets a folder ``WORK/<run.folder>`` and
+Each run of `forcechains.study.plan` gets a folder ``WORK/<run.folder>`` and
 is one ``forcechains simulate`` process on one core (then ``forcechains
-analyze``), so that `workers` runs share the machine and each one's wall
+analyze``; `forcechains.pipeline`), so that `workers` runs share the machine and each one's wall
 time is that of one core. A branched run starts from a restart file of the
 base run (`branch`); it waits until the base run is done.
 
@@ -17,10 +17,8 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
-import sys
 import threading
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import tomli_w
@@ -28,19 +26,12 @@ from tqdm import tqdm
 
 from analysis.errors import InputError
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, write_atomically
+from workflow.runstate import PHASES, RunState
 
-from .runstate import PHASES, RunState
-from .study_plan import BASE, Run
+from ..pipeline import Outcome, run_pipeline
+from .plan import BASE, Run
 
 OUTCOME_SUFFIX = ".outcome.json"
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """How a run ended: ``status`` is ``done``, ``refused`` (a guard, exit 2) or ``failed``; ``message`` why."""
-
-    status: str
-    message: str = ""
 
 
 def write_scene(path: Path, data: dict, comment: str) -> Path:
@@ -83,10 +74,6 @@ def branch(base: Path, phase: str, data: dict, folder: Path) -> None:
     ).save(folder)
 
 
-def _command(*arguments: str) -> list[str]:
-    return [sys.executable, "-m", "workflow.cli", *arguments]
-
-
 def _outcome_file(work: Path, run: Run) -> Path:
     return work / f"{run.folder}{OUTCOME_SUFFIX}"
 
@@ -103,33 +90,19 @@ def execute(run: Run, work: Path) -> Outcome:
     if recorded is not None:
         return recorded
     folder = work / run.folder
-    log = work / f"{run.folder}.log"
-    simulate = ["simulate"]
-    if (folder / STATE_FILE).exists():
-        simulate += ["--resume", str(folder)]
-    elif run.branch is not None:
-        branch(work / BASE, run.branch, run.data, folder)
-        simulate += ["--resume", str(folder)]
-    else:
-        scene = write_scene(work / "scenes" / f"{run.folder}.toml", run.data, f"study run {run.folder}")
-        simulate += [str(scene), "--out", str(folder)]
-    if run.max_dt_ratio is not None:
-        simulate += ["--max-dt-ratio", repr(run.max_dt_ratio)]
-    if not run.snapshots:
-        simulate.append("--no-snapshots")
+    scene = None
+    if not (folder / STATE_FILE).exists():
+        if run.branch is not None:
+            branch(work / BASE, run.branch, run.data, folder)
+        else:
+            scene = write_scene(work / "scenes" / f"{run.folder}.toml", run.data, f"study run {run.folder}")
+    extra = (("--max-dt-ratio", repr(run.max_dt_ratio)) if run.max_dt_ratio is not None else ())
+    extra += () if run.snapshots else ("--no-snapshots",)
     environment = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
-    with open(log, "a") as stream:
-        steps = [simulate] + ([["analyze", str(folder)]] if run.snapshots else [])
-        for arguments in steps:
-            stream.write(f"$ forcechains {' '.join(arguments)}\n")
-            stream.flush()
-            done = subprocess.run(_command(*arguments), stdout=stream, stderr=subprocess.PIPE, text=True, env=environment)
-            stream.write(done.stderr)
-            if done.returncode != 0:
-                lines = [line for line in done.stderr.splitlines() if "error" in line.lower()] or done.stderr.splitlines()
-                status = "refused" if done.returncode == 2 else "failed"
-                return _record(work, run, Outcome(status, lines[-1] if lines else f"exit status {done.returncode}"))
-    return _record(work, run, Outcome("done"))
+    with open(work / f"{run.folder}.log", "a") as log:
+        outcome = run_pipeline(folder, scene, simulate_extra=extra, analyse=run.snapshots, log=log,
+                               environment=environment)
+    return _record(work, run, outcome)
 
 
 def _record(work: Path, run: Run, outcome: Outcome) -> Outcome:

@@ -36,8 +36,8 @@ from typing import Any
 
 from analysis.errors import InputError
 
-from .scene_file import parse_scene
-from .stability import stability
+from workflow.scene_file import parse_scene
+from workflow.stability import stability
 
 SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha")
 SIMULATED = ("dt", "stiffness", "ingredients", "snapshots", "count")

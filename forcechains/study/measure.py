@@ -30,9 +30,10 @@ from analysis.run_folder import (
     snapshot_path,
 )
 
-from .runstate import RunState
-from .study_plan import Run, Setting
-from .study_runner import Outcome
+from workflow.runstate import RunState
+
+from ..pipeline import Outcome
+from .plan import Run, Setting
 
 COLUMNS = (
     "sweep", "setting", "value", "status", "disks", "wall_seconds", "indent_seconds", "atom_steps_per_second",

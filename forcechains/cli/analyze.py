@@ -1,70 +1,20 @@
-"""`forcechains analyze`: find the force chains of one snapshot, or of every snapshot of a run."""
+"""`forcechains analyze`: the force chains of one snapshot, of every snapshot of a run, or of every frame of engine files.
+
+    forcechains analyze --particles P.csv --contacts C.csv [--alpha 45] --json OUT.json
+    forcechains analyze RUN [--workers 2 | --scheduler tcp://host:8786] [--viewers]
+    forcechains analyze --format lammps|liggghts --particles P --contacts C [--walls W] --out-dir DIR
+"""
 
 from __future__ import annotations
 
 import argparse
-import csv
-import io
-import itertools
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from .finder import BRANCHING, ForceChains, find_force_chains
-from .io.csvfile import read_csv
-from .io.lammps import iter_lammps_frames, read_lammps
-from .io.liggghts import DEFAULT_KEYWORDS, iter_liggghts_frames, read_liggghts
-from .parallel import map_frames
-from .projection import PLANES, project_to_plane
-from .region import box_region
-from .run_folder import (
-    ANALYSIS_DIR,
-    SUMMARY_FILE,
-    depth_name,
-    read_run_scene,
-    read_snapshot_file,
-    snapshot_files,
-    write_analysis,
-    write_atomically,
-)
-from .viewers import write_chains_vtp, write_ovito_dump
+from analysis.finder import BRANCHING, ForceChains
+from analysis.io.liggghts import DEFAULT_KEYWORDS
+from analysis.projection import PLANES
 
 FORMATS = ("csv", "lammps", "liggghts")
-SUMMARY_KEYS = (
-    "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
-    "fraction_high_stress", "fraction_in_chains", "chain_fraction_of_high_stress", "mean_length",
-    "max_length", "decay_length", "decay_length_stderr", "mean_abs_sigma3",
-)
-
-
-@dataclass(frozen=True)
-class Options:
-    """How to analyse each snapshot (picklable: sent to worker processes).
-
-    region : (lower, upper) corners in m, or None for all particles.
-    follow_punch : shift the region down by the punch displacement (depth x
-        bed height) of each snapshot of a run folder.
-    """
-
-    alpha: float = 45.0
-    thickness: float | None = None
-    branching: str = "paper"
-    region: tuple[tuple[float, ...], tuple[float, ...]] | None = None
-    follow_punch: bool = False
-    viewers: bool = False
-    mean_filter: bool = True
-
-    def analyse(self, snapshot, thickness: float, shift: float = 0.0) -> ForceChains:
-        """`find_force_chains` with these options; `shift` moves the region down by that many m."""
-        mask = None
-        if self.region is not None:
-            lower, upper = (np.array(corner, dtype=float) for corner in self.region)
-            lower[1] -= shift
-            upper[1] -= shift
-            mask = box_region(snapshot, lower, upper)
-        return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask,
-                                 mean_filter=self.mean_filter)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -172,6 +122,11 @@ def keyword_list(text: str) -> tuple[str, ...]:
 
 def read_snapshot(args: argparse.Namespace):
     """The snapshot named by --format, --particles, --contacts and their options."""
+    from analysis.io.csvfile import read_csv
+    from analysis.io.lammps import read_lammps
+    from analysis.io.liggghts import read_liggghts
+    from analysis.projection import project_to_plane
+
     if args.format == "csv":
         snapshot = read_csv(args.particles, args.contacts)
     elif args.format == "lammps":
@@ -196,20 +151,31 @@ def region_bounds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    options = Options(alpha=args.alpha, thickness=args.thickness, branching=args.branching, region=args.region,
-                      follow_punch=args.follow_punch, viewers=args.viewers, mean_filter=args.mean_filter)
+    from analysis.runner import AnalysisOptions
+
+    options = AnalysisOptions(alpha=args.alpha, thickness=args.thickness, branching=args.branching,
+                              region=args.region, follow_punch=args.follow_punch, viewers=args.viewers,
+                              mean_filter=args.mean_filter)
     if args.follow_punch and (args.run_folder is None or args.region is None):
         args.parser.error("--follow-punch needs a RUN folder and a --region")
     if args.run_folder is not None:
         if args.particles or args.contacts or args.json or args.dump or args.vtp:
             args.parser.error("give either RUN or --particles/--contacts [--json/--dump/--vtp], not both")
-        return analyze_run(args.run_folder, options, args.workers, args.scheduler)
+        return _analyze_run(args.run_folder, options, args.workers, args.scheduler)
     if not (args.particles and args.contacts):
         args.parser.error("give a RUN folder, or both --particles and --contacts")
     if args.out_dir is not None:
         if args.format == "csv" or args.json or args.dump or args.vtp or args.timestep is not None:
             args.parser.error("--out-dir (every frame) needs --format lammps or liggghts, without --json/--dump/--vtp/--timestep")
-        return analyze_frames(args, options)
+        return _analyze_frames(args, options)
+    return _analyze_one(args, options)
+
+
+def _analyze_one(args: argparse.Namespace, options) -> int:
+    """One snapshot: print its summary, write what --json, --dump and --vtp ask for."""
+    from analysis.run_folder import write_analysis
+    from analysis.viewers import write_chains_vtp, write_ovito_dump
+
     snapshot = read_snapshot(args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
@@ -222,33 +188,23 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def analyze_run(folder: Path, options: Options = Options(), workers: int = 1, scheduler: str | None = None) -> int:
-    """Analyse every snapshot of a run folder into ``RUN/analysis/``.
+def _analyze_run(folder: Path, options, workers: int, scheduler: str | None) -> int:
+    """Every snapshot of a run folder into RUN/analysis/."""
+    from analysis.run_folder import ANALYSIS_DIR
+    from analysis.runner import analyze_run
 
-    Writes ``depth-0.0300.json`` per snapshot (the JSON of the CSV route plus
-    ``depth``, a fraction of the bed height) and ``summary.csv``, one row per
-    depth (``depth_percent`` and the scalar statistics); with
-    ``options.viewers``, also ``depth-0.0300.dump`` (OVITO) and
-    ``depth-0.0300.vtp`` (ParaView). Snapshots are analysed by `workers`
-    local processes, or on the Dask cluster at `scheduler`; the files are the
-    same as a serial run's. The disk thickness is the scene's unless
-    ``options.thickness`` is set.
-    """
-    scene = read_run_scene(folder)
-    thickness = options.thickness if options.thickness is not None else float(scene["particles"]["thickness"])
-    bed_height = float(scene["box"]["bed_height"]) if options.follow_punch else 0.0
-    out = folder / ANALYSIS_DIR
-    jobs = [(file, options, thickness, bed_height, out) for file in snapshot_files(folder)]
-    _write_summary(out, "depth_percent", map_frames(_analyze_snapshot_file, jobs, workers, scheduler, "analyse"))
+    rows = analyze_run(folder, options, workers, scheduler)
+    _print_rows(rows, folder / ANALYSIS_DIR)
     return 0
 
 
-def analyze_frames(args: argparse.Namespace, options: Options) -> int:
-    """Every frame of multi-frame engine files into ``--out-dir``: ``step-N.json`` each and summary.csv.
+def _analyze_frames(args: argparse.Namespace, options) -> int:
+    """Every frame of multi-frame engine files into --out-dir (read lazily, 2 x workers frames at a time)."""
+    from analysis.io.lammps import iter_lammps_frames
+    from analysis.io.liggghts import iter_liggghts_frames
+    from analysis.projection import project_to_plane
+    from analysis.runner import ChainAnalysis, engine_frames
 
-    Frames are read lazily and analysed `args.workers` at a time in parallel
-    (or on the Dask cluster at `args.scheduler`).
-    """
     if args.format == "lammps":
         frames = iter_lammps_frames(args.particles, args.contacts, columns=args.columns, walls=args.walls,
                                     wall_columns=args.wall_columns)
@@ -256,48 +212,21 @@ def analyze_frames(args: argparse.Namespace, options: Options) -> int:
         frames = iter_liggghts_frames(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
                                       wall_keywords=args.wall_keywords or args.keywords, history=args.history,
                                       first_wall_id=args.mesh_wall_id)
+    if args.plane:
+        frames = ((step, project_to_plane(snapshot, args.plane)) for step, snapshot in frames)
     thickness = 1.0 if options.thickness is None else options.thickness
-    rows, batch = [], max(1, 2 * args.workers)
-    while chunk := [(step, project_to_plane(snap, args.plane) if args.plane else snap, options, thickness, args.out_dir)
-                    for step, snap in itertools.islice(frames, batch)]:
-        rows += map_frames(_analyze_frame, chunk, args.workers, args.scheduler, f"analyse (frames {len(rows) + 1}-)")
-    _write_summary(args.out_dir, "timestep", rows)
+    analysis = ChainAnalysis(options, thickness, args.out_dir)
+    rows = analysis.run(engine_frames(frames), args.workers, args.scheduler, batch=max(1, 2 * args.workers))
+    _print_rows(rows, args.out_dir)
     return 0
 
 
-def _analyze_snapshot_file(job: tuple) -> dict:
-    """Analyse one snapshot file of a run folder and write its outputs; return its summary row."""
-    file, options, thickness, bed_height, out = job
-    depth, snapshot = read_snapshot_file(file)
-    result = options.analyse(snapshot, thickness, shift=depth * bed_height)
-    _write_result(out / depth_name(depth), {"depth": depth}, snapshot, result, options.viewers)
-    return {"depth_percent": round(100 * depth, 6), **{key: result.stats[key] for key in SUMMARY_KEYS}}
+def _print_rows(rows: list[dict], out: Path) -> None:
+    """One line per analysed frame, and where the summary is."""
+    from analysis.run_folder import SUMMARY_FILE
 
-
-def _analyze_frame(job: tuple) -> dict:
-    """Analyse one frame of an engine file and write its outputs; return its summary row."""
-    step, snapshot, options, thickness, out = job
-    result = options.analyse(snapshot, thickness)
-    _write_result(out / f"step-{step}", {"timestep": step}, snapshot, result, options.viewers)
-    return {"timestep": step, **{key: result.stats[key] for key in SUMMARY_KEYS}}
-
-
-def _write_result(stem: Path, label: dict, snapshot, result: ForceChains, viewers: bool) -> None:
-    """STEM.json (the analysis JSON plus `label`), and STEM.dump and STEM.vtp with `viewers`."""
-    write_analysis(stem.parent / f"{stem.name}.json", {**label, **result.to_json()})
-    if viewers:
-        write_ovito_dump(stem.parent / f"{stem.name}.dump", snapshot, result)
-        write_chains_vtp(stem.parent / f"{stem.name}.vtp", snapshot, result)
-
-
-def _write_summary(out: Path, key: str, rows: list[dict]) -> None:
-    """summary.csv of the rows (the first column `key`), and one printed line per row."""
-    table = io.StringIO()
-    writer = csv.DictWriter(table, fieldnames=[key, *SUMMARY_KEYS], lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    write_atomically(out / SUMMARY_FILE, table.getvalue())
     for row in rows:
+        key = next(iter(row))
         mean = "-" if row["mean_length"] is None else f"{row['mean_length']:.2f}"
         print(f"{key} {row[key]:>8}: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
               f"in chains {100 * row['fraction_in_chains']:.1f}%, {row['n_chains']} chains, mean length {mean}")

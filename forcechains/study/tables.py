@@ -1,35 +1,23 @@
-"""`forcechains study`: speed against accuracy on a scene, measured and published.
+"""The study's tables and figure: ``study.csv``, ``study.md`` and ``pareto.png`` (time against error).
 
-    forcechains study inputs/punch-default.toml --work runs/study --out docs/study
-    forcechains study inputs/punch-tiny.toml --sweeps dt,alpha --dt-ratios 0.05 --out /tmp/s
-
-Runs the sweeps of `workflow.study_plan` (`workflow.study_runner`: one core
-per run, ``--workers`` at a time, resumable), measures every setting
-against its sweep's reference (`workflow.study_measure`) and writes
-``study.csv``, ``study.md`` and ``pareto.png`` (time against error) into
-``--out``. Errors are relative: (x - x_ref) / x_ref for the statistics, RMS
-over RMS for the punch force curve, Kolmogorov-Smirnov distance for the
-contact-force distribution, the Jaccard index for chain membership.
+Errors are relative: (x - x_ref) / x_ref for the statistics, RMS over RMS
+for the punch force curve, Kolmogorov-Smirnov distance for the
+contact-force distribution, the Jaccard index for chain membership
+(`forcechains.study.measure`).
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import os
 import platform
-import sys
 import time
-import tomllib
 from pathlib import Path
 
-from analysis.errors import InputError
-from analysis.report import installed_versions
-
-from .study_measure import COLUMNS, measure
-from .study_plan import SIMULATED, SWEEPS, PlanOptions, plan
-from .study_runner import run_all
+from ..environment import installed_versions
+from .measure import COLUMNS
+from .plan import SIMULATED, SWEEPS
 
 CSV_FILE, MARKDOWN_FILE, PARETO_FILE = "study.csv", "study.md", "pareto.png"
 
@@ -59,79 +47,13 @@ _SWEEP_TITLES = {
 }
 
 
-def _numbers(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not values or not all(math.isfinite(v) and v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"expected positive numbers, got {text!r}")
-    return values
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    defaults = PlanOptions()
-    parser = subparsers.add_parser(
-        "study",
-        help="measure speed against accuracy on a scene",
-        description="Sweep time step, spring softening, physics ingredients, snapshot frequency, scene "
-        "scale and search angle on a shortened copy of SCENE; write study.csv, study.md and pareto.png.",
-    )
-    parser.add_argument("scene", type=Path, metavar="SCENE", help="base scene file (TOML, with a [punch])")
-    parser.add_argument("--work", type=Path, default=Path("runs/study"), help="run folders (default runs/study)")
-    parser.add_argument("--out", type=Path, default=Path("docs/study"), help="tables and plot (default docs/study)")
-    parser.add_argument("--workers", type=int, default=2, help="runs at a time, one core each (default 2)")
-    parser.add_argument("--sweeps", default=",".join(SWEEPS), help=f"comma-separated subset of {','.join(SWEEPS)}")
-    parser.add_argument("--final-depth", type=float, default=defaults.final_depth,
-                        help=f"indent to this fraction of the bed height (default {defaults.final_depth})")
-    parser.add_argument("--dt-ratios", type=_numbers, default=defaults.dt_ratios, metavar="R,R,...",
-                        help="dt / t_c settings besides the scene's own (default 0.01,0.03,0.1,0.195)")
-    parser.add_argument("--forced-dt-ratio", type=float, default=defaults.forced_dt_ratio, metavar="R",
-                        help="one run forced past the guard at this dt / t_c (default 0.25; 0: none)")
-    parser.add_argument("--softening", type=_numbers, default=defaults.softening, metavar="F,F,...",
-                        help="spring softening factors (default 10,100,1000)")
-    parser.add_argument("--snapshot-intervals", type=_numbers, default=defaults.snapshot_intervals,
-                        metavar="D,D,...", help="snapshot intervals besides 1%% (default 0.0025)")
-    parser.add_argument("--scales", type=_numbers, default=defaults.scales, metavar="S,S,...",
-                        help="scene scales of the count sweep (default 0.3,0.6,1)")
-    parser.add_argument("--seeds", type=int, default=defaults.seeds, help="seeds per scale (default 3)")
-    parser.add_argument("--alphas", type=_numbers, default=defaults.alphas, metavar="A,A,...",
-                        help="search angles, degrees (default 15,30,45,60,75)")
-    parser.set_defaults(run=run)
-
-
-def run(args: argparse.Namespace) -> int:
-    if args.workers < 1 or args.seeds < 1:
-        raise InputError("--workers and --seeds must be >= 1")
-    if not 0 < args.final_depth < 1:
-        raise InputError(f"--final-depth must be within (0, 1), got {args.final_depth}")
-    try:
-        data = tomllib.loads(args.scene.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{args.scene}: no such scene file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{args.scene}: not valid TOML: {error}") from None
-    sweeps = tuple(s.strip() for s in args.sweeps.split(",") if s.strip())
-    options = PlanOptions(
-        final_depth=args.final_depth, dt_ratios=args.dt_ratios, forced_dt_ratio=args.forced_dt_ratio or None,
-        softening=args.softening, snapshot_intervals=args.snapshot_intervals, scales=args.scales,
-        seeds=args.seeds, alphas=args.alphas, sweeps=sweeps,
-    )
-    study = plan(data, options)
-    started = time.monotonic()
-    outcomes = run_all(study.runs(), args.work, args.workers)
-    rows = measure(study.settings, args.work, outcomes)
-    elapsed = time.monotonic() - started
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_csv(args.out / CSV_FILE, rows)
-    plot_pareto(args.out / PARETO_FILE, rows)
-    command = "forcechains study " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["study"] else "forcechains study"
-    (args.out / MARKDOWN_FILE).write_text(markdown(rows, args.scene, command, elapsed, args.workers))
-    for folder, outcome in outcomes.items():
-        if outcome.status != "done":
-            print(f"study: {folder}: {outcome.status}: {outcome.message}", file=sys.stderr)
-    print(f"study: {len(rows)} rows in {args.out / CSV_FILE}, {args.out / MARKDOWN_FILE}, {args.out / PARETO_FILE}")
-    return 0
+def publish(out: Path, rows: list[dict], scene: Path, command: str, elapsed: float, workers: int) -> list[Path]:
+    """Write ``study.csv``, ``pareto.png`` and ``study.md`` into `out`; return their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / CSV_FILE, rows)
+    plot_pareto(out / PARETO_FILE, rows)
+    (out / MARKDOWN_FILE).write_text(markdown(rows, scene, command, elapsed, workers))
+    return [out / CSV_FILE, out / MARKDOWN_FILE, out / PARETO_FILE]
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:

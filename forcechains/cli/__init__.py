@@ -1,10 +1,12 @@
-"""The `forcechains` command line: one entry point, one subcommand per job.
+"""The `forcechains` command line: one entry point, one module per subcommand.
 
-Each subcommand lives in its own module, which exposes
-``add_parser(subparsers)``; the parser it adds carries its handler as the
-``run`` default, a callable taking the parsed arguments and returning an exit
-status. Bad input (`analysis.InputError`) ends with one line on stderr and
-exit status 2, never a traceback.
+Each subcommand module exposes ``add_parser(subparsers)``; the parser it
+adds carries its handler as the ``run`` default, a callable taking the
+parsed arguments and returning an exit status. A subcommand module imports
+at its top only what its parser needs, so that ``forcechains --help`` and
+each subcommand start fast; its handler imports the rest. Bad input
+(`analysis.InputError`) ends with one line on stderr and exit status 2,
+never a traceback.
 """
 
 from __future__ import annotations
@@ -13,12 +15,11 @@ import argparse
 import sys
 from typing import Sequence
 
-from analysis import cli as analysis_cli
-from analysis import compare, report
 from analysis.errors import InputError
-from workflow import simulate, study
 
-SUBCOMMANDS = (analysis_cli, simulate, compare, report, study)
+from . import analyze, compare, crosscheck, pipeline, report, simulate, study
+
+SUBCOMMANDS = (analyze, simulate, pipeline, compare, report, study, crosscheck)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,7 +42,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as error:
         print(f"forcechains {args.command}: error: {error}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,11 +1,11 @@
-"""Cross-check 2 of issue 5: the same scene in LAMMPS and LIGGGHTS, the same chain statistics.
+"""The engine cross-check: the same scene in LAMMPS and LIGGGHTS, the same chain statistics.
 
-    python -m workflow.crosscheck SCENE.toml --out runs/crosscheck [--seeds 1 2 3] [--ranks K]
+    forcechains crosscheck SCENE.toml --out runs/crosscheck [--seeds 1 2 3] [--ranks K]
 
 SCENE must use the engine-matched model (``[contact] model = "matched"``).
 For each seed (the fill grid's: both engines start from the same grid) and
-engine the script runs ``forcechains simulate`` and ``forcechains analyze``
-into ``OUT/<engine>-seed<S>``, compares the two runs of each seed with
+engine it simulates and analyses the scene into ``OUT/<engine>-seed<S>``
+(`forcechains.pipeline`), compares the two runs of each seed with
 `analysis.compare.compare`, and writes ``OUT/crosscheck.json`` and
 ``OUT/crosscheck.md``: per depth and chain statistic, each engine's mean
 and sample standard deviation over the seeds, and whether the engines
@@ -17,42 +17,33 @@ complete (``state.json`` phase ``done``) are not rerun.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
-import subprocess
-import sys
 from pathlib import Path
 
 from analysis.compare import STATISTICS, compare
-from analysis.run_folder import ANALYSIS_DIR, STATE_FILE
+from workflow.scene_file import seed_variant
 
-from .runstate import RunState
-from .scene_file import seed_variant
+from .pipeline import DONE, run_pipeline
 
 ENGINES = ("lammps", "liggghts")
 
 
-def forcechains(*args: str) -> None:
-    """Run ``forcechains ARGS`` in a subprocess (LIGGGHTS errors end processes)."""
-    subprocess.run([sys.executable, "-m", "workflow.cli", *args], check=True)
-
-
 def run_pair(scene: Path, seed: int, out: Path, ranks: int) -> dict[str, Path]:
-    """Simulate and analyse `scene` at `seed` in both engines; the run folders by engine."""
+    """Simulate and analyse `scene` at `seed` in both engines (LIGGGHTS on `ranks`); the run folders by engine.
+
+    Raises
+    ------
+    RuntimeError
+        When a run does not end (its last error line).
+    """
+    variant = seed_variant(scene, seed, out / f"scene-seed{seed}.toml")
     folders = {}
     for engine in ENGINES:
         folder = out / f"{engine}-seed{seed}"
-        finished = (folder / STATE_FILE).exists() and RunState.load(folder).phase == "done"
-        if not finished:
-            if (folder / STATE_FILE).exists():
-                where = ["--resume", str(folder)]
-            else:
-                where = [str(seed_variant(scene, seed, out / f"scene-seed{seed}.toml")), "--out", str(folder)]
-            extra = ["--engine", engine, "--ranks", str(ranks)] if engine == "liggghts" else []
-            forcechains("simulate", *where, *extra)
-        if not (folder / ANALYSIS_DIR).exists():
-            forcechains("analyze", str(folder))
+        outcome = run_pipeline(folder, variant, engine=engine, ranks=ranks if engine == "liggghts" else 1)
+        if outcome.status != DONE:
+            raise RuntimeError(f"{folder}: {outcome.status}: {outcome.message}")
         folders[engine] = folder
     return folders
 
@@ -112,19 +103,3 @@ def crosscheck(scene: Path, out: Path, seeds: list[int], ranks: int = 1) -> dict
     (out / "crosscheck.json").write_text(json.dumps({"seeds": seeds, "comparisons": comparisons, **summary}, indent=2))
     (out / "crosscheck.md").write_text(markdown(summary, seeds))
     return summary
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m workflow.crosscheck", description=__doc__.split("\n\n")[0])
-    parser.add_argument("scene", type=Path, help='scene file with [contact] model = "matched"')
-    parser.add_argument("--out", type=Path, default=Path("runs/crosscheck"), help="folder of the runs and the summary")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3], help="fill-grid seeds (default 1 2 3)")
-    parser.add_argument("--ranks", type=int, default=1, help="MPI ranks of the LIGGGHTS runs")
-    args = parser.parse_args(argv)
-    crosscheck(args.scene, args.out, args.seeds, args.ranks)
-    print((args.out / "crosscheck.md").read_text(), end="")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

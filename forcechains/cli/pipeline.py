@@ -1,0 +1,43 @@
+"""`forcechains run`: simulate a scene (or resume its run), analyse it and report it, in one command.
+
+    forcechains run inputs/punch-default.toml --out runs/punch-default --ranks 2     # what `make run` does
+    forcechains run inputs/punch-default-matched.toml --engine liggghts --out runs/lig
+
+A run folder that holds a run is resumed where it stopped (or only
+re-analysed, if it is done); see `forcechains.pipeline`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from workflow.engines import ENGINES
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="simulate (or resume), analyse and report a scene",
+        description="Simulate SCENE into RUN (resuming RUN if it holds a run), analyse every snapshot "
+        "(RUN/analysis/) and write the report (RUN/report/).",
+    )
+    parser.add_argument("scene", type=Path, metavar="SCENE", help="scene file (TOML)")
+    parser.add_argument("--out", type=Path, metavar="RUN", help="run folder (default runs/<scene file name>)")
+    parser.add_argument("--engine", choices=tuple(ENGINES), default="lammps", help="engine of a new run (default lammps)")
+    parser.add_argument("--ranks", type=int, default=1, metavar="K", help="MPI ranks of the simulation (default 1)")
+    parser.add_argument("--no-report", dest="report", action="store_false", help="simulate and analyse only")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from analysis.errors import InputError
+    from forcechains.pipeline import DONE, run_pipeline
+
+    if args.ranks < 1:
+        raise InputError(f"--ranks must be >= 1, got {args.ranks}")
+    if not args.scene.is_file():
+        raise InputError(f"{args.scene}: no such scene file")
+    folder = args.out or Path("runs") / args.scene.stem
+    outcome = run_pipeline(folder, args.scene, engine=args.engine, ranks=args.ranks, report=args.report)
+    return 0 if outcome.status == DONE else (2 if outcome.status == "refused" else 1)
