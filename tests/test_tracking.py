@@ -1,4 +1,4 @@
-"""Chain tracking (analysis.tracking): known answers, properties against a brute-force reference, bad input."""
+"""Chain tracking (analysis.tracking): known answers, properties, bad input (agreement with the reference: test_tracking_agreement)."""
 
 import csv
 import dataclasses
@@ -267,79 +267,6 @@ def runs(draw):
         steps.append(ChainStep(0.5 * t, np.array(ids)[listed], chains, sigma3=rng.normal(size=n),
                                positions=rng.normal(size=(n, draw(st.sampled_from([2, 3]))))))
     return steps, draw(st.sampled_from([0.0, 0.3, 0.5, 2 / 3, 1.0]))
-
-
-def reference_transition(before, after, min_overlap):
-    """The rules on one transition, plainly: related pairs, events, contributions, classes, best total Jaccard."""
-    a_sets, b_sets = [set(c.tolist()) for c in before], [set(c.tolist()) for c in after]
-    related = {}
-    for i, a in enumerate(a_sets):
-        for j, b in enumerate(b_sets):
-            s = len(a & b)
-            if s >= 1 and s / min(len(a), len(b)) >= min_overlap:
-                related[i, j] = s / (len(a) + len(b) - s)
-    component = {}
-    for start in [("t", i) for i in range(len(before))] + [("u", j) for j in range(len(after))]:
-        frontier = [start] if start not in component else []
-        while frontier:
-            node = frontier.pop()
-            if node in component:
-                continue
-            component[node] = start
-            side, k = node
-            frontier += [("u", j) for (i, j) in related if side == "t" and i == k]
-            frontier += [("t", i) for (i, j) in related if side == "u" and j == k]
-    events, contributions, classes = Counter(), Counter(), {}
-    for root in set(component.values()):
-        p = [k for (side, k), r in component.items() if r == root and side == "t"]
-        q = [k for (side, k), r in component.items() if r == root and side == "u"]
-        if len(p) == 1 and len(q) == 1:
-            change = len(after[q[0]]) - len(before[p[0]])
-            name = "persists" if change == 0 else "grows" if change > 0 else "shrinks"
-        else:
-            name = {(1, 0): "ends", (0, 1): "begins"}.get((len(p), len(q))) or (
-                "splits" if len(p) == 1 else "merges" if len(q) == 1 else "rearranges")
-        events[name] += 1
-        contributions["from_ends"] -= name == "ends"
-        contributions["from_begins"] += name == "begins"
-        contributions["from_splits"] += (len(q) - 1) * (name == "splits")
-        contributions["from_merges"] -= (len(p) - 1) * (name == "merges")
-        contributions["from_rearranges"] += (len(q) - len(p)) * (name == "rearranges")
-        classes.update({node: name for node, r in component.items() if r == root})
-    departure = [classes["t", i] for i in range(len(before))]
-    arrival = [classes["u", j] for j in range(len(after))]
-    return related, events, contributions, departure, arrival, best_total(related, len(before))
-
-
-def best_total(related, n_before, i=0, used=frozenset()):
-    """Largest sum of J over the one-to-one assignments of related pairs, by trying them all."""
-    if i == n_before:
-        return 0.0
-    return max([best_total(related, n_before, i + 1, used)]
-               + [jaccard + best_total(related, n_before, i + 1, used | {j})
-                  for (k, j), jaccard in related.items() if k == i and j not in used])
-
-
-@settings(max_examples=150, deadline=None)
-@given(runs())
-def test_events_and_continuations_against_the_reference(case):
-    steps, min_overlap = case
-    tracks = track_chains(steps, min_overlap=min_overlap)
-    for t, (before, after) in enumerate(itertools.pairwise(steps)):
-        related, events, contributions, departure, arrival, best = reference_transition(
-            before.chains, after.chains, min_overlap)
-        assert {c: int(tracks.events[c][t]) for c in CLASSES} == {c: events[c] for c in CLASSES}
-        assert {c: int(tracks.events[c][t]) for c in CONTRIBUTIONS} == {c: contributions[c] for c in CONTRIBUTIONS}
-        change = len(after.chains) - len(before.chains)
-        assert sum(int(tracks.events[c][t]) for c in CONTRIBUTIONS) == change == tracks.events["change"][t]
-        assert column(tracks, "departure", t) == departure and column(tracks, "arrival", t + 1) == arrival
-        pairs = [tuple(pair) for pair in tracks.continuations[t].pairs.tolist()]
-        assert all(pair in related for pair in pairs)
-        assert len({a for a, _ in pairs}) == len({b for _, b in pairs}) == len(pairs)
-        assert tracks.continuations[t].total_jaccard == pytest.approx(sum(related[pair] for pair in pairs), abs=1e-12)
-        assert tracks.continuations[t].total_jaccard == pytest.approx(best, abs=1e-12)
-        if before.chains:
-            assert tracks.events["matching_rate"][t] == len(pairs) / len(before.chains)
 
 
 @settings(max_examples=150, deadline=None)
