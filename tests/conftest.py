@@ -1,8 +1,51 @@
-"""Fixtures shared by the test modules."""
+"""What the test modules share: the data paths, the skip guards, the ``engine`` marker, the two finders.
+
+* ``@pytest.mark.engine("lammps")`` / ``("liggghts")`` marks a test that runs
+  that engine (``pytest -m "not engine"`` runs the pure-analysis layer
+  alone); it is skipped, with the reason, where the engine is not installed.
+* The ``shared_data`` fixture is the folder of the nine real LIGGGHTS
+  snapshots (``../shared/datasets/liggghts-compression-2d``, see its README);
+  a test that asks for it is skipped where it is absent.
+"""
+
+import importlib.util
+import shutil
+from pathlib import Path
 
 import pytest
 
 from analysis import find_force_chains
+
+ROOT = Path(__file__).resolve().parents[1]
+INPUTS = ROOT / "inputs"
+VENV_BIN = ROOT / ".venv" / "bin"
+SHARED_DATA = ROOT.parent / "shared" / "datasets" / "liggghts-compression-2d"
+"""The real LIGGGHTS dataset beside the checkout (not part of it)."""
+SHARED_STEPS = tuple(range(0, 4001, 500))
+"""Timesteps of its nine snapshots."""
+
+_INSTALLED = {
+    "lammps": lambda: importlib.util.find_spec("lammps") is not None,
+    "liggghts": lambda: shutil.which("liggghts") is not None,
+}
+_HOW = {"lammps": "pip install 'forcechains[sim]'", "liggghts": "apt-get install liggghts"}
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    """Skip a test marked ``engine(name, ...)`` when one of its engines is not installed."""
+    for marker in item.iter_markers("engine"):
+        for name in marker.args:
+            if not _INSTALLED[name]():
+                pytest.skip(f"{name} is not installed ({_HOW[name]})")
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """The shared LIGGGHTS dataset folder; skips the test where it is absent."""
+    if not SHARED_DATA.is_dir():
+        pytest.skip(f"LIGGGHTS dataset not found at {SHARED_DATA}")
+    return SHARED_DATA
 
 
 def _reference(snapshot, **kwargs):

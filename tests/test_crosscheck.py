@@ -1,4 +1,4 @@
-"""Cross-checks of the two engines on the engine-matched contact model (issue 5).
+"""Cross-checks of the two engines on the engine-matched contact model.
 
 1. Same state, same forces: one compressed bed of 200 disks (a jittered
    square grid whose pitch is below the largest diameters: about half the
@@ -17,7 +17,6 @@
 from __future__ import annotations
 
 import contextlib
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -34,7 +33,7 @@ from workflow.liggghts.snapshots import read_snapshot
 
 from workflow_fixtures import lammps_session, read_matched_scene, variant
 
-pytestmark = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)")
+pytestmark = pytest.mark.engine("lammps", "liggghts")
 
 COLUMNS, ROWS = 20, 10
 RADII = (1.8e-3, 2.0e-3)

@@ -1,10 +1,10 @@
 """Numerical stability of the analysis at the extremes (scales, near-isotropy, angles, hubs, float32)."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SHARED_STEPS
 
 from analysis import Snapshot, find_force_chains
 from analysis.stress import principal_stresses
@@ -74,12 +74,8 @@ def test_float32_input_gives_the_float64_chains_on_a_packing():
     assert chain_sets(find_force_chains(low)) == chain_sets(find_force_chains(snap))
 
 
-SHARED_LIGGGHTS = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
-
-
-@pytest.mark.skipif(not SHARED_LIGGGHTS.is_dir(), reason=f"LIGGGHTS dataset not found at {SHARED_LIGGGHTS}")
-@pytest.mark.parametrize("step", [0, 500, 1000, 1500, 2000, 2500, 3000, 3500, 4000])
-def test_float32_input_gives_the_float64_chains_on_the_shared_liggghts_dataset(step):
+@pytest.mark.parametrize("step", SHARED_STEPS)
+def test_float32_input_gives_the_float64_chains_on_the_shared_liggghts_dataset(step, shared_data):
     """Every float field of the nine LIGGGHTS snapshots rounded to float32: the same strong network and chains.
 
     Rounding moves sigma3 by about 2e-6 relative (float32's 6e-8, amplified
@@ -88,7 +84,7 @@ def test_float32_input_gives_the_float64_chains_on_the_shared_liggghts_dataset(s
     """
     from analysis.io.liggghts import read_liggghts
 
-    exact = read_liggghts(SHARED_LIGGGHTS / f"compress{step}.liggghts", SHARED_LIGGGHTS / f"pair{step}.txt")
+    exact = read_liggghts(shared_data / f"compress{step}.liggghts", shared_data / f"pair{step}.txt")
     rounded = {
         name: value.astype(np.float32) if isinstance(value, np.ndarray) and value.dtype == np.float64 else value
         for name, value in exact.__dict__.items()

@@ -1,4 +1,4 @@
-"""Stability at the extremes, simulation side (issue 7): guards, given packings, small real LAMMPS runs.
+"""Stability at the extremes, simulation side: guards, given packings, small real LAMMPS runs.
 
 The guard tests read scenes only. The runs start from ``[fill] positions``
 packings written into the test's folder: a few to a few tens of disks, a
@@ -8,11 +8,9 @@ I's mean 1.91e-3 m) keep mirror images exact in floating point.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +33,6 @@ from workflow.stability import MAX_OVERLAP, check_stability
 
 from workflow_fixtures import hexagonal_bed, packing_scene, positions_variant, random_bed, variant, write_positions
 
-needs_lammps = pytest.mark.skipif(importlib.util.find_spec("lammps") is None, reason="LAMMPS (lammps) is not installed")
-needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")
 
 R = 2.0**-9
 """m: radius of the equal disks (dyadic: x and width - x are both exact)."""
@@ -347,7 +343,7 @@ def test_side_friction_reaches_the_side_walls_only(tmp_path):
 # -- real LAMMPS runs ----------------------------------------------------------------------------
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_forced_past_the_guard_the_blow_up_is_reported(tmp_path, capsys):
     """dt/t_c = 1.3, forced with --max-dt-ratio: the run stops with exit 1 and an error, never silently.
 
@@ -368,7 +364,7 @@ def test_forced_past_the_guard_the_blow_up_is_reported(tmp_path, capsys):
     assert not list(folder.glob("snapshots/*.npz"))
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_static_overlaps_are_the_weight_over_kn_for_soft_table_one_and_stiff_springs(tmp_path):
     """A column of three equal disks at rest: the overlap under disk k is (weight above it) / kn.
 
@@ -407,7 +403,7 @@ def test_static_overlaps_are_the_weight_over_kn_for_soft_table_one_and_stiff_spr
     assert np.allclose(columns[0], columns[1], rtol=2e-3) and np.allclose(columns[2], columns[1], rtol=2e-3)
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_frictionless_contacts_carry_no_tangential_force(tmp_path):
     """Friction 0 on pairs and walls: every tangential force is exactly 0, in the bed and under the punch.
 
@@ -430,7 +426,7 @@ def test_frictionless_contacts_carry_no_tangential_force(tmp_path):
     assert punch_contacts > 0
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_friction_one_caps_tangential_forces_and_some_contacts_slide(tmp_path):
     """Friction 1: |f_t| <= mu |f_n| at every pair and wall contact (to 1e-9), with sliding contacts under the punch.
 
@@ -455,7 +451,7 @@ def test_friction_one_caps_tangential_forces_and_some_contacts_slide(tmp_path):
     assert sliding > 0
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_frictionless_side_walls_leave_the_bottom_its_friction(tmp_path):
     """[walls] side_friction = 0: side-wall tangential forces (fy on an x plane) are exactly 0; the bottom's are not."""
     folder = run(bed_scene(tmp_path, walls={"side_friction": 0.0}))
@@ -482,7 +478,7 @@ def assert_same_chains(snapshot) -> None:
     assert np.array_equal(fast.high_stress, ref.high_stress) and np.array_equal(fast.chain_id, ref.chain_id)
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 @pytest.mark.parametrize("friction", [0.0, 0.1])
 def test_hexagonal_packing_runs_and_both_finders_agree(tmp_path, friction):
     """45 equal disks in hexagonal rows, squeezed by 2^-13 r, jammed between the side walls and punched to 2%.
@@ -535,7 +531,7 @@ def assert_mirror_symmetric(snapshot, mirror: np.ndarray) -> None:
     assert np.abs(sigma3[mirror] - sigma3).max() <= 1e-9 * np.abs(sigma3).max()
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_three_disks_under_a_punch_run_to_the_end(tmp_path):
     """Three disks on the floor, all under the punch: the run ends (phase done), each disk pinned by a spring pair.
 
@@ -567,7 +563,7 @@ def test_three_disks_under_a_punch_run_to_the_end(tmp_path):
         assert -snapshot.wall_forces[punch, 1] == pytest.approx(np.full(3, expected), rel=0.01)
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_small_initial_overlaps_are_released_within_the_energy_budget(tmp_path):
     """A hexagonal bed starting with 4% overlaps everywhere runs to the end; the guard counts their energy.
 
@@ -617,7 +613,7 @@ def settle_kinetic_energies(log: Path) -> np.ndarray:
     return data[:, header.index("c_ke")] + data[:, header.index("c_rot")]
 
 
-@needs_lammps
+@pytest.mark.engine("lammps")
 def test_punch_just_below_the_speed_bound_keeps_its_contacts_within_a_tenth(tmp_path):
     """At 0.99 of the speed bound (2.7 m/s) the run completes; the punch never presses a disk in by 10% of r.
 
@@ -643,7 +639,7 @@ def test_punch_just_below_the_speed_bound_keeps_its_contacts_within_a_tenth(tmp_
         assert np.all(pair < bound) and np.all(wall < bound)
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_liggghts_starts_from_positions_with_frictionless_side_walls(tmp_path):
     """LIGGGHTS runs a positions scene (its data file holds the file's disks) with side_friction 0.
 

@@ -4,12 +4,7 @@ import csv
 import json
 import subprocess
 import sys
-from pathlib import Path
 
-import pytest
-
-DATA = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
-pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {DATA}")
 STEPS = (0, 2000, 4000)
 
 
@@ -17,10 +12,10 @@ def forcechains(*args):
     return subprocess.run([sys.executable, "-m", "forcechains", "analyze", *args], capture_output=True, text=True)
 
 
-def test_every_frame_in_parallel_equals_each_frame_alone(tmp_path):
+def test_every_frame_in_parallel_equals_each_frame_alone(tmp_path, shared_data):
     atoms, pairs = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
-    atoms.write_text("".join((DATA / f"compress{s}.liggghts").read_text() for s in STEPS))
-    pairs.write_text("".join((DATA / f"pair{s}.txt").read_text() for s in STEPS))
+    atoms.write_text("".join((shared_data / f"compress{s}.liggghts").read_text() for s in STEPS))
+    pairs.write_text("".join((shared_data / f"pair{s}.txt").read_text() for s in STEPS))
     out = tmp_path / "frames"
     done = forcechains("--format", "liggghts", "--particles", str(atoms), "--contacts", str(pairs),
                        "--out-dir", str(out), "--workers", "2")

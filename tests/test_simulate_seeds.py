@@ -24,6 +24,7 @@ def test_seed_variant_changes_only_the_seed(tmp_path):
         seed_variant(no_seed, 1, tmp_path / "x.toml")
 
 
+@pytest.mark.engine("lammps")
 def test_two_seeds_give_two_different_valid_runs(tmp_path):
     out = tmp_path / "seeds"
     done = subprocess.run([sys.executable, "-m", "forcechains", "simulate", str(TINY), "--out", str(out), "--seeds", "2"],

@@ -17,7 +17,8 @@ from workflow.stability import stability
 from forcechains.study.tables import pareto_front
 from forcechains.study.plan import PlanOptions, plan, scaled, softened, with_dt_ratio
 
-from workflow_fixtures import INPUTS, scene_data
+from conftest import INPUTS
+from workflow_fixtures import scene_data
 
 
 def _snapshot(forces: np.ndarray) -> Snapshot:
@@ -132,6 +133,7 @@ def test_plan_shares_runs_and_starts_branches_from_the_base():
     assert refs == {"dt": "dt-0.0100", "stiffness": "table-i-settle", "snapshots": "table-i-indent"}
 
 
+@pytest.mark.engine("lammps")
 def test_study_of_the_tiny_scene_writes_its_tables(tmp_path, capsys):
     """A small real study (tiny scene, two dt settings, a forced one, two alphas): files, rows and refusal.
 

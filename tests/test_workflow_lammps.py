@@ -23,7 +23,10 @@ from workflow.lammps.driver import FINAL_DUMP
 from workflow.lammps.run import simulate
 from workflow.scene_file import read_scene
 
-from workflow_fixtures import INPUTS, VENV_BIN, lammps_session, variant
+from conftest import INPUTS, VENV_BIN
+from workflow_fixtures import lammps_session, variant
+
+pytestmark = pytest.mark.engine("lammps")
 
 TINY = INPUTS / "punch-tiny.toml"
 

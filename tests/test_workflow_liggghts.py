@@ -1,10 +1,9 @@
-"""The LIGGGHTS route (issue 5): input generation, real (small) LIGGGHTS runs, run folders, resume, MPI."""
+"""The LIGGGHTS route: input generation, real (small) LIGGGHTS runs, run folders, resume, MPI."""
 
 from __future__ import annotations
 
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -27,11 +26,9 @@ from workflow.restitution import clipped_restitution
 from workflow.runstate import RunState
 from workflow.liggghts.stl import box_triangles
 
-from workflow_fixtures import INPUTS, ROOT, read_matched_scene, scene_data, variant
+from conftest import INPUTS, ROOT
+from workflow_fixtures import read_matched_scene, scene_data, variant
 
-needs_liggghts = pytest.mark.skipif(
-    shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)"
-)
 MATCHED = {"contact": {"model": "matched", "tangential_damping": 0.0}, "rolling": {"friction": 0.1}}
 
 
@@ -48,8 +45,6 @@ def matched_variant(path: Path, drop: tuple[str, ...] = (), **tables) -> Path:
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> Path:
     """The tiny scene run once by LIGGGHTS, with snapshots."""
-    if shutil.which("liggghts") is None:
-        pytest.skip("LIGGGHTS is not installed (apt-get install liggghts)")
     folder = tmp_path_factory.mktemp("liggghts-tiny")
     scene, matched = read_matched_scene(matched_variant(folder / "scene.toml"))
     simulate(scene, folder / "run", options=Options(progress=False))
@@ -129,7 +124,7 @@ def test_punch_stl_is_a_closed_outward_box():
 # -- real LIGGGHTS runs ------------------------------------------------------------------------
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_run_folder_reads_like_a_lammps_run(tiny_run):
     scene, _ = read_matched_scene(tiny_run / "scene.toml")
     depths = [depth for depth, _ in read_run(tiny_run)]
@@ -144,7 +139,7 @@ def test_run_folder_reads_like_a_lammps_run(tiny_run):
     assert ids == {-1, -2, -3}
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_settled_bed_is_carried_by_the_walls(tiny_run):
     scene, _ = read_matched_scene(tiny_run / "scene.toml")
     _, snapshot = next(read_run(tiny_run))
@@ -159,7 +154,7 @@ def test_settled_bed_is_carried_by_the_walls(tiny_run):
     assert np.abs(net).sum() < 0.05 * weight.sum()
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
     """forces.csv (the mesh's own force) against the punch contacts of each snapshot."""
     scene, _ = read_matched_scene(tiny_run / "scene.toml")
@@ -172,13 +167,13 @@ def test_punch_reaction_is_minus_its_contact_forces(tiny_run):
         assert row[3:5] == pytest.approx(on_punch, rel=0.05, abs=0.02 * row[4])
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_log_reports_throughput(tiny_run):
     text = (tiny_run / "simulate.log").read_text()
     assert "atom-steps/s" in text and "snapshot at depth 0.1000" in text
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_dropped_disk_rebounds_with_the_model_restitution(tmp_path):
     """One disk of mean radius on the bottom wall: m* = m, so zeta is sqrt(2) that of two mean disks.
 
@@ -201,7 +196,7 @@ def test_dropped_disk_rebounds_with_the_model_restitution(tmp_path):
     assert atoms[0, 7] / 0.1 == pytest.approx(expected, rel=0.01)
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_liggghts_error_becomes_one_clear_message(tmp_path, monkeypatch):
     scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
     monkeypatch.setattr(liggghts_commands, "input_script", lambda scene, matched, done: "units si\nfrobnicate all\n")
@@ -209,7 +204,7 @@ def test_liggghts_error_becomes_one_clear_message(tmp_path, monkeypatch):
         simulate(scene, tmp_path / "run", options=Options(progress=False))
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
     scene, matched = read_matched_scene(tiny_run / "scene.toml")
     simulate(scene, tmp_path / "run", options=Options(progress=False, snapshots=False))
@@ -219,14 +214,14 @@ def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
     np.testing.assert_array_equal(with_snapshots, without)
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_existing_run_folder_is_not_overwritten(tiny_run):
     scene, matched = read_matched_scene(tiny_run / "scene.toml")
     with pytest.raises(InputError, match="already holds a run"):
         simulate(scene, tiny_run, options=Options(progress=False))
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
     scene_file = tiny_run / "scene.toml"
     folder = tmp_path / "run"
@@ -253,7 +248,7 @@ def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
     np.testing.assert_array_equal(resumed[last].positions, straight[last].positions)
 
 
-@needs_liggghts
+@pytest.mark.engine("liggghts")
 def test_two_ranks_complete_with_valid_snapshots(tmp_path):
     path = matched_variant(tmp_path / "s.toml", punch={"depths": [0.0, 0.01, 0.02]})
     scene, matched = read_matched_scene(path)

@@ -18,7 +18,8 @@ from workflow.scene_file import parse_scene, read_scene
 from workflow.contact import HookeRestitution, Matched
 from workflow.stability import check_stability, collision_time, stability
 
-from workflow_fixtures import INPUTS, scene_data, variant
+from conftest import INPUTS
+from workflow_fixtures import scene_data, variant
 
 
 @pytest.mark.parametrize("name", ["punch-paper", "punch-default", "punch-tiny", "punch-default-matched"])

@@ -9,10 +9,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
-INPUTS = ROOT / "inputs"
-VENV_BIN = ROOT / ".venv" / "bin"
+import tomli_w
+from conftest import INPUTS
 
 
 def scene_data(name: str = "punch-tiny") -> dict[str, Any]:
@@ -20,28 +18,9 @@ def scene_data(name: str = "punch-tiny") -> dict[str, Any]:
     return tomllib.loads((INPUTS / f"{name}.toml").read_text())
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return repr(value)
-    if isinstance(value, float):
-        return repr(float(value))  # numpy floats too
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {value!r} as TOML")
-
-
 def write_scene(path: Path, data: dict[str, Any]) -> Path:
     """Write a scene dict (tables of scalars and lists) as TOML; return the path."""
-    lines = []
-    for table, values in data.items():
-        lines.append(f"[{table}]")
-        lines += [f"{key} = {_toml_value(value)}" for key, value in values.items()]
-        lines.append("")
-    path.write_text("\n".join(lines))
+    path.write_text(tomli_w.dumps(data))
     return path
 
 
