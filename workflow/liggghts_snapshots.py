@@ -19,38 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from analysis.errors import InputError
+from analysis.io.dump import first_frame
 from analysis.snapshot import Snapshot
 
 from .liggghts_input import PAIR_COLUMNS, PRIMITIVE_WALLS, PUNCH_ID, WALL_COLUMNS, primitive_walls
 from .scene import Scene
-
-HEADER_LINES = 9
-
-
-def read_dump(path: Path) -> tuple[int, dict[str, np.ndarray], np.ndarray, np.ndarray]:
-    """One frame of a LIGGGHTS text dump written by this project.
-
-    Returns
-    -------
-    timestep : int
-    columns : dict of str to (rows,) float64
-        By the names of the ``ITEM: ATOMS``/``ENTRIES`` line.
-    box : (3, 2) float64, m
-    periodic : (3,) bool
-    """
-    try:
-        lines = path.read_text().splitlines()
-    except OSError as error:
-        raise InputError(f"{path}: cannot read: {error.strerror}") from None
-    if len(lines) < HEADER_LINES or not lines[0].startswith("ITEM: TIMESTEP"):
-        raise InputError(f"{path}: not a LIGGGHTS dump (no 'ITEM: TIMESTEP' header)")
-    names = lines[8].split()[2:]
-    rows = np.array([line.split() for line in lines[HEADER_LINES:]], dtype=np.float64).reshape(-1, len(names))
-    if rows.shape[0] != int(lines[3]):
-        raise InputError(f"{path}: {lines[3]} rows announced, {rows.shape[0]} found (truncated dump?)")
-    box = np.array([[float(v) for v in line.split()[:2]] for line in lines[5:8]])
-    periodic = np.array([flag == "pp" for flag in lines[4].split()[3:6]])
-    return int(lines[1]), {name: rows[:, k] for k, name in enumerate(names)}, box, periodic
 
 
 def _local(columns: dict[str, np.ndarray], names: tuple[str, ...]) -> dict[str, np.ndarray]:
@@ -70,14 +43,15 @@ def read_snapshot(scene: Scene, stem: Path) -> tuple[int, Snapshot]:
     snapshot : Snapshot
         Validated.
     """
-    step, atoms, box, periodic = read_dump(stem.with_name(stem.name + ".atoms.dump"))
+    atoms_header, atoms = first_frame(stem.with_name(stem.name + ".atoms.dump"))
+    step, box, periodic = atoms_header.timestep, atoms_header.box, atoms_header.periodic
     order = np.argsort(atoms["id"], kind="stable")
     atoms = {name: values[order] for name, values in atoms.items()}
     ids = atoms["id"].astype(np.int64)
     positions = np.column_stack([atoms["x"], atoms["y"]])
     radii = atoms["radius"]
 
-    pair_step, pair_columns, _, _ = read_dump(stem.with_name(stem.name + ".pairs.dump"))
+    pair_header, pair_columns = first_frame(stem.with_name(stem.name + ".pairs.dump"))
     pairs = _local(pair_columns, PAIR_COLUMNS)
     pair_ids = np.column_stack([pairs["id1"], pairs["id2"]]).astype(np.int64)
     _, first = np.unique(np.sort(pair_ids, axis=1), axis=0, return_index=True)  # newton off: once per rank
@@ -95,11 +69,11 @@ def read_snapshot(scene: Scene, stem: Path) -> tuple[int, Snapshot]:
         wall_ids.append(np.full(touching.size, wall_id))
         wall_forces.append(np.column_stack([atoms[f"f_force_{name}[1]"], atoms[f"f_force_{name}[2]"]])[touching])
         wall_points.append(points)
-    steps = {pair_step}
+    steps = {pair_header.timestep}
     walls_dump = stem.with_name(stem.name + ".walls.dump")
     if scene.punch is not None:
-        wall_step, wall_columns, _, _ = read_dump(walls_dump)
-        steps.add(wall_step)
+        wall_header, wall_columns = first_frame(walls_dump)
+        steps.add(wall_header.timestep)
         punch = _local(wall_columns, WALL_COLUMNS)
         wall_particles.append(np.searchsorted(ids, punch["id1"].astype(np.int64)))
         wall_ids.append(np.full(punch["id1"].size, PUNCH_ID))

@@ -35,7 +35,7 @@ The force (``force``, or ``force_normal`` plus ``force_tangential``) is the
 one on particle ``id1`` due to ``id2`` (pairs) or due to the wall (walls).
 The pair ``periodic`` flag (1: the pair touches across a periodic boundary)
 is checked against the minimum image of the particle positions: a mismatch
-is an `InputError` (see `analysis.io.lammps.check_periodic_flags`). The
+is an `InputError` (see `analysis.io.assemble.check_periodic_flags`). The
 particle positions and radii come from the per-atom dump beside the contact
 dumps (LIGGGHTS per-atom dumps are LAMMPS dumps); the ``pos`` columns are
 not used for the geometry. Wall contacts need ``id``, ``force`` and ``pos``
@@ -51,9 +51,10 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..snapshot import Snapshot
-from .lammps import Frame, FrameHeader, Source, first_snapshot, iter_lammps_frames
+from .assemble import ContactFiles, Frame, first_snapshot, iter_frames
+from .columns import Source
+from .dump import AXES, FrameHeader
 
-_XYZ = ("x", "y", "z")
 ORDER: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("pos", ("p1x", "p1y", "p1z", "p2x", "p2y", "p2z"), ("cx", "cy", "cz", "px", "py", "pz")),
     ("vel", ("v1x", "v1y", "v1z", "v2x", "v2y", "v2z"), ("wvx", "wvy", "wvz", "vx", "vy", "vz")),
@@ -147,7 +148,7 @@ class LiggghtsLayout:
         column = dict(zip(names, header.columns))
         direct = ("id1", "id2", "periodic", "cx", "cy", "cz")
         sources = {name: Source((column[name],)) for name in direct if name in column}
-        for axis in _XYZ:
+        for axis in AXES:
             parts = [f"f{axis}"] if f"f{axis}" in column else [f"fn{axis}", f"ft{axis}"]
             if all(part in column for part in parts):
                 sources[f"f{axis}"] = Source(tuple(column[part] for part in parts))
@@ -173,15 +174,9 @@ class LiggghtsLayout:
 
 
 def iter_liggghts_frames(
-    particles: str | Path,
-    pairs: str | Path | None,
-    walls: str | Path | None = None,
-    keywords: Sequence[str] = DEFAULT_KEYWORDS,
-    wall_keywords: Sequence[str] = DEFAULT_KEYWORDS,
-    history: int = 0,
-    wall_history: int | None = None,
-    timesteps: Collection[int] | None = None,
-    first_wall_id: int = -1,
+    particles: str | Path, pairs: str | Path | None, walls: str | Path | None = None,
+    keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
+    wall_history: int | None = None, timesteps: Collection[int] | None = None, first_wall_id: int = -1,
 ) -> Generator[Frame, None, None]:
     """Frames of a LIGGGHTS per-atom dump with its pair and wall contact dumps, lazily.
 
@@ -210,27 +205,16 @@ def iter_liggghts_frames(
     Frame
         ``(timestep, snapshot)``, validated, periodic flags checked.
     """
-    yield from iter_lammps_frames(
-        particles,
-        pairs,
-        LiggghtsLayout(tuple(keywords), history),
-        walls,
-        LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True,
-                       first_wall_id=first_wall_id),
-        timesteps,
-    )
+    pair_layout = LiggghtsLayout(tuple(keywords), history)
+    wall_layout = LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True,
+                                 first_wall_id=first_wall_id)
+    yield from iter_frames(particles, ContactFiles(pairs, pair_layout, walls, wall_layout), timesteps)
 
 
 def read_liggghts(
-    particles: str | Path,
-    pairs: str | Path | None,
-    walls: str | Path | None = None,
-    keywords: Sequence[str] = DEFAULT_KEYWORDS,
-    wall_keywords: Sequence[str] = DEFAULT_KEYWORDS,
-    history: int = 0,
-    wall_history: int | None = None,
-    timestep: int | None = None,
-    first_wall_id: int = -1,
+    particles: str | Path, pairs: str | Path | None, walls: str | Path | None = None,
+    keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
+    wall_history: int | None = None, timestep: int | None = None, first_wall_id: int = -1,
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame, or the one at `timestep`.
 

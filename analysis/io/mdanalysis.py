@@ -32,7 +32,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Snapshot
-from .lammps import ColumnSpec, DumpFile, FrameHeader, with_contacts
+from .assemble import ContactFiles, with_contacts
+from .columns import ColumnSpec
+from .dump import DumpFile, FrameHeader
 
 SIZE_COLUMNS = ("radius", "diameter")
 
@@ -58,12 +60,8 @@ def universe_from_dump(path: str | Path) -> Any:
 
 
 def read_mdanalysis(
-    universe: Any,
-    contacts: str | Path | None = None,
-    columns: ColumnSpec = None,
-    walls: str | Path | None = None,
-    wall_columns: ColumnSpec = None,
-    frame: int | None = None,
+    universe: Any, contacts: str | Path | None = None, columns: ColumnSpec = None, walls: str | Path | None = None,
+    wall_columns: ColumnSpec = None, frame: int | None = None,
 ) -> Snapshot:
     """A validated 3D `Snapshot` of one frame of an MDAnalysis ``Universe`` and its contact files.
 
@@ -115,7 +113,8 @@ def read_mdanalysis(
         "periodic": header.periodic,
     }
     label = lambda k: f"{trajectory.filename}, frame {ts.frame}, atom id {fields['ids'][k]}"  # noqa: E731
-    return with_contacts(fields, label, header.timestep, contacts, columns, walls, wall_columns)
+    files = ContactFiles.mapped(contacts, columns, walls, wall_columns)
+    return with_contacts(fields, label, header.timestep, files)
 
 
 def _frame_header(trajectory: Any) -> FrameHeader:

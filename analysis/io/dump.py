@@ -1,0 +1,312 @@
+"""LAMMPS text dumps, frame by frame: headers, and data blocks as float64 columns.
+
+LAMMPS and LIGGGHTS write per-atom ``dump custom`` files and ``dump local``
+files in one layout, frame after frame::
+
+    ITEM: TIMESTEP              (ITEM: UNITS and ITEM: TIME may come first)
+    4000
+    ITEM: NUMBER OF ATOMS       (NUMBER OF ENTRIES in a dump local)
+    415
+    ITEM: BOX BOUNDS pp ff fm   (one lo/hi line per axis; triclinic boxes are refused)
+    0 0.146
+    ...
+    ITEM: ATOMS id type x y z radius ...   (ITEM: ENTRIES c_pl[1] c_pl[2] ... in a dump local)
+    <one row per atom or contact>
+
+Box bounds come from ``BOX BOUNDS``; an axis is periodic exactly when its
+boundary flag is ``pp`` (``f``, ``s``, ``m`` are not periodic). A header
+without flags (old LAMMPS) counts as non-periodic.
+
+`DumpFile` memory-maps the file and scans its frames lazily: only the frame
+being read is parsed. The data block of a frame goes through pyarrow's
+multithreaded CSV reader with a space delimiter; blocks it refuses (padded
+columns from ``dump_modify format``, a row of another width, text in a
+number) go to `numpy.loadtxt`, which reads them or words the error with the
+file line.
+"""
+
+from __future__ import annotations
+
+import mmap
+import re
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pa_csv
+
+from ..errors import InputError
+from ..snapshot import Labeller
+from .table import line_of_row, require_columns
+
+AXES = ("x", "y", "z")
+TRAILING_COLUMN = "\x00trailing"
+"""Name of the empty field after a row's trailing space (LAMMPS ends each row with one)."""
+BLOCK_SIZE = 1 << 22
+"""Bytes per pyarrow parsing task: 4 MiB measured fastest on 2 cores."""
+
+
+@dataclass(frozen=True)
+class FrameHeader:
+    """The header of one frame of a dump, and where its data rows are.
+
+    Attributes
+    ----------
+    path : Path
+    timestep : int
+    count : int
+        Rows announced by ``NUMBER OF ATOMS`` / ``NUMBER OF ENTRIES``.
+    box : (3, 2) float64, m
+        Lower and upper bound per axis.
+    periodic : (3,) bool
+        Axes with boundary flags ``pp``.
+    kind : str
+        ``"ATOMS"``, ``"ENTRIES"`` or the label set by ``dump_modify label``.
+    columns : tuple of str
+        Column names of the ``ITEM: ATOMS`` / ``ITEM: ENTRIES`` line.
+    start, end : int
+        Byte range of the data rows.
+    offset, count_offset : int
+        Byte offsets of the frame's first header line and of its ``NUMBER
+        OF`` line (for messages).
+    """
+
+    path: Path
+    timestep: int
+    count: int
+    box: np.ndarray
+    periodic: np.ndarray
+    kind: str
+    columns: tuple[str, ...]
+    start: int
+    end: int
+    offset: int
+    count_offset: int
+
+    def row_label(self) -> Labeller:
+        """Maps a data row (0-based) to ``"file, line L"`` (reads the file again: messages only)."""
+        return lambda row: f"{self.path}, line {line_of_row(self.path, row, line_number(self.path, self.start) - 1)}"
+
+
+def line_number(path: Path, offset: int) -> int:
+    """1-based line number of the line holding byte `offset` (messages only)."""
+    with open(path, "rb") as handle:
+        return handle.read(offset).count(b"\n") + 1
+
+
+def place(path: Path, offset: int, lines_after: int = 0) -> str:
+    """``"file, line L"`` for the line holding byte `offset`, or `lines_after` lines below it."""
+    return f"{path}, line {line_number(path, offset) + lines_after}"
+
+
+class DumpFile:
+    """A LAMMPS text dump, memory-mapped; its frames are scanned lazily.
+
+    Use as a context manager; arrays returned by `read` stay valid after it
+    closes.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read or is empty.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        try:
+            with open(self.path, "rb") as handle:
+                if handle.seek(0, 2) == 0:
+                    raise InputError(f"{self.path}: empty file (expected an 'ITEM: TIMESTEP' header)")
+                self._map = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+            self._arrow = pa.memory_map(str(self.path))
+        except OSError as error:
+            raise InputError(f"{self.path}: cannot read: {error.strerror}") from None
+
+    def __enter__(self) -> "DumpFile":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._map.close()
+        self._arrow.close()
+
+    def headers(self) -> Iterator[FrameHeader]:
+        """The frame headers in file order, each parsed when reached."""
+        position = 0
+        while position < len(self._map):
+            header = self._parse_header(position)
+            yield header
+            position = header.end
+
+    def read(self, header: FrameHeader, names: list[str]) -> dict[str, np.ndarray]:
+        """The columns `names` of the frame's rows, each a (count,) float64 array.
+
+        Raises
+        ------
+        InputError
+            For a missing column, a row of another width than the header, a
+            value that is not a number, or a row count other than announced.
+        """
+        require_columns(self.path, list(header.columns), names)
+        self._arrow.seek(header.start)
+        columns = _parse_block(header, self._arrow.read_buffer(header.end - header.start), names)
+        rows = columns[names[0]].shape[0]
+        if rows != header.count:
+            raise InputError(
+                f"{place(self.path, header.count_offset, 1)}: NUMBER OF {header.kind} "
+                f"says {header.count} but {rows} rows follow (truncated file?)"
+            )
+        return columns
+
+    def _next_item(self, position: int) -> int:
+        """Byte offset of the next line starting with ``ITEM:`` at or after `position`, else the file size."""
+        while (found := self._map.find(b"ITEM:", position)) > 0 and self._map[found - 1] != ord("\n"):
+            position = found + 1
+        return len(self._map) if found < 0 else found
+
+    def _parse_header(self, position: int) -> FrameHeader:
+        """The header of the frame whose first line starts at byte `position`."""
+        items: dict[str, tuple[int, str, list[bytes]]] = {}
+        self._map.seek(position)
+        while True:
+            offset = self._map.tell()
+            text = self._map.readline().decode("utf-8", errors="replace").strip()
+            if not text.startswith("ITEM:"):
+                what = f"got {text[:60]!r}" if text else "the file ends inside the header"
+                raise InputError(f"{place(self.path, offset)}: expected an 'ITEM:' line, {what}")
+            name = text[5:].strip()
+            key = _item_key(name)
+            if key is None:  # the line naming the columns: ATOMS, ENTRIES or a dump_modify label
+                break
+            values = [self._map.readline() for _ in range(3 if key == "BOX BOUNDS" else 1)]
+            if not all(value.strip() for value in values):
+                raise InputError(f"{place(self.path, offset)}: the file ends inside ITEM: {name}")
+            items[key] = (offset, name, values)
+        kind, *columns = name.split()
+        start = self._map.tell()
+        return _header(self.path, items, kind, tuple(columns), (position, start, self._next_item(start)), offset)
+
+
+def _item_key(name: str) -> str | None:
+    """The header item `name` is (``"TIMESTEP"``, ``"NUMBER OF"``, ...), None for the column line."""
+    if name in ("TIMESTEP", "TIME", "UNITS"):
+        return name
+    return next((key for key in ("NUMBER OF", "BOX BOUNDS") if name.startswith(key)), None)
+
+
+def _header(
+    path: Path, items: dict, kind: str, columns: tuple[str, ...], offsets: tuple[int, int, int], columns_offset: int
+) -> FrameHeader:
+    """A `FrameHeader` from the raw header items and the byte offsets (frame, data start, data end)."""
+    for key in ("TIMESTEP", "NUMBER OF", "BOX BOUNDS"):
+        if key not in items:
+            raise InputError(f"{place(path, columns_offset)}: no 'ITEM: {key}' before 'ITEM: {kind}'")
+    count_offset, count_name, count_value = items["NUMBER OF"]
+    if count_name != f"NUMBER OF {kind}":
+        raise InputError(f"{place(path, count_offset)}: 'ITEM: {count_name}' but the rows are 'ITEM: {kind}'")
+    box_offset, box_name, box_lines = items["BOX BOUNDS"]
+    flags = box_name.split()[2:]
+    if {"xy", "xz", "yz"} & set(flags):
+        raise InputError(f"{place(path, box_offset)}: triclinic boxes are not supported ({box_name})")
+    return FrameHeader(
+        path=path,
+        timestep=_integer(path, items["TIMESTEP"][0], items["TIMESTEP"][2][0], "timestep"),
+        count=_integer(path, count_offset, count_value[0], "row count"),
+        box=np.array([_bounds(path, box_offset, axis, line) for axis, line in enumerate(box_lines)]),
+        periodic=np.array([flag == "pp" for flag in flags] if len(flags) == 3 else [False] * 3),
+        kind=kind,
+        columns=columns,
+        start=offsets[1],
+        end=offsets[2],
+        offset=offsets[0],
+        count_offset=count_offset,
+    )
+
+
+def _integer(path: Path, offset: int, line: bytes, what: str) -> int:
+    """The integer on the line after the header item at byte `offset`."""
+    try:
+        return int(line)
+    except ValueError:
+        raise InputError(f"{place(path, offset, 1)}: {what} must be an integer, got {line.strip()!r}") from None
+
+
+def _bounds(path: Path, offset: int, axis: int, line: bytes) -> list[float]:
+    """Lower and upper bound (m) of `axis` from its ``BOX BOUNDS`` line."""
+    fields = line.split()
+    try:
+        return [float(fields[0]), float(fields[1])]
+    except (ValueError, IndexError):
+        raise InputError(
+            f"{place(path, offset, 1 + axis)}: box bounds of {AXES[axis]} must be two numbers, got {line.strip()!r}"
+        ) from None
+
+
+def _parse_block(header: FrameHeader, block: pa.Buffer, names: list[str]) -> dict[str, np.ndarray]:
+    """Columns `names` of the rows in `block` (zero-copy over the mapped file), float64: pyarrow, else numpy."""
+    first = block.slice(0, min(4096, block.size)).to_pybytes().partition(b"\n")[0]
+    column_names = list(header.columns) + ([TRAILING_COLUMN] if first.endswith(b" ") else [])
+    try:
+        return _parse_block_arrow(block, column_names, names)
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return _parse_block_numpy(header, block.to_pybytes(), names)
+
+
+def _parse_block_arrow(block: pa.Buffer, column_names: list[str], names: list[str]) -> dict[str, np.ndarray]:
+    """The fast route: pyarrow's CSV reader, space-delimited, every wanted column float64."""
+    table = pa_csv.read_csv(
+        pa.BufferReader(block),
+        read_options=pa_csv.ReadOptions(column_names=column_names, block_size=BLOCK_SIZE),
+        parse_options=pa_csv.ParseOptions(delimiter=" "),
+        convert_options=pa_csv.ConvertOptions(
+            include_columns=names,
+            column_types={name: pa.float64() for name in names},
+            null_values=[],
+            strings_can_be_null=False,
+        ),
+    )
+    return {name: table.column(name).to_numpy() for name in names}
+
+
+def _parse_block_numpy(header: FrameHeader, block: bytes, names: list[str]) -> dict[str, np.ndarray]:
+    """What pyarrow refuses: `numpy.loadtxt`, or an InputError naming the line and the problem."""
+    lines = block.decode("utf-8", errors="replace").splitlines()
+    first_line = line_number(header.path, header.start)
+    width = len(header.columns)
+    for k, line in enumerate(lines):
+        count = len(line.split())
+        if count and count != width:
+            raise InputError(
+                f"{header.path}, line {first_line + k}: {count} values but ITEM: {header.kind} names {width} columns"
+            )
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(lines, usecols=[header.columns.index(n) for n in names], ndmin=2, comments=None)
+    except ValueError as error:
+        row = re.search(r"at row (\d+)", str(error))
+        where = header.row_label()(int(row.group(1))) if row else str(header.path)
+        reason = re.sub(r"\s*at row \d+(, column \d+)?\.?", "", str(error)).split(";")[0]
+        raise InputError(f"{where}: {reason}") from None
+    return dict(zip(names, data.reshape(-1, len(names)).T))
+
+
+def first_frame(path: str | Path) -> tuple[FrameHeader, dict[str, np.ndarray]]:
+    """The header and every column of the first frame of a dump.
+
+    Returns
+    -------
+    header : FrameHeader
+    columns : dict of str to (count,) float64
+        By the names of the ``ITEM: ATOMS`` / ``ITEM: ENTRIES`` line, in its order.
+
+    Raises
+    ------
+    InputError
+        As `DumpFile.read`.
+    """
+    with DumpFile(path) as dump:
+        header = next(dump.headers())
+        return header, dump.read(header, list(header.columns))
