@@ -21,7 +21,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Labeller, Snapshot, Where
-from .columns import ColumnMap, ColumnSource, ColumnSpec, column_source, evaluate, resolve_fields
+from .columns import (
+    ColumnMap, ColumnSource, ColumnSpec, DefaultPairColumns, column_source, evaluate, project_wall_columns,
+    resolve_fields,
+)
 from .dump import AXES, DumpFile, FrameHeader, place
 from .table import ids_to_indices, integer_column
 
@@ -47,41 +50,61 @@ class ContactFiles:
     pair_columns : ColumnSource
         Column mapping of `pairs`.
     walls : path or None
-        Wall contacts; None: no wall contacts.
+        Wall contacts; None: none, or those of the per-atom file (`walls_of_particles`).
     wall_columns : ColumnSource
         Column mapping of `walls` (gives ``wall`` and ``cx cy [cz]``).
+    walls_of_particles : bool
+        Where `walls` is None, the wall contacts of the per-atom frame's
+        columns of this project's layout (`analysis.io.columns.project_wall_columns`).
     """
 
     pairs: str | Path | None = None
     pair_columns: ColumnSource = field(default_factory=lambda: ColumnMap({}))
     walls: str | Path | None = None
     wall_columns: ColumnSource = field(default_factory=lambda: ColumnMap({}))
+    walls_of_particles: bool = False
 
     @classmethod
     def mapped(
         cls, pairs: str | Path | None, columns: ColumnSpec, walls: str | Path | None, wall_columns: ColumnSpec
     ) -> ContactFiles:
-        """Contact files with their mappings as the readers accept them (see `column_source`)."""
-        return cls(pairs, column_source(columns), walls, column_source(wall_columns))
+        """Contact files with mappings as the readers take them (`column_source`), this project's by default.
+
+        Pairs without `columns`: `DefaultPairColumns`; without `walls` and
+        `wall_columns`: `walls_of_particles`.
+        """
+        return cls(pairs, column_source(columns, DefaultPairColumns()), walls, column_source(wall_columns),
+                   walls_of_particles=walls is None and wall_columns is None)
 
     def open(self, stack: ExitStack) -> dict[str, DumpFile]:
         """The files given, opened on `stack`: ``"pairs"`` and/or ``"walls"``."""
         paths = {"pairs": self.pairs, "walls": self.walls}
         return {kind: stack.enter_context(DumpFile(path)) for kind, path in paths.items() if path is not None}
 
-    def frames(self, dumps: dict[str, DumpFile], headers: dict[str, FrameHeader]) -> dict[str, ContactFrame]:
-        """The `ContactFrame` of each opened file at its frame `headers[kind]`."""
-        mappings = {"pairs": self.pair_columns, "walls": self.wall_columns}
-        return {kind: ContactFrame(dump, headers[kind], mappings[kind]) for kind, dump in dumps.items()}
+    def frames(
+        self, dumps: dict[str, DumpFile], headers: dict[str, FrameHeader], atoms: DumpFile, atoms_header: FrameHeader,
+        dimension: int,
+    ) -> dict[str, ContactFrame]:
+        """The `ContactFrame` of each of `dumps` (by kind) at `headers[kind]`; the particles' walls.
+
+        `atoms` and `atoms_header` are the per-atom file and frame of the
+        particles, of `dimension` 2 or 3 (for `walls_of_particles`).
+        """
+        mappings = {"pairs": (self.pair_columns,), "walls": (self.wall_columns,)}
+        frames = {kind: ContactFrame(dump, headers[kind], mappings[kind]) for kind, dump in dumps.items()}
+        wall_mappings = project_wall_columns(atoms_header, dimension) if self.walls_of_particles else ()
+        if self.walls is None and wall_mappings:
+            frames["walls"] = ContactFrame(atoms, atoms_header, wall_mappings)
+        return frames
 
 
 @dataclass(frozen=True)
 class ContactFrame:
-    """One frame of an open contact file and the column mapping of its rows."""
+    """One frame of an open contact file and the column mappings of its rows (their rows follow each other)."""
 
     dump: DumpFile
     header: FrameHeader
-    mapping: ColumnSource
+    mappings: tuple[ColumnSource, ...]
 
 
 def iter_frames(
@@ -118,14 +141,15 @@ def iter_frames(
             partners = {kind: _partner(header, dumps[kind], stream) for kind, stream in streams.items()}
             if timesteps is not None and header.timestep not in timesteps:
                 continue
-            snapshot = assemble(particle_fields(atoms, header), header.row_label(), files.frames(dumps, partners))
-            yield Frame(header.timestep, snapshot)
+            fields = particle_fields(atoms, header)
+            contacts = files.frames(dumps, partners, atoms, header, fields["positions"].shape[1])
+            yield Frame(header.timestep, assemble(fields, header.row_label(), contacts))
 
 
 def with_contacts(
-    fields: dict[str, np.ndarray], particle_label: Labeller, timestep: int, files: ContactFiles
+    fields: dict[str, np.ndarray], particle_label: Labeller, atoms_header: FrameHeader, files: ContactFiles
 ) -> Snapshot:
-    """A validated `Snapshot` of particles read elsewhere, with the contacts at `timestep`.
+    """A validated `Snapshot` of particles read elsewhere, with the contacts of their timestep.
 
     Parameters
     ----------
@@ -133,8 +157,9 @@ def with_contacts(
         `Snapshot` keyword arguments of the particles (see `particle_fields`).
     particle_label : Labeller
         Names the place of a particle row in its source.
-    timestep : int
-        The frame of the contact files to use (the first with this timestep).
+    atoms_header : FrameHeader
+        The frame of the per-atom dump the particles are of; the contact
+        files are read at their first frame with its timestep.
     files : ContactFiles
 
     Returns
@@ -144,8 +169,9 @@ def with_contacts(
     Raises
     ------
     InputError
-        As `iter_frames`, or when a contact file has no frame at `timestep`.
+        As `iter_frames`, or when a contact file has no frame at the timestep.
     """
+    timestep = atoms_header.timestep
     with ExitStack() as stack:
         dumps = files.open(stack)
         headers = {}
@@ -153,7 +179,9 @@ def with_contacts(
             headers[kind] = next((h for h in dump.headers() if h.timestep == timestep), None)
             if headers[kind] is None:
                 raise InputError(f"{dump.path}: no frame at timestep {timestep}")
-        return assemble(fields, particle_label, files.frames(dumps, headers))
+        atoms = stack.enter_context(DumpFile(atoms_header.path))
+        contacts = files.frames(dumps, headers, atoms, atoms_header, fields["positions"].shape[1])
+        return assemble(fields, particle_label, contacts)
 
 
 def first_snapshot(frames: Generator[Frame, None, None], particles: str | Path, timestep: int | None) -> Snapshot:
@@ -283,19 +311,26 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
 
 
 def _contacts(frame: ContactFrame, required: list[str], optional: list[str]) -> _Contacts:
-    """Contact fields of one frame, rows with ``touching == 0`` dropped."""
+    """Contact fields of one frame, the rows of each mapping in turn, rows with ``touching == 0`` dropped.
+
+    The columns of all mappings are parsed in one pass over the frame.
+    """
     header = frame.header
-    sources = resolve_fields(frame.mapping, header, required, optional + ["touching"])
-    names = list(dict.fromkeys(c for source in sources.values() for c in source.columns))
+    per_mapping = [resolve_fields(mapping, header, required, optional + ["touching"]) for mapping in frame.mappings]
+    names = list(dict.fromkeys(c for sources in per_mapping for source in sources.values() for c in source.columns))
     if not names:
         raise InputError(f"{frame.dump.path}: the column mapping names no column of the file, only constants")
     table = frame.dump.read(header, names)
-    fields = {name: evaluate(source, table, header.count) for name, source in sources.items()}
+    parts, rows = [], []
+    for sources in per_mapping:
+        fields = {name: evaluate(source, table, header.count) for name, source in sources.items()}
+        kept = np.flatnonzero(fields.pop("touching") != 0) if "touching" in fields else None
+        parts.append(fields if kept is None else {name: values[kept] for name, values in fields.items()})
+        rows.append(np.arange(header.count) if kept is None else kept)
+    fields = {name: np.concatenate([part[name] for part in parts]) for name in parts[0]} if len(parts) > 1 else parts[0]
+    file_rows = np.concatenate(rows)
     label = header.row_label()
-    if "touching" not in fields:
-        return _Contacts(fields, label)
-    rows = np.flatnonzero(fields.pop("touching") != 0)
-    return _Contacts({name: values[rows] for name, values in fields.items()}, lambda k: label(int(rows[k])))
+    return _Contacts(fields, lambda k: label(int(file_rows[k])))
 
 
 def _indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray:

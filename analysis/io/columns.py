@@ -136,6 +136,62 @@ def _is_number(text: str) -> bool:
     return True
 
 
+PROJECT_CONTACT_HEADER = (
+    "c_pair_atoms[1]", "c_pair_atoms[2]", "c_pair_force[1]", "c_pair_force[2]", "c_pair_force[3]", "c_pair_force[4]",
+)
+"""Columns of this project's contact dump: atom ids, normal force x y, tangential force x y (on the first atom)."""
+PROJECT_CONTACT_COLUMNS = parse_columns(
+    "id1=c_pair_atoms[1],id2=c_pair_atoms[2],fx=c_pair_force[1]+c_pair_force[3],fy=c_pair_force[2]+c_pair_force[4]"
+)
+"""The mapping of `PROJECT_CONTACT_HEADER`: the force is normal plus tangential."""
+PROJECT_WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
+"""Wall fix ID -> wall id in this project's snapshots (as `workflow.lammps_input.WALL_IDS`)."""
+PROJECT_WALL_FIELDS = {"touching": 1, "fx": 2, "fy": 3, "fz": 4, "cx": 5, "cy": 6, "cz": 7}
+"""Field -> column (1-based) of the per-atom ``contacts`` array of ``fix wall/gran`` and ``wall/gran/region``."""
+
+
+@dataclass(frozen=True)
+class DefaultPairColumns:
+    """The pair mapping where none is given (a `ColumnSource`).
+
+    `PROJECT_CONTACT_COLUMNS` on a header of exactly `PROJECT_CONTACT_HEADER`
+    (this project's contact dump), else every field from the column of its
+    own name.
+    """
+
+    def resolve(self, header: FrameHeader) -> dict[str, Source]:
+        """Where each contact field of a frame of `header` is."""
+        mapping = PROJECT_CONTACT_COLUMNS if header.columns == PROJECT_CONTACT_HEADER else ColumnMap({})
+        return mapping.resolve(header)
+
+
+def project_wall_columns(header: FrameHeader, dimension: int) -> tuple[ColumnMap, ...]:
+    """Mappings of the wall contacts in a per-atom frame of this project's layout.
+
+    Parameters
+    ----------
+    header : FrameHeader
+        A per-atom frame (``ITEM: ATOMS``).
+    dimension : int
+        2 or 3, of the particles; in 2D the z columns (4, 7) are not needed.
+
+    Returns
+    -------
+    tuple of ColumnMap
+        One per wall of `PROJECT_WALL_IDS` (in its order) of which the header
+        has every column ``f_<wall>[k]`` of `PROJECT_WALL_FIELDS` the
+        dimension needs, mapping those fields, ``id1`` (the ``id`` column)
+        and the constant wall id; empty when the header has none.
+    """
+    needed = [name for name in PROJECT_WALL_FIELDS if dimension == 3 or name not in ("fz", "cz")]
+    mappings = []
+    for wall, wall_id in PROJECT_WALL_IDS.items():
+        fields = {name: Source((f"f_{wall}[{PROJECT_WALL_FIELDS[name]}]",)) for name in needed}
+        if all(source.columns[0] in header.columns for source in fields.values()):
+            mappings.append(ColumnMap({"id1": Source(("id",)), **fields, "wall": Source(offset=float(wall_id))}))
+    return tuple(mappings)
+
+
 def column_source(spec: ColumnSpec, default: ColumnSource = ColumnMap({})) -> ColumnSource:
     """The `ColumnSource` of a mapping as the readers accept it; `default` where `spec` is None.
 
@@ -149,7 +205,9 @@ def column_source(spec: ColumnSpec, default: ColumnSource = ColumnMap({})) -> Co
     return parse_columns(spec) if isinstance(spec, (str, Path, Mapping)) else spec
 
 
-def resolve_fields(mapping: ColumnSource, header: FrameHeader, required: list[str], optional: list[str]) -> dict[str, Source]:
+def resolve_fields(
+    mapping: ColumnSource, header: FrameHeader, required: list[str], optional: list[str]
+) -> dict[str, Source]:
     """The sources of the `required` fields and of those `optional` ones the mapping gives, for one frame.
 
     Raises

@@ -17,7 +17,13 @@ Particles (``ITEM: ATOMS``), any column order, other columns ignored:
 
 Contacts (any dump with named columns, ``dump local`` typically): a column
 mapping (`analysis.io.columns`) says which columns hold each field. Wall
-contacts come from a second file and mapping.
+contacts come from a second file and mapping. This project's own dumps
+(``snapshots/depth-*.atoms.dump`` and ``.contacts.dump`` of a run folder)
+need neither: without a mapping, a contact file with this project's header
+is read with its mapping (`analysis.io.columns.PROJECT_CONTACT_COLUMNS`), and
+without a wall file and wall mapping, the wall contacts are read from the
+``fix wall/gran`` columns of the per-atom file (``f_bottom[1]`` ...,
+`analysis.io.columns.project_wall_columns`), where it has them.
 
 A ``periodic`` column is checked against the geometry: a contact is across
 the boundary exactly when the separation of the two centres (as the
@@ -67,10 +73,13 @@ def iter_lammps_frames(
         Particle-particle contacts (``dump local``), with the same
         timesteps frame for frame. None: no pair contacts.
     columns : mapping string, TOML path, dict or ColumnSource, optional
-        Column mapping of `contacts` (`analysis.io.columns`); None: fields
-        read from columns of their own names.
+        Column mapping of `contacts` (`analysis.io.columns`); None: this
+        project's mapping on a contact file of its header, else fields read
+        from columns of their own names.
     walls : path, optional
-        Wall contacts, with the same timesteps.
+        Wall contacts, with the same timesteps. None (and no `wall_columns`):
+        the project's wall columns of `particles`, if it has them, else no
+        wall contacts.
     wall_columns : as `columns`
         Column mapping of `walls` (needs ``wall`` and ``cx cy [cz]``).
     timesteps : collection of int, optional

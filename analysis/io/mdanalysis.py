@@ -20,7 +20,14 @@ What MDAnalysis changes, and how it is undone
   file's float64 values. Use `read_lammps` where that matters.
 * **Dimension.** MDAnalysis always has x, y, z; the snapshot is 3D (use
   `analysis.projection.project_to_plane` for quasi-2D data). Periodic flags
-  come from the dump header's boundary flags.
+  come from the dump header's boundary flags. A dump without a z column
+  (this project's 2D dumps) is refused by MDAnalysis.
+
+Contacts follow `analysis.io.lammps.read_lammps`: without a mapping, a
+contact file of this project's header is read with its mapping, and without
+a wall file and wall mapping, wall contacts come from the project's ``fix
+wall/gran`` columns of the per-atom dump, where it has them (float64, read
+by our reader).
 """
 
 from __future__ import annotations
@@ -114,7 +121,7 @@ def read_mdanalysis(
     }
     label = lambda k: f"{trajectory.filename}, frame {ts.frame}, atom id {fields['ids'][k]}"  # noqa: E731
     files = ContactFiles.mapped(contacts, columns, walls, wall_columns)
-    return with_contacts(fields, label, header.timestep, files)
+    return with_contacts(fields, label, header, files)
 
 
 def _frame_header(trajectory: Any) -> FrameHeader:
