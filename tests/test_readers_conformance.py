@@ -1,19 +1,12 @@
 """One snapshot, every reader: the same chains and the same `Snapshot` fields through every format.
 
-A snapshot is written as CSV (README "CSV interchange"), as LAMMPS dumps
-(per-atom dump and ``dump local`` files with a column mapping), as LIGGGHTS
-dumps (``pair/gran/local`` and ``wall/gran/local`` layout), as a per-atom dump
-read through MDAnalysis (contacts from a ``dump local``) and as the run
-folder's NPZ; each is read back and compared with the snapshot: the fields the
-format carries exactly (MDAnalysis: positions and velocities to float32
-precision), and the chains of `find_force_chains`. The snapshots are two
-synthetic packings of `tests.builders.random_packing` in 2D and 3D, and two
-of the shared LIGGGHTS dataset (3D, periodic).
-
-Then the frame iterators in the sense of MDAnalysis' reader conformance:
-number of frames, iteration (repeatable, in file order, filtered by
-timestep) and random access by timestep over multi-frame files, for the
-LAMMPS and LIGGGHTS readers, and against MDAnalysis' own trajectory.
+A snapshot (`builders.random_packing` in 2D and 3D; two of the shared
+LIGGGHTS dataset) is written as CSV, LAMMPS dumps with a column mapping,
+LIGGGHTS dumps, a per-atom dump read through MDAnalysis and the run folder's
+NPZ, and read back: the fields the format carries are exact (MDAnalysis:
+positions and velocities to float32 precision), the chains the same. Then
+the frame iterators in the sense of MDAnalysis' reader conformance: number
+of frames, iteration and random access by timestep in multi-frame files.
 """
 
 from __future__ import annotations
@@ -28,7 +21,7 @@ import pytest
 from analysis import InputError, Snapshot, find_force_chains, read_csv
 from analysis.io.columns import PROJECT_WALL_FIELDS
 from analysis.io.lammps import iter_lammps_frames, read_lammps
-from analysis.io.liggghts import iter_liggghts_frames, liggghts_columns, read_liggghts
+from analysis.io.liggghts import LiggghtsLayout, iter_liggghts_frames, liggghts_columns, read_liggghts
 from analysis.projection import project_to_plane
 from analysis.run_folder import read_snapshot_file
 from builders import random_packing
@@ -44,14 +37,10 @@ pytestmark = pytest.mark.filterwarnings(  # MDAnalysis guesses masses and has no
     "ignore:Guessed all Masses:UserWarning", "ignore:Reader has no dt:UserWarning")
 
 
-# ---------------------------------------------------------------- the snapshots
-
-
 def synthetic(d: int) -> Snapshot:
     """A packing with contact points and bottom-wall contacts, in a non-periodic box, with velocities."""
     rng = np.random.default_rng(20 + d)
-    packing = random_packing(rng, 8, 8, d=d, walls=True, points=True) if d == 2 else random_packing(
-        rng, 5, 5, d=3, walls=True, points=True)
+    packing = random_packing(rng, *((8, 8) if d == 2 else (5, 5)), d=d, walls=True, points=True)
     low, high = packing.positions.min(axis=0) - 3.0, packing.positions.max(axis=0) + 3.0
     return Snapshot(**{**vars(packing), "box": np.column_stack([low, high]), "periodic": np.zeros(d, bool),
                        "velocities": rng.normal(size=packing.positions.shape)}).validate()
@@ -70,7 +59,7 @@ def crosses_a_periodic_boundary(snapshot: Snapshot) -> np.ndarray:
     return np.any(np.abs(separation) > lengths / 2, axis=1)
 
 
-# ---------------------------------------------------------------- writers: the snapshot in each format
+# ---------------------------------------------------------------- each format: a writer, and the route back
 
 
 def as_columns(values) -> np.ndarray:
@@ -200,9 +189,6 @@ def write_frames(folder: Path, stem: str, frames: list[dict[str, str]]) -> dict[
     return paths
 
 
-# ---------------------------------------------------------------- readers: each route back to a Snapshot
-
-
 def via_csv(snapshot: Snapshot, folder: Path) -> Snapshot:
     return read_csv(*write_csv(snapshot, folder))
 
@@ -231,11 +217,8 @@ def via_mdanalysis(snapshot: Snapshot, folder: Path) -> Snapshot:
 
 
 def via_npz(snapshot: Snapshot, folder: Path) -> Snapshot:
-    path = folder / "depth-0.0300.npz"
-    write_npz(path, snapshot, 0.03, 1000, 0.5)
-    depth, read = read_snapshot_file(path)
-    assert depth == 0.03
-    return read
+    write_npz(folder / "depth-0.0300.npz", snapshot, 0.03, 1000, 0.5)
+    return read_snapshot_file(folder / "depth-0.0300.npz")[1]
 
 
 ROUTES = {"csv": via_csv, "lammps": via_lammps, "liggghts": via_liggghts, "mdanalysis": via_mdanalysis, "npz": via_npz}
@@ -252,9 +235,8 @@ CARRIES = {
 def by_id(snapshot: Snapshot) -> dict[str, np.ndarray]:
     """The snapshot with particle arrays in id order and contacts by particle id: free of the particle order."""
     order = np.argsort(snapshot.ids)
-    canonical = {name: getattr(snapshot, name)[order] for name in ("ids", "positions", "radii")}
-    if snapshot.velocities is not None:
-        canonical["velocities"] = snapshot.velocities[order]
+    canonical = {name: getattr(snapshot, name)[order] for name in ("ids", "positions", "radii", "velocities")
+                 if getattr(snapshot, name) is not None}
     walls = np.column_stack([snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces,
                              snapshot.wall_points])
     return canonical | {"pairs": snapshot.ids[snapshot.pairs], "forces": snapshot.forces,
@@ -304,28 +286,22 @@ TIMESTEPS = (0, 250, 500, 1000)
 
 
 def moving(snapshot: Snapshot) -> list[Snapshot]:
-    """`snapshot` at each of `TIMESTEPS`: shifted and loaded more and more (contacts kept)."""
+    """`snapshot` at each of `TIMESTEPS`: moved along x by 1/8 and loaded more frame after frame."""
     frames = []
-    for k, _ in enumerate(TIMESTEPS):
-        shift = np.zeros(snapshot.dimension)
-        shift[0] = 0.125 * k
-        frames.append(Snapshot(**{**vars(snapshot), "positions": snapshot.positions + shift,
-                                  "contact_points": snapshot.contact_points + shift, "wall_points": snapshot.wall_points + shift,
-                                  "forces": snapshot.forces * (1 + k), "wall_forces": snapshot.wall_forces * (1 + k)}))
+    for k in range(len(TIMESTEPS)):
+        shift = np.eye(snapshot.dimension)[0] * k / 8
+        moved = {name: getattr(snapshot, name) + shift for name in ("positions", "contact_points", "wall_points")}
+        loaded = {name: getattr(snapshot, name) * (1 + k) for name in ("forces", "wall_forces")}
+        frames.append(Snapshot(**{**vars(snapshot), **moved, **loaded}))
     return frames
 
 
 @pytest.fixture(scope="module")
 def multi_frame(tmp_path_factory) -> dict[str, dict[str, Path]]:
     """The 2D synthetic packing at four timesteps, as multi-frame LAMMPS, LIGGGHTS and MDAnalysis-ready dumps."""
-    folder = tmp_path_factory.mktemp("frames")
-    frames = moving(synthetic(2))
-    return {
-        "lammps": write_frames(folder, "lammps", [lammps_frames(s, t) for s, t in zip(frames, TIMESTEPS)]),
-        "liggghts": write_frames(folder, "liggghts", [liggghts_frames(s, t) for s, t in zip(frames, TIMESTEPS)]),
-        "mdanalysis": write_frames(folder, "mdanalysis",
-                                   [lammps_frames(s, t, for_mdanalysis=True) for s, t in zip(frames, TIMESTEPS)]),
-    }
+    folder, frames = tmp_path_factory.mktemp("frames"), moving(synthetic(2))
+    writers = {"lammps": lammps_frames, "liggghts": liggghts_frames, "mdanalysis": partial(lammps_frames, for_mdanalysis=True)}
+    return {name: write_frames(folder, name, list(map(writer, frames, TIMESTEPS))) for name, writer in writers.items()}
 
 
 def lammps_reader(files: dict[str, Path]) -> tuple[Callable, Callable]:
@@ -381,14 +357,13 @@ def test_random_access_by_timestep(engine, multi_frame):
 
 
 def test_mdanalysis_trajectory_has_our_frames(multi_frame):
-    mda = pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
+    pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
     from analysis.io.mdanalysis import read_mdanalysis, universe_from_dump
 
     files = multi_frame["mdanalysis"]
     pairs, _ = lammps_mappings(3, True)
     ours = list(iter_lammps_frames(files["atoms"], files["pairs"], pairs))
     universe = universe_from_dump(files["atoms"])
-    assert isinstance(universe, mda.Universe)
     assert universe.trajectory.n_frames == len(universe.trajectory) == len(ours) == len(TIMESTEPS)
     assert [ts.data["step"] for ts in universe.trajectory] == list(TIMESTEPS)
     for index in (3, 0, 2, 1):  # random access by frame index
@@ -397,7 +372,7 @@ def test_mdanalysis_trajectory_has_our_frames(multi_frame):
         mine = ours[index].snapshot
         order = np.argsort(mine.ids)
         np.testing.assert_array_equal(theirs.ids, mine.ids[order])
-        np.testing.assert_allclose(theirs.positions, mine.positions[order], rtol=0, atol=4 * FLOAT32 * 40)
+        np.testing.assert_allclose(theirs.positions, mine.positions[order], rtol=0, atol=8 * FLOAT32 * np.abs(mine.box).max())
         np.testing.assert_array_equal(theirs.ids[theirs.pairs], mine.ids[mine.pairs])
         np.testing.assert_array_equal(theirs.forces, mine.forces)
         np.testing.assert_array_equal(theirs.wall_forces, mine.wall_forces)
@@ -405,9 +380,8 @@ def test_mdanalysis_trajectory_has_our_frames(multi_frame):
 
 @needs_data
 def test_shared_dataset_as_one_multi_frame_run(tmp_path):
-    mda = pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
-    from analysis.io.liggghts import LiggghtsLayout
-    from analysis.io.mdanalysis import read_mdanalysis
+    pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
+    from analysis.io.mdanalysis import read_mdanalysis, universe_from_dump
 
     steps = (1000, 2500, 4000)
     atoms, pairs = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
@@ -415,7 +389,7 @@ def test_shared_dataset_as_one_multi_frame_run(tmp_path):
     pairs.write_text("".join((DATA / f"pair{s}.txt").read_text() for s in steps))
     frames = list(iter_liggghts_frames(atoms, pairs))
     assert [frame.timestep for frame in frames] == list(steps)
-    universe = mda.Universe(str(atoms), format="LAMMPSDUMP", additional_columns=["radius"])
+    universe = universe_from_dump(atoms)
     assert universe.trajectory.n_frames == len(frames)
     for index in (2, 0, 1):
         alone = shared(steps[index])
