@@ -23,6 +23,8 @@ SHARED_DATA = ROOT.parent / "shared" / "datasets" / "liggghts-compression-2d"
 """The real LIGGGHTS dataset beside the checkout (not part of it)."""
 SHARED_STEPS = tuple(range(0, 4001, 500))
 """Timesteps of its nine snapshots."""
+needs_shared_data = pytest.mark.skipif(not SHARED_DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {SHARED_DATA}")
+"""For parameters (``pytest.param(..., marks=needs_shared_data)``); tests take the `shared_data` fixture."""
 
 _INSTALLED = {
     "lammps": lambda: importlib.util.find_spec("lammps") is not None,

@@ -8,7 +8,6 @@ highly stressed.
 """
 
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,18 +15,18 @@ import pytest
 from analysis import find_force_chains
 from analysis.io.liggghts import read_liggghts
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
-pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {DATA}")
+from conftest import SHARED_DATA, needs_shared_data
+pytestmark = needs_shared_data
 STEPS = (500, 1000, 1500, 2000, 2500, 3000, 3500, 4000)
 
 
 def peer(step):
-    rows = list(csv.DictReader(open(DATA / "fcf-alpha-pi-4" / f"forceChains_{step}.csv")))
+    rows = list(csv.DictReader(open(SHARED_DATA / "fcf-alpha-pi-4" / f"forceChains_{step}.csv")))
     return {int(r["LiggghtsId"]) for r in rows}, {int(r["LiggghtsId"]): float(r["minorStress"]) for r in rows}
 
 
 def snapshot(step):
-    return read_liggghts(DATA / f"compress{step}.liggghts", DATA / f"pair{step}.txt")
+    return read_liggghts(SHARED_DATA / f"compress{step}.liggghts", SHARED_DATA / f"pair{step}.txt")
 
 
 @pytest.mark.parametrize("step", STEPS)

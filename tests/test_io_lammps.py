@@ -9,6 +9,7 @@ import pytest
 
 from analysis import InputError, find_force_chains
 from analysis.io.lammps import iter_lammps_frames, parse_columns, read_lammps
+from workflow_fixtures import lammps_session
 
 PAIR_COLUMNS = "id1=c_pl[1],id2=c_pl[2],fx=c_pf[1]+c_pf[3],fy=c_pf[2]+c_pf[4]"
 WALL_COLUMNS = "id1=id,touching=f_bottom[1],fx=f_bottom[2],fy=f_bottom[3],cx=f_bottom[5],cy=f_bottom[6],wall=-1"
@@ -48,24 +49,12 @@ write_dump all local {folder}/contacts.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf
 """
 
 
-def _lammps():
-    """A LAMMPS instance on this process, the MPI library of the `mpich` wheel preloaded."""
-    from workflow.lammps.mpi import preload_mpi
-
-    preload_mpi()
-    from lammps import lammps
-
-    return lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
-
-
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """Dumps of a small real 2D LAMMPS run and LAMMPS' own arrays of the final state."""
-    pytest.importorskip("lammps", reason="the lammps module is not installed (pip install 'forcechains[sim]')")
-    from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
-
     folder = tmp_path_factory.mktemp("lammps")
-    lmp = _lammps()
+    lmp = lammps_session(folder)
+    from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
     try:
         lmp.commands_string(SCRIPT.format(folder=folder))
         n = lmp.extract_setting("nlocal")
@@ -82,6 +71,7 @@ def run(tmp_path_factory):
     return folder, truth
 
 
+@pytest.mark.engine("lammps")
 def test_real_lammps_dump_matches_lammps_arrays(run):
     folder, truth = run
     snapshot = read_lammps(folder / "atoms.dump", folder / "contacts.dump", PAIR_COLUMNS, folder / "walls.dump", WALL_COLUMNS)
@@ -107,6 +97,7 @@ def test_real_lammps_dump_matches_lammps_arrays(run):
     assert find_force_chains(snapshot).stats["n_particles"] == snapshot.n_particles
 
 
+@pytest.mark.engine("lammps")
 def test_scaled_positions_and_diameter(run):
     folder, _ = run
     plain, scaled = read_lammps(folder / "atoms.dump"), read_lammps(folder / "scaled.dump")
@@ -115,6 +106,7 @@ def test_scaled_positions_and_diameter(run):
     np.testing.assert_allclose(scaled.radii[order_scaled], plain.radii[order_plain])
 
 
+@pytest.mark.engine("lammps")
 def test_multi_frame_dumps_iterate_lazily_with_timesteps(run):
     folder, _ = run
     frames = iter_lammps_frames(folder / "multi.atoms.dump", folder / "multi.contacts.dump", PAIR_COLUMNS)
@@ -126,6 +118,7 @@ def test_multi_frame_dumps_iterate_lazily_with_timesteps(run):
         read_lammps(folder / "multi.atoms.dump", timestep=75)
 
 
+@pytest.mark.engine("lammps")
 def test_frames_of_particle_and_contact_files_must_match(run):
     folder, _ = run
     with pytest.raises(InputError, match=r"contacts.dump, line 1: frame at timestep 200, but the matching frame .* timestep 0"):

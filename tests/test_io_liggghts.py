@@ -10,19 +10,18 @@ import pytest
 from analysis import InputError, find_force_chains
 from analysis.io.liggghts import LIGGGHTS_DEFAULT, iter_liggghts_frames, liggghts_columns, read_liggghts
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
+from conftest import SHARED_DATA, needs_shared_data
 STEPS = range(0, 4001, 500)
 CONTACTS = {0: 0, 500: 56, 1000: 109, 1500: 166, 2000: 236, 2500: 295, 3000: 366, 3500: 446, 4000: 555}
 PERIODIC_4000 = {(247, 155), (47, 36), (354, 121), (262, 163), (189, 183), (364, 92), (192, 139)}
 
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {DATA}")
 
 
 def read_step(step: int, **kwargs):
-    return read_liggghts(DATA / f"compress{step}.liggghts", DATA / f"pair{step}.txt", **kwargs)
+    return read_liggghts(SHARED_DATA / f"compress{step}.liggghts", SHARED_DATA / f"pair{step}.txt", **kwargs)
 
 
-@needs_data
+@needs_shared_data
 @pytest.mark.parametrize("step", STEPS)
 def test_dataset_contact_counts(step):
     snapshot = read_step(step)
@@ -32,7 +31,7 @@ def test_dataset_contact_counts(step):
     np.testing.assert_allclose(snapshot.radii, 0.0025)
 
 
-@needs_data
+@needs_shared_data
 def test_dataset_periodic_contacts_at_step_4000_use_the_minimum_image():
     snapshot = read_step(4000)
     np.testing.assert_allclose(snapshot.box, [[0.022, 0.124059], [0.022, 0.124059], [0.0, 0.0055]])
@@ -41,27 +40,27 @@ def test_dataset_periodic_contacts_at_step_4000_use_the_minimum_image():
     crossing = np.any(np.abs(raw) > lengths / 2, axis=1)
     assert {tuple(pair) for pair in snapshot.ids[snapshot.pairs[crossing]]} == PERIODIC_4000
     image = raw - lengths * np.rint(raw / lengths)
-    overlap = np.loadtxt(DATA / "pair4000.txt", skiprows=9)[:, 12]
+    overlap = np.loadtxt(SHARED_DATA / "pair4000.txt", skiprows=9)[:, 12]
     # every contact, across the boundary or not, is a touching pair in the minimum image
     np.testing.assert_allclose(np.linalg.norm(image, axis=1), 0.005 - overlap, atol=1e-5)
     assert np.linalg.norm(raw[crossing], axis=1).min() > 0.09
 
 
-@needs_data
+@needs_shared_data
 def test_dataset_snapshot_0_without_contacts_gives_no_chains():
     result = find_force_chains(read_step(0))
     assert result.stats["n_contacts"] == 0 and result.stats["n_chains"] == 0
     assert result.chains == []
 
 
-@needs_data
+@needs_shared_data
 def test_dataset_later_snapshots_have_chains():
     result = find_force_chains(read_step(4000))
     assert result.stats["n_chains"] > 10
     assert all(len(chain) >= 3 for chain in result.chains)
 
 
-@needs_data
+@needs_shared_data
 def test_keyword_order_does_not_matter():
     default = read_step(4000)
     shuffled = read_step(4000, keywords=("force", "delta", "pos", "id"))
@@ -69,15 +68,15 @@ def test_keyword_order_does_not_matter():
     np.testing.assert_array_equal(shuffled.forces, default.forces)
 
 
-@needs_data
+@needs_shared_data
 def test_wrong_keywords_are_a_clear_error():
     with pytest.raises(InputError, match=r"pair4000.txt: ITEM: ENTRIES has 13 columns, but pair/gran/local id force writes 6"):
         read_step(4000, keywords=("id", "force"))
 
 
-@needs_data
+@needs_shared_data
 def test_periodic_flag_that_contradicts_the_geometry(tmp_path):
-    lines = (DATA / "pair4000.txt").read_text().splitlines(keepends=True)
+    lines = (SHARED_DATA / "pair4000.txt").read_text().splitlines(keepends=True)
     fields = lines[9].split()
     assert fields[8] == "0"
     fields[8] = "1"
@@ -85,24 +84,24 @@ def test_periodic_flag_that_contradicts_the_geometry(tmp_path):
     pairs = tmp_path / "pair4000.txt"
     pairs.write_text("".join(lines))
     with pytest.raises(InputError, match=rf"^{pairs}, line 10: periodic flag 1, but particles 26 and 165 .* do not cross a periodic boundary"):
-        read_liggghts(DATA / "compress4000.liggghts", pairs)
+        read_liggghts(SHARED_DATA / "compress4000.liggghts", pairs)
 
 
-@needs_data
+@needs_shared_data
 def test_frames_of_a_concatenated_run(tmp_path):
     atoms, pairs = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
-    atoms.write_text("".join((DATA / f"compress{s}.liggghts").read_text() for s in STEPS))
-    pairs.write_text("".join((DATA / f"pair{s}.txt").read_text() for s in STEPS))
+    atoms.write_text("".join((SHARED_DATA / f"compress{s}.liggghts").read_text() for s in STEPS))
+    pairs.write_text("".join((SHARED_DATA / f"pair{s}.txt").read_text() for s in STEPS))
     counts = {frame.timestep: frame.snapshot.pairs.shape[0] for frame in iter_liggghts_frames(atoms, pairs)}
     assert counts == CONTACTS
     assert read_liggghts(atoms, pairs, timestep=2500).pairs.shape[0] == 295
 
 
-@needs_data
+@needs_shared_data
 def test_frames_are_read_lazily_up_to_a_truncated_last_frame(tmp_path):
     atoms, pairs = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
-    atoms.write_text("".join((DATA / f"compress{s}.liggghts").read_text() for s in STEPS)[:-2000])
-    pairs.write_text("".join((DATA / f"pair{s}.txt").read_text() for s in STEPS))
+    atoms.write_text("".join((SHARED_DATA / f"compress{s}.liggghts").read_text() for s in STEPS)[:-2000])
+    pairs.write_text("".join((SHARED_DATA / f"pair{s}.txt").read_text() for s in STEPS))
     frames = iter_liggghts_frames(atoms, pairs)
     assert [next(frames).timestep for _ in range(8)] == list(STEPS)[:8]
     with pytest.raises(InputError, match=rf"^{atoms}, line \d+: (NUMBER OF ATOMS says 415 but \d+ rows follow|\d+ values but)"):

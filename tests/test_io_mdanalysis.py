@@ -13,9 +13,9 @@ from analysis.io.liggghts import LiggghtsLayout, read_liggghts
 mda = pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
 from analysis.io.mdanalysis import read_mdanalysis, universe_from_dump  # noqa: E402
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
+from conftest import SHARED_DATA, needs_shared_data
 pytestmark = [
-    pytest.mark.skipif(not DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {DATA}"),
+    needs_shared_data,
     pytest.mark.filterwarnings("ignore::UserWarning"),  # MDAnalysis guesses masses and warns about dt
 ]
 
@@ -30,9 +30,9 @@ def shuffled_dump(source: Path, target: Path, seed: int = 0) -> Path:
 
 
 def test_same_snapshot_as_our_reader_with_the_box_origin_restored(tmp_path):
-    atoms = shuffled_dump(DATA / "compress4000.liggghts", tmp_path / "compress4000.liggghts")
-    ours = read_liggghts(atoms, DATA / "pair4000.txt")
-    theirs = read_mdanalysis(atoms, DATA / "pair4000.txt", LiggghtsLayout())
+    atoms = shuffled_dump(SHARED_DATA / "compress4000.liggghts", tmp_path / "compress4000.liggghts")
+    ours = read_liggghts(atoms, SHARED_DATA / "pair4000.txt")
+    theirs = read_mdanalysis(atoms, SHARED_DATA / "pair4000.txt", LiggghtsLayout())
     assert theirs.box[0, 0] == 0.022  # the origin MDAnalysis drops
     np.testing.assert_array_equal(theirs.box, ours.box)
     np.testing.assert_array_equal(theirs.periodic, ours.periodic)
@@ -46,9 +46,9 @@ def test_same_snapshot_as_our_reader_with_the_box_origin_restored(tmp_path):
 
 def test_universe_frame_selects_the_contacts_of_its_timestep(tmp_path):
     atoms = tmp_path / "run.dump"
-    atoms.write_text((DATA / "compress3500.liggghts").read_text() + (DATA / "compress4000.liggghts").read_text())
+    atoms.write_text((SHARED_DATA / "compress3500.liggghts").read_text() + (SHARED_DATA / "compress4000.liggghts").read_text())
     pairs = tmp_path / "pairs.dump"
-    pairs.write_text((DATA / "pair3500.txt").read_text() + (DATA / "pair4000.txt").read_text())
+    pairs.write_text((SHARED_DATA / "pair3500.txt").read_text() + (SHARED_DATA / "pair4000.txt").read_text())
     universe = universe_from_dump(atoms)
     first = read_mdanalysis(universe, pairs, LiggghtsLayout())
     last = read_mdanalysis(universe, pairs, LiggghtsLayout(), frame=1)
@@ -57,6 +57,6 @@ def test_universe_frame_selects_the_contacts_of_its_timestep(tmp_path):
 
 
 def test_universe_without_radius_is_a_clear_error():
-    universe = mda.Universe(str(DATA / "compress4000.liggghts"), format="LAMMPSDUMP")
+    universe = mda.Universe(str(SHARED_DATA / "compress4000.liggghts"), format="LAMMPSDUMP")
     with pytest.raises(InputError, match=r"additional_columns=\['radius'\]"):
         read_mdanalysis(universe)

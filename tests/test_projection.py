@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ from analysis import InputError, Snapshot, find_force_chains
 from analysis.projection import project_to_plane
 from analysis.stress import particle_stress
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "liggghts-compression-2d"
+from conftest import SHARED_DATA, needs_shared_data
 
 
 def slab(seed: int = 0) -> Snapshot:
@@ -77,11 +76,11 @@ def test_refuses_2d_data_and_unknown_planes():
         project_to_plane(slab(), "xw")
 
 
-@pytest.mark.skipif(not DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {DATA}")
+@needs_shared_data
 def test_quasi_2d_dataset_projected_and_in_3d():
     from analysis.io.liggghts import read_liggghts
 
-    snapshot = read_liggghts(DATA / "compress4000.liggghts", DATA / "pair4000.txt")
+    snapshot = read_liggghts(SHARED_DATA / "compress4000.liggghts", SHARED_DATA / "pair4000.txt")
     flat = project_to_plane(snapshot, "xy")
     in_2d, in_3d = find_force_chains(flat), find_force_chains(snapshot)
     assert in_2d.stats["n_chains"] > 10 and in_3d.stats["n_chains"] > 10

@@ -43,9 +43,6 @@ COLUMNS = (
 )
 """The study table's columns (CSV header), in order."""
 
-CONTACT_COLUMNS = "id1=c_pair_atoms[1],id2=c_pair_atoms[2],fx=c_pair_force[1]+c_pair_force[3],fy=c_pair_force[2]+c_pair_force[4]"
-"""Column map of a run folder's ``contacts.dump``: normal plus tangential force on the first atom."""
-
 
 def _deepest(documents: list[dict], reference: list[dict]) -> tuple[dict, dict] | None:
     """The analyses of the deepest depth both runs reached."""
@@ -164,7 +161,7 @@ def measure_formats(run: Run, work: Path) -> list[dict]:
     readers = {
         "NPZ (analysis.read_run)": (lambda k: read_snapshot_file(npz[k]), [[f] for f in npz]),
         "LAMMPS dumps (atoms + contacts, %.17g)": (
-            lambda k: read_lammps(dumps[k][0], dumps[k][1], CONTACT_COLUMNS),
+            lambda k: read_lammps(dumps[k][0], dumps[k][1]),
             [list(pair) for pair in dumps],
         ),
     }
