@@ -31,7 +31,7 @@ def stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wal
     arm_j = np.empty(d)
     for c in range(pairs.shape[0]):
         i, j = pairs[c, 0], pairs[c, 1]
-        if has_points:
+        if has_points and not math.isnan(points[c, 0]):  # a NaN row: this point not given
             for a in range(d):
                 arm_i[a] = _wrap(points[c, a] - positions[i, a], lengths[a])
                 arm_j[a] = _wrap(points[c, a] - positions[j, a], lengths[a])

@@ -140,12 +140,13 @@ def _pair_arms_eq1(snapshot: Snapshot, x: list[Vector], radii: list[float], c: i
     """Arms r (m) from the centres of both particles of pair contact c to its point.
 
     With ``contact_points`` the arm is the minimum image of ``p - x``;
-    without, the point lies on the line of centres, in the middle of the
-    overlap delta = r_i + r_j - |l|: r_i = n (r_i - delta/2),
+    without (or where its row is NaN: not given), the point lies on the
+    line of centres, in the middle of the overlap delta = r_i + r_j - |l|:
+    r_i = n (r_i - delta/2),
     r_j = -n (r_j - delta/2), with n = l/|l|, l = minimage(x_j - x_i).
     """
     i, j = snapshot.pairs[c].tolist()
-    if snapshot.contact_points is not None:
+    if snapshot.contact_points is not None and not math.isnan(snapshot.contact_points[c, 0]):
         p = snapshot.contact_points[c].tolist()
         return _minimum_image(_difference(p, x[i]), snapshot), _minimum_image(_difference(p, x[j]), snapshot)
     branch = _minimum_image(_difference(x[j], x[i]), snapshot)

@@ -67,8 +67,9 @@ class Snapshot:
         Total contact force (normal + tangential) on ``pairs[:, 0]`` due to
         ``pairs[:, 1]``.
     contact_points : (M, d) float64, m, or None
-        Contact points; where None the analysis puts each contact on the line
-        of centres (see `analysis.stress.particle_stress`).
+        Contact points; where None, and on a row of NaN (the point of that
+        contact not given), the analysis puts the contact on the line of
+        centres (see `analysis.stress.particle_stress`).
     wall_particles : (K,) int64
         Indices of the particles touching a wall.
     wall_ids : (K,) int64
@@ -186,7 +187,8 @@ class Snapshot:
 
         _finite("force", self.forces, where.pair)
         if self.contact_points is not None:
-            _finite("contact point", self.contact_points, where.pair)
+            given = np.flatnonzero(~np.isnan(self.contact_points).all(axis=1))  # a row of NaN: not given
+            _finite("contact point", self.contact_points[given], lambda k: where.pair(int(given[k])))
         first, second = self.pairs[:, 0], self.pairs[:, 1]
         bad = np.flatnonzero((first < 0) | (first >= n) | (second < 0) | (second >= n))
         if bad.size:

@@ -61,10 +61,11 @@ def particle_stress(snapshot: Snapshot, volume: str | np.ndarray = "auto", thick
     forces on the particle); body forces are excluded. f^c is the force on
     i at c (particle j of a pair receives -f^c) and r^c runs from the centre
     of i to the contact point, minimum image on periodic axes. The contact
-    point is ``snapshot.contact_points`` where given; otherwise it lies on
-    the line of centres at distance r_i - delta/2 from centre i (and
-    r_j - delta/2 from centre j), delta = r_i + r_j - |l| the overlap. The
-    symmetric part (sigma + sigma^T)/2 is returned.
+    point is ``snapshot.contact_points`` where given (a row of NaN: not
+    given for that contact); otherwise it lies on the line of centres at
+    distance r_i - delta/2 from centre i (and r_j - delta/2 from centre j),
+    delta = r_i + r_j - |l| the overlap. The symmetric part
+    (sigma + sigma^T)/2 is returned.
 
     Parameters
     ----------

@@ -6,7 +6,10 @@ ignored. ``contacts.csv``: at least ``i,j,fx,fy`` (``fz`` in 3D), optionally
 ``cx,cy[,cz]``, the contact point. Each contact appears once; the force is
 the one on ``i`` due to ``j`` (N), and ``j`` receives its opposite. A negative
 ``j`` is a wall: the force acts on ``i`` alone, and the contact point is then
-required. Lengths in m, forces in N.
+required. The contact point of a particle-particle row may be left empty
+(all its cells): it is then not given for that contact, as if the file had no
+``cx,cy`` columns (the point on the line of centres, see
+`analysis.stress.particle_stress`). Lengths in m, forces in N.
 """
 
 from __future__ import annotations
@@ -17,7 +20,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Snapshot, Where
-from .table import file_lines, ids_to_indices, integer_column, line_of_row, read_columns, read_header
+from .table import (
+    file_lines, ids_to_indices, integer_column, line_of_row, read_columns, read_columns_with_empty, read_header,
+)
 
 AXES = ("x", "y", "z")
 
@@ -30,7 +35,8 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     InputError
         Naming the file, the line and the problem (missing column, NaN or
         infinite value, duplicate id, unknown id, self-contact, wall contact
-        without contact point, radius <= 0, empty file).
+        without contact point, a contact point partly empty, radius <= 0,
+        empty file).
     """
     particles_path, contacts_path = Path(particles_path), Path(contacts_path)
     header = read_header(particles_path)
@@ -46,8 +52,9 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     point_names = [f"c{a}" for a in AXES[:d]]
     has_points = any(name in header for name in point_names)
     if has_points:
-        names += point_names
-    contacts = read_columns(contacts_path, header, names)
+        contacts, empty = read_columns_with_empty(contacts_path, header, names + point_names, point_names)
+    else:
+        contacts = read_columns(contacts_path, header, names)
     contact_lines = file_lines(contacts_path)
     first = ids_to_indices(ids, integer_column(contacts[:, 0], "i", contact_lines), contact_lines)
     second = integer_column(contacts[:, 1], "j", contact_lines)
@@ -60,6 +67,8 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
         )
     force = contacts[:, 2 : 2 + d]
     point = contacts[:, 2 + d :] if has_points else None
+    if has_points:
+        _check_points(contacts_path, point, empty, second, point_names)
     snapshot = Snapshot(
         ids=ids,
         positions=table[:, 1 : 1 + d],
@@ -67,7 +76,7 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
         pairs=np.stack([first[pair_rows], ids_to_indices(ids, second[pair_rows], file_lines(contacts_path, pair_rows))],
                        axis=1),
         forces=force[pair_rows],
-        contact_points=point[pair_rows] if has_points else None,
+        contact_points=point[pair_rows] if has_points and not empty[pair_rows].all() else None,
         wall_particles=first[wall_rows],
         wall_ids=second[wall_rows],
         wall_forces=force[wall_rows],
@@ -79,3 +88,32 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
         wall=file_lines(contacts_path, wall_rows),
     )
     return snapshot.validate(where)
+
+
+def _check_points(path: Path, points: np.ndarray, empty: np.ndarray, second: np.ndarray, names: list[str]) -> None:
+    """InputError at the first row whose contact point is partly empty, empty on a wall row, or NaN written out.
+
+    Parameters
+    ----------
+    points : (rows, d) float64, m
+        The contact point columns, NaN in empty cells.
+    empty : (rows, d) bool
+        The empty cells.
+    second : (rows,) int64
+        The ``j`` column (negative: a wall).
+    """
+    partly = empty.any(axis=1) & ~empty.all(axis=1)
+    on_wall = empty.any(axis=1) & (second < 0)
+    written_nan = np.isnan(points).any(axis=1) & ~empty.any(axis=1)
+    bad = np.flatnonzero(partly | on_wall | written_nan)
+    if not bad.size:
+        return
+    row = int(bad[0])
+    place = f"{path}, line {line_of_row(path, row)}"
+    if on_wall[row]:
+        raise InputError(
+            f"{place}: wall contact (j = {second[row]}) needs a contact point: its {','.join(names)} cells are empty"
+        )
+    if partly[row]:
+        raise InputError(f"{place}: contact point partly empty: give all of {','.join(names)} or leave all empty")
+    raise InputError(f"{place}: contact point is not finite: {points[row].tolist()}")

@@ -87,6 +87,79 @@ def read_columns(path: Path, header: list[str], names: list[str], delimiter: str
         return _read_columns_numpy(path, positions, len(header), delimiter)
 
 
+def read_columns_with_empty(
+    path: Path, header: list[str], names: list[str], may_be_empty: list[str], delimiter: str = ","
+) -> tuple[np.ndarray, np.ndarray]:
+    """`read_columns`, where a cell of the columns `may_be_empty` may also be empty (or white space).
+
+    Returns
+    -------
+    values : (rows, len(names)) float64
+        NaN in the empty cells.
+    empty : (rows, len(may_be_empty)) bool
+        The empty cells of the columns `may_be_empty`.
+
+    Raises
+    ------
+    InputError
+        As `read_columns` for the other columns; naming the line of a cell of
+        `may_be_empty` that is neither empty nor a number.
+    """
+    require_columns(path, header, names)
+    others = [name for name in names if name not in may_be_empty]
+    try:
+        table = pa_csv.read_csv(
+            path,
+            read_options=pa_csv.ReadOptions(column_names=header, skip_rows=1),
+            parse_options=pa_csv.ParseOptions(delimiter=delimiter),
+            convert_options=pa_csv.ConvertOptions(
+                include_columns=names,
+                column_types={name: pa.float64() for name in names},
+                null_values=[""],
+                strings_can_be_null=False,
+            ),
+        )
+        if any(table.column(name).null_count for name in others):
+            raise pa.ArrowInvalid("an empty cell where a value is required")
+        columns = {name: table.column(name).to_numpy(zero_copy_only=False) for name in names}
+        empty = {name: table.column(name).is_null().to_numpy(zero_copy_only=False) for name in may_be_empty}
+    except (pa.ArrowInvalid, pa.ArrowTypeError):  # the numpy route words the error, or reads the file
+        columns = dict(zip(others, read_columns(path, header, others, delimiter).T))
+        cells, blank = _cells_or_empty(path, [header.index(name) for name in may_be_empty], delimiter)
+        columns |= dict(zip(may_be_empty, cells.T))
+        empty = dict(zip(may_be_empty, blank.T))
+    rows = next(iter(columns.values())).shape[0]
+    return (np.column_stack([columns[name] for name in names]).reshape(rows, len(names)),
+            np.column_stack([empty[name] for name in may_be_empty]).reshape(rows, len(may_be_empty)))
+
+
+def _cells_or_empty(path: Path, positions: list[int], delimiter: str) -> tuple[np.ndarray, np.ndarray]:
+    """The cells at `positions` of every non-blank data line: float64 (NaN where empty) and the empty mask."""
+    values, empty = [], []
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for number, line in enumerate(handle, start=1):
+            if number == 1 or not line.strip():
+                continue
+            fields = line.rstrip("\n").split(delimiter)
+            cells = [fields[k].strip() for k in positions]
+            empty.append([not cell for cell in cells])
+            try:
+                values.append([float(cell) if cell else np.nan for cell in cells])
+            except ValueError:
+                text = next(cell for cell in cells if cell and not _is_float(cell))
+                raise InputError(f"{path}, line {number}: could not convert string {text!r} to float64") from None
+    shape = (-1, len(positions))
+    return np.array(values, dtype=np.float64).reshape(shape), np.array(empty, dtype=bool).reshape(shape)
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _read_columns_numpy(path: Path, columns: list[int], width: int, delimiter: str) -> np.ndarray:
     wrong = _first_line_with_other_width(path, width, delimiter)
     if wrong:
