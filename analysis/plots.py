@@ -78,6 +78,12 @@ def _save(figure, path: Path) -> None:
     plt.close(figure)
 
 
+def _save_with_colorbar(figure, axis, mappable, label: str, path: Path) -> None:
+    """A colour bar of `mappable` beside `axis`, then `_save`."""
+    figure.colorbar(mappable, ax=axis, label=label, shrink=0.8)
+    _save(figure, path)
+
+
 def contact_network(path: Path, snapshot: Snapshot, window: Window, title: str) -> None:
     """Fig. 2: each particle-particle contact a line between the centres, colour and width by |f|."""
     figure, axis = _axes(window, title)
@@ -91,8 +97,7 @@ def contact_network(path: Path, snapshot: Snapshot, window: Window, title: str) 
     lines = LineCollection(segments[order], array=magnitude[order], cmap="jet", norm=Normalize(0, top),
                            linewidths=0.3 + 2.5 * magnitude[order] / top)
     axis.add_collection(lines)
-    figure.colorbar(lines, ax=axis, label="contact force |f| (N)", shrink=0.8)
-    _save(figure, path)
+    _save_with_colorbar(figure, axis, lines, "contact force |f| (N)", path)
 
 
 def sigma3_field(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:
@@ -104,8 +109,7 @@ def sigma3_field(path: Path, snapshot: Snapshot, result: ForceChains, window: Wi
     norm = LogNorm(positive.min(), positive.max()) if positive.size > 1 else Normalize()
     disks = _disks(axis, snapshot, mask, array=np.maximum(magnitude, positive.min() if positive.size else 1.0),
                    cmap="viridis", norm=norm)
-    figure.colorbar(disks, ax=axis, label="|sigma3| (Pa, per unit thickness in 2D)", shrink=0.8)
-    _save(figure, path)
+    _save_with_colorbar(figure, axis, disks, "|sigma3| (Pa, per unit thickness in 2D)", path)
 
 
 def sigma3_directions(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:
@@ -120,8 +124,7 @@ def sigma3_directions(path: Path, snapshot: Snapshot, result: ForceChains, windo
     bars = LineCollection(np.stack([centre - half, centre + half], axis=1) * MM, array=magnitude, cmap="jet",
                           linewidths=1.4)
     axis.add_collection(bars)
-    figure.colorbar(bars, ax=axis, label="|sigma3| (Pa), highly stressed only", shrink=0.8)
-    _save(figure, path)
+    _save_with_colorbar(figure, axis, bars, "|sigma3| (Pa), highly stressed only", path)
 
 
 def chain_particles(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:

@@ -176,14 +176,8 @@ class Snapshot:
         bad = np.flatnonzero(self.radii <= 0)
         if bad.size:
             raise InputError(f"{where.particle(bad[0])}: radius must be > 0, got {self.radii[bad[0]]!r}")
-        order = np.argsort(self.ids, kind="stable")
-        dup = np.flatnonzero(np.diff(self.ids[order]) == 0)
-        if dup.size:
-            first, second = order[dup[0]], order[dup[0] + 1]
-            raise InputError(
-                f"{where.particle(second)}: duplicate particle id {self.ids[second]} "
-                f"(first at {where.particle(first)})"
-            )
+        _refuse_duplicates(self.ids, lambda first, second: f"{where.particle(second)}: duplicate particle id "
+                           f"{self.ids[second]} (first at {where.particle(first)})")
 
         _finite("force", self.forces, where.pair)
         if self.contact_points is not None:
@@ -198,15 +192,9 @@ class Snapshot:
             raise InputError(f"{where.pair(bad[0])}: self-contact of particle id {self.ids[self.pairs[bad[0], 0]]}")
 
         low, high = np.minimum(first, second), np.maximum(first, second)
-        key = low * n + high
-        order = np.argsort(key, kind="stable")
-        dup = np.flatnonzero(np.diff(key[order]) == 0)
-        if dup.size:
-            first, second = order[dup[0]], order[dup[0] + 1]
-            raise InputError(
-                f"{where.pair(second)}: particles {self.ids[low[second]]} and {self.ids[high[second]]} "
-                f"are in contact twice (first at {where.pair(first)}); each contact must appear once"
-            )
+        _refuse_duplicates(low * n + high, lambda first, second: (
+            f"{where.pair(second)}: particles {self.ids[low[second]]} and {self.ids[high[second]]} "
+            f"are in contact twice (first at {where.pair(first)}); each contact must appear once"))
 
         _finite("wall force", self.wall_forces, where.wall)
         _finite("wall contact point", self.wall_points, where.wall)
@@ -217,6 +205,14 @@ class Snapshot:
         if bad.size:
             raise InputError(f"{where.wall(bad[0])}: wall ids must be negative, got {self.wall_ids[bad[0]]}")
         return self
+
+
+def _refuse_duplicates(keys: np.ndarray, message: Callable[[int, int], str]) -> None:
+    """Raise InputError(message(first, second)) for the first pair of equal `keys` (in sorted order), if any."""
+    order = np.argsort(keys, kind="stable")
+    equal = np.flatnonzero(np.diff(keys[order]) == 0)
+    if equal.size:
+        raise InputError(message(int(order[equal[0]]), int(order[equal[0] + 1])))
 
 
 def _shape(name: str, array: np.ndarray, expected: tuple[int, ...]) -> None:

@@ -228,24 +228,15 @@ def _read(atoms, contacts):
     return read_lammps(atoms, contacts, "id1=i,id2=j,fx=f1,fy=f2")
 
 
-def test_truncated_particle_file(small):
+@pytest.mark.parametrize("kept, message", [
+    (lambda lines: "".join(lines[:20]), r"line 4: NUMBER OF ATOMS says 48 but 11 rows follow \(truncated file\?\)"),
+    (lambda lines: "".join(lines[:20]) + lines[20][:12], r"line 21: 2 values but ITEM: ATOMS names 4 columns"),
+    (lambda lines: "".join(lines[:6]), r"line 5: the file ends inside ITEM: BOX BOUNDS pp pp pp"),
+], ids=["after a row", "inside a row", "inside the header"])
+def test_truncated_particle_file(small, kept, message):
     atoms, contacts, atom_lines, _ = small
-    atoms.write_text("".join(atom_lines[:20]))
-    with pytest.raises(InputError, match=rf"^{atoms}, line 4: NUMBER OF ATOMS says 48 but 11 rows follow \(truncated file\?\)$"):
-        _read(atoms, contacts)
-
-
-def test_file_truncated_inside_a_row(small):
-    atoms, contacts, atom_lines, _ = small
-    atoms.write_text("".join(atom_lines[:20]) + atom_lines[20][:12])
-    with pytest.raises(InputError, match=rf"^{atoms}, line 21: 2 values but ITEM: ATOMS names 4 columns$"):
-        _read(atoms, contacts)
-
-
-def test_file_truncated_inside_the_header(small):
-    atoms, contacts, atom_lines, _ = small
-    atoms.write_text("".join(atom_lines[:6]))
-    with pytest.raises(InputError, match=rf"^{atoms}, line 5: the file ends inside ITEM: BOX BOUNDS pp pp pp$"):
+    atoms.write_text(kept(atom_lines))
+    with pytest.raises(InputError, match=rf"^{atoms}, {message}$"):
         _read(atoms, contacts)
 
 

@@ -97,18 +97,21 @@ def test_gaining_a_particle_grows():
     assert column(result, "departure") == ["grows", "final"]
 
 
+def check_one_event(result, name, expected_contributions, matching_rate, pairs, total):
+    """The transition of `result` is one event of class `name`, with these contributions and this unique continuation."""
+    (event,) = result["events"]
+    assert counts(event) == {name: 1}
+    assert contributions(event) == expected_contributions and event["change"] == sum(expected_contributions)
+    assert event["matching_rate"] == matching_rate
+    assert result["continuations"][0] == {"pairs": pairs, "total_jaccard": total, "unique": True}
+
+
 def test_split_in_two():
     # 7 -> 4 + 3: o = 1 for both, J = 4/7 and 3/7; the longer part continues.
     result = two_steps([[1, 2, 3, 4, 5, 6, 7]], [[1, 2, 3, 4], [5, 6, 7]])
-    (event,) = result["events"]
-    assert counts(event) == {"splits": 1}
-    assert contributions(event) == (0, 0, 1, 0, 0) and event["change"] == 1
-    assert event["matching_rate"] == 1.0
-    assert result["continuations"][0] == {"pairs": [(0, 0)], "total_jaccard": 4 / 7, "unique": True}
-    assert column(result, "track") == [0, 0, 1]
-    assert column(result, "age") == [0, 1, 0]
-    assert column(result, "arrival") == ["initial", "splits", "splits"]
-    assert column(result, "departure") == ["splits", "final", "final"]
+    check_one_event(result, "splits", (0, 0, 1, 0, 0), matching_rate=1.0, pairs=[(0, 0)], total=4 / 7)
+    assert [column(result, key) for key in ("track", "age", "arrival", "departure")] == [
+        [0, 0, 1], [0, 1, 0], ["initial", "splits", "splits"], ["splits", "final", "final"]]
     assert result["lifetimes"] == [
         {"first": 0, "last": 1, "lifetime": 2, "censored": True},
         {"first": 1, "last": 1, "lifetime": 1, "censored": True},
@@ -127,15 +130,9 @@ def test_even_split_is_a_tie_broken_to_the_smallest_pair_list(halves):
 def test_two_merge():
     # 3 + 4 -> 7: J = 3/7 and 4/7; the longer one continues.
     result = two_steps([[1, 2, 3], [4, 5, 6, 7]], [[1, 2, 3, 4, 5, 6, 7]])
-    (event,) = result["events"]
-    assert counts(event) == {"merges": 1}
-    assert contributions(event) == (0, 0, 0, -1, 0) and event["change"] == -1
-    assert event["matching_rate"] == 0.5
-    assert result["continuations"][0] == {"pairs": [(1, 0)], "total_jaccard": 4 / 7, "unique": True}
-    assert column(result, "track") == [0, 1, 1]
-    assert column(result, "age") == [0, 0, 1]
-    assert column(result, "departure") == ["merges", "merges", "final"]
-    assert column(result, "arrival") == ["initial", "initial", "merges"]
+    check_one_event(result, "merges", (0, 0, 0, -1, 0), matching_rate=0.5, pairs=[(1, 0)], total=4 / 7)
+    assert [column(result, key) for key in ("track", "age", "departure", "arrival")] == [
+        [0, 1, 1], [0, 0, 1], ["merges", "merges", "final"], ["initial", "initial", "merges"]]
     assert result["lifetimes"] == [
         {"first": 0, "last": 0, "lifetime": 1, "censored": False},
         {"first": 0, "last": 1, "lifetime": 2, "censored": True},

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -58,6 +59,19 @@ def read_dump(path: Path) -> np.ndarray:
     return np.loadtxt(path, skiprows=9)
 
 
+@contextlib.contextmanager
+def settled_bed(scene, run_folder, log_folder, monkeypatch):
+    """A LAMMPS instance holding the bed of `run_folder` at the end of settling (its restart file), closed after."""
+    lmp = lammps_session(log_folder)
+    monkeypatch.chdir(run_folder)
+    try:
+        for command in lammps_commands.resume(scene, "restart/settle_level.restart") + lammps_commands.interactions(scene):
+            lmp.command(command)
+        yield lmp
+    finally:
+        lmp.close()
+
+
 def test_run_folder_has_every_depth_in_order(tiny_run):
     scene = read_scene(TINY)
     depths = [depth for depth, _ in read_run(tiny_run)]
@@ -86,18 +100,12 @@ def test_settled_bed_is_carried_by_the_walls(tiny_run, tmp_path, monkeypatch):
     weight = (masses(scene, bed.radii) * scene.gravity).sum()
     assert bed.wall_forces[:, 1].sum() == pytest.approx(weight, rel=0.05)
     assert bed.wall_forces[bed.wall_ids == -2, 1].sum() != 0.0  # side walls carry part by friction
-    lmp = lammps_session(tmp_path)
-    monkeypatch.chdir(tiny_run)
-    try:
-        for command in lammps_commands.resume(scene, "restart/settle_level.restart") + lammps_commands.interactions(scene):
-            lmp.command(command)
+    with settled_bed(scene, tiny_run, tmp_path, monkeypatch) as lmp:
         lmp.command("run 0 pre yes post no")
         loads = []
         for _ in range(400):  # the bed breathes with a period of a few hundred steps
             lmp.command("run 37 pre no post no")
             loads.append(sum(np.array(lmp.numpy.extract_compute(f"{w}_force", 0, 1))[1] for w in ("bottom", "sides")))
-    finally:
-        lmp.close()
     assert np.mean(loads) == pytest.approx(weight, rel=0.01)
 
 
@@ -145,11 +153,7 @@ def test_snapshots_do_not_change_the_physics(tiny_run, tmp_path):
 def test_stress_atom_equals_contact_sums(tiny_run, tmp_path, monkeypatch):
     """compute stress/atom (pair part: half of r_ij x f_ij to each disk) = the snapshot's sums."""
     scene = read_scene(TINY)
-    lmp = lammps_session(tmp_path)
-    monkeypatch.chdir(tiny_run)
-    try:
-        for command in lammps_commands.resume(scene, "restart/settle_level.restart") + lammps_commands.interactions(scene):
-            lmp.command(command)
+    with settled_bed(scene, tiny_run, tmp_path, monkeypatch) as lmp:
         lmp.command("compute pair_stress all stress/atom NULL pair")
         lmp.command("compute stress_sum all reduce sum c_pair_stress[1]")
         lmp.command("thermo_style custom step c_stress_sum")  # output makes LAMMPS tally the virial
@@ -163,8 +167,6 @@ def test_stress_atom_equals_contact_sums(tiny_run, tmp_path, monkeypatch):
         stress = np.array(lmp.numpy.extract_compute("pair_stress", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))
         order = np.argsort(np.array(lmp.numpy.extract_atom("id")[: len(stress)]))
         stress = stress[order]
-    finally:
-        lmp.close()
     branch = snapshot.positions[snapshot.pairs[:, 0]] - snapshot.positions[snapshot.pairs[:, 1]]
     half = 0.5 * branch[:, :, None] * snapshot.forces[:, None, :]
     mine = np.zeros((snapshot.n_particles, 2, 2))

@@ -19,18 +19,19 @@ from __future__ import annotations
 import logging
 import math
 import sys
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
 
 from tqdm import tqdm
 
-from analysis.run_folder import FORCES_FILE, LOG_FILE
+from analysis.run_folder import FORCES_FILE, LOG_FILE, snapshot_path, write_snapshot
+from analysis.snapshot import Snapshot
 
 from .contact import ContactLaw
 from .runstate import RunState
 from .scene import Scene
-from .stability import Stability
+from .stability import Stability, check_stability
 
 
 class SimulationError(RuntimeError):
@@ -60,27 +61,61 @@ class Options:
     ranks: int = 1
 
 
-class Engine(Protocol):
-    """A DEM engine as `forcechains simulate` uses it."""
+class Engine(ABC):
+    """A DEM engine as `forcechains simulate` uses it.
+
+    Attributes
+    ----------
+    name : str
+        As ``--engine`` takes it.
+    input_file : str
+        The input script it writes into a run folder (its presence marks the folder as this engine's).
+    """
 
     name: str
     input_file: str
-    """The input script it writes into a run folder (its presence marks the folder as this engine's)."""
 
+    @abstractmethod
     def law(self, scene: Scene) -> ContactLaw:
         """The contact law it runs `scene` with; `analysis.errors.InputError` if it cannot express it."""
 
     def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
-        """The stability report; `analysis.errors.InputError` for an unsafe time step or punch."""
+        """The stability report of `scene` under its law here; `analysis.errors.InputError` when unsafe."""
+        return check_stability(scene, max_dt_ratio, self.law(scene))
 
+    @abstractmethod
     def input_script(self, scene: Scene) -> str:
         """The input script of a whole run of `scene`."""
 
+    @abstractmethod
     def rank(self) -> int:
         """This process's rank (0 writes the files and prints)."""
 
+    @abstractmethod
     def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
-        """Run (or resume) `scene` in run `folder`; `SimulationError` when the engine or a guard stops it."""
+        """Run (or resume) `scene` in run `folder`.
+
+        Parameters
+        ----------
+        scene : Scene
+        folder : Path
+            The run folder; created for a fresh run (which it must not hold yet).
+        resume : bool
+            Continue the run recorded in ``folder/state.json``.
+        options : Options, optional
+
+        Returns
+        -------
+        RunState
+            The final state (phase ``done``).
+
+        Raises
+        ------
+        analysis.errors.InputError
+            For a scene the engine cannot run or an unsafe time step.
+        SimulationError
+            When the engine stops with an error or a guard trips.
+        """
 
 
 def depth_steps(scene: Scene) -> list[int]:
@@ -121,6 +156,20 @@ def add_punch_work(state: RunState, scene: Scene, punch_force_y: float, steps: i
     assert scene.punch is not None
     work = abs(punch_force_y) * scene.punch.velocity * steps * scene.numerics.timestep
     state.energy_budget += 2.0 * work
+
+
+def save_snapshot(folder: Path, scene: Scene, depth: float, step: int, snapshot: Snapshot,
+                  log: logging.Logger) -> None:
+    """Write the run folder's NPZ of the snapshot at `depth` (taken at `step`) and say so in the log."""
+    write_snapshot(snapshot_path(folder, depth), snapshot, depth, step, step * scene.numerics.timestep)
+    log.info(
+        "snapshot at depth %.4f (step %d): %d disks, %d contacts, %d wall contacts",
+        depth,
+        step,
+        snapshot.n_particles,
+        len(snapshot.pairs),
+        len(snapshot.wall_ids),
+    )
 
 
 class ForcesLog:

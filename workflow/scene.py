@@ -20,7 +20,16 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Box:
-    """The container: side walls at x = 0 and x = ``width``, bottom at y = 0."""
+    """The container: side walls at x = 0 and x = ``width``, bottom at y = 0.
+
+    Attributes
+    ----------
+    width : float, m
+    bed_height : float, m
+        The levelling height: disks reaching above it are deleted after the fill settles.
+    fill_height : float, m
+        Top of the simulation box, room for the fill grid.
+    """
 
     width: float
     bed_height: float
@@ -155,7 +164,16 @@ class Fill:
 
 @dataclass(frozen=True)
 class Settle:
-    """Settling in chunks until the mean kinetic energy per disk is below ``mean_ke``."""
+    """Settling in chunks until the mean kinetic energy per disk is below ``mean_ke``.
+
+    Attributes
+    ----------
+    mean_ke : float, J per disk
+    chunk : int
+        Steps between checks of the kinetic energy.
+    max_time : float, s
+        Simulated time after which settling stops anyway (with a warning).
+    """
 
     mean_ke: float
     chunk: int
@@ -164,6 +182,10 @@ class Settle:
 
 @dataclass(frozen=True)
 class Numerics:
+    """How the equations are integrated: the ``timestep`` (s), the neighbour-list ``skin`` (m), the bound
+    ``max_dt_ratio`` on dt / t_c (`workflow.stability`), the wall time between restart files
+    ``restart_every`` (s) and the LAMMPS ``processors`` grid."""
+
     timestep: float
     skin: float
     max_dt_ratio: float

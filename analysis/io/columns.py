@@ -44,6 +44,7 @@ import numpy as np
 from ..errors import InputError
 from ..run_folder import WALL_IDS
 from .dump import FrameHeader
+from .table import is_number
 
 FIELDS = ("id1", "id2", "fx", "fy", "fz", "cx", "cy", "cz", "wall", "periodic", "touching")
 
@@ -124,17 +125,9 @@ def _source(field: str, value: object) -> Source:
     columns = [c.strip() for c in (value.split("+") if isinstance(value, str) else map(str, value))]
     if not columns or not all(columns):
         raise InputError(f"column mapping: no column given for {field!r}")
-    if len(columns) == 1 and _is_number(columns[0]):
+    if len(columns) == 1 and is_number(columns[0]):
         return Source(offset=float(columns[0]))
     return Source(tuple(columns))
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 PROJECT_CONTACT_HEADER = (

@@ -71,20 +71,31 @@ def read_columns(path: Path, header: list[str], names: list[str], delimiter: str
     """
     positions = require_columns(path, header, names)
     try:
-        table = pa_csv.read_csv(
-            path,
-            read_options=pa_csv.ReadOptions(column_names=header, skip_rows=1),
-            parse_options=pa_csv.ParseOptions(delimiter=delimiter),
-            convert_options=pa_csv.ConvertOptions(
-                include_columns=names,
-                column_types={name: pa.float64() for name in names},
-                null_values=[],
-                strings_can_be_null=False,
-            ),
-        )
+        table = _arrow_table(path, header, names, delimiter, null_values=[])
         return np.column_stack([table.column(name).to_numpy() for name in names]).reshape(-1, len(names))
     except (pa.ArrowInvalid, pa.ArrowTypeError):
         return _read_columns_numpy(path, positions, len(header), delimiter)
+
+
+def _arrow_table(path: Path, header: list[str], names: list[str], delimiter: str, null_values: list[str]) -> pa.Table:
+    """The columns `names` as float64 through pyarrow's CSV reader; cells equal to one of `null_values` are null.
+
+    Raises
+    ------
+    pyarrow.ArrowInvalid, pyarrow.ArrowTypeError
+        What pyarrow refuses (the callers fall back to NumPy, which words the error).
+    """
+    return pa_csv.read_csv(
+        path,
+        read_options=pa_csv.ReadOptions(column_names=header, skip_rows=1),
+        parse_options=pa_csv.ParseOptions(delimiter=delimiter),
+        convert_options=pa_csv.ConvertOptions(
+            include_columns=names,
+            column_types={name: pa.float64() for name in names},
+            null_values=null_values,
+            strings_can_be_null=False,
+        ),
+    )
 
 
 def read_columns_with_empty(
@@ -108,17 +119,7 @@ def read_columns_with_empty(
     require_columns(path, header, names)
     others = [name for name in names if name not in may_be_empty]
     try:
-        table = pa_csv.read_csv(
-            path,
-            read_options=pa_csv.ReadOptions(column_names=header, skip_rows=1),
-            parse_options=pa_csv.ParseOptions(delimiter=delimiter),
-            convert_options=pa_csv.ConvertOptions(
-                include_columns=names,
-                column_types={name: pa.float64() for name in names},
-                null_values=[""],
-                strings_can_be_null=False,
-            ),
-        )
+        table = _arrow_table(path, header, names, delimiter, null_values=[""])
         if any(table.column(name).null_count for name in others):
             raise pa.ArrowInvalid("an empty cell where a value is required")
         columns = {name: table.column(name).to_numpy(zero_copy_only=False) for name in names}
@@ -146,13 +147,14 @@ def _cells_or_empty(path: Path, positions: list[int], delimiter: str) -> tuple[n
             try:
                 values.append([float(cell) if cell else np.nan for cell in cells])
             except ValueError:
-                text = next(cell for cell in cells if cell and not _is_float(cell))
+                text = next(cell for cell in cells if cell and not is_number(cell))
                 raise InputError(f"{path}, line {number}: could not convert string {text!r} to float64") from None
     shape = (-1, len(positions))
     return np.array(values, dtype=np.float64).reshape(shape), np.array(empty, dtype=bool).reshape(shape)
 
 
-def _is_float(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """Whether `text` reads as a float (``float(text)`` succeeds)."""
     try:
         float(text)
     except ValueError:

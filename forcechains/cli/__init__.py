@@ -1,12 +1,12 @@
 """The `forcechains` command line: one entry point, one module per subcommand.
 
-Each subcommand module exposes ``add_parser(subparsers)``; the parser it
-adds carries its handler as the ``run`` default, a callable taking the
-parsed arguments and returning an exit status. A subcommand module imports
-at its top only what its parser needs, so that ``forcechains --help`` and
-each subcommand start fast; its handler imports the rest. Bad input
-(`analysis.InputError`) ends with one line on stderr and exit status 2,
-never a traceback.
+Each subcommand module has its name (``NAME``), its help (the module
+docstring: the first line for ``forcechains --help``, the rest for
+``forcechains NAME --help``), ``add_arguments(parser)`` and ``run(args)``,
+which returns an exit status. A subcommand module imports at its top only
+what its parser needs, so that ``forcechains --help`` and each subcommand
+start fast; its handler imports the rest. Bad input (`analysis.InputError`)
+ends with one line on stderr and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -30,7 +30,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in SUBCOMMANDS:
-        module.add_parser(subparsers)
+        summary, _, description = module.__doc__.partition("\n")
+        command = subparsers.add_parser(module.NAME, help=summary[:1].lower() + summary[1:].rstrip("."), description=description.strip(),
+                                        formatter_class=argparse.RawDescriptionHelpFormatter)
+        module.add_arguments(command)
+        command.set_defaults(run=module.run, parser=command)
     return parser
 
 

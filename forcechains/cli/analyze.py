@@ -1,4 +1,10 @@
-"""`forcechains analyze`: the force chains of one snapshot, of every snapshot of a run, or of every frame of engine files.
+"""Find force chains in a snapshot.
+
+Particle stress (eq. 1), principal stresses (eqs. 2-4), the strong network (eq. 5) and the force
+chains (eqs. 6-7, Section V) of one snapshot given as CSV (particles: id,x,y[,z],radius; contacts:
+i,j,fx,fy[,fz][,cx,cy[,cz]], force on i due to j, negative j for walls), or of every snapshot of a
+run folder of `forcechains simulate` (one JSON per snapshot and summary.csv, in RUN/analysis/). SI
+units, tension positive.
 
     forcechains analyze --particles P.csv --contacts C.csv [--alpha 45] --json OUT.json
     forcechains analyze RUN [--workers 2 | --scheduler tcp://host:8786] [--viewers]
@@ -17,16 +23,11 @@ from analysis.projection import PLANES
 FORMATS = ("csv", "lammps", "liggghts")
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "analyze",
-        help="find force chains in a snapshot",
-        description="Particle stress (eq. 1), principal stresses (eqs. 2-4), the strong network "
-        "(eq. 5) and the force chains (eqs. 6-7, Section V) of one snapshot given as CSV "
-        "(particles: id,x,y[,z],radius; contacts: i,j,fx,fy[,fz][,cx,cy[,cz]], force on i due "
-        "to j, negative j for walls), or of every snapshot of a run folder of `forcechains "
-        "simulate` (one JSON per snapshot and summary.csv, in RUN/analysis/). SI units, tension positive.",
-    )
+NAME = "analyze"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``forcechains analyze``."""
     parser.add_argument("run_folder", nargs="?", type=Path, metavar="RUN", help="run folder of forcechains simulate")
     parser.add_argument("--format", choices=FORMATS, default="csv", help="file format of --particles/--contacts (default csv)")
     parser.add_argument("--particles", type=Path, metavar="P", help="particle file (CSV, or a per-atom dump)")
@@ -101,7 +102,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--workers", type=int, default=1, help="RUN or --out-dir: local processes analysing frames (default 1)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="RUN or --out-dir: a running dask.distributed scheduler to use")
-    parser.set_defaults(run=run, parser=parser)
 
 
 def alpha_degrees(text: str) -> float:

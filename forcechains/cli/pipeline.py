@@ -1,4 +1,7 @@
-"""`forcechains run`: simulate a scene (or resume its run), analyse it and report it, in one command.
+"""Simulate (or resume), analyse and report a scene.
+
+Simulate SCENE into RUN (resuming RUN if it holds a run), analyse every snapshot (RUN/analysis/) and
+write the report (RUN/report/).
 
     forcechains run inputs/punch-default.toml --out runs/punch-default --ranks 2     # what `make run` does
     forcechains run inputs/punch-default-matched.toml --engine liggghts --out runs/lig
@@ -14,20 +17,16 @@ from pathlib import Path
 
 from workflow.engines import ENGINES
 
+NAME = "run"
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "run",
-        help="simulate (or resume), analyse and report a scene",
-        description="Simulate SCENE into RUN (resuming RUN if it holds a run), analyse every snapshot "
-        "(RUN/analysis/) and write the report (RUN/report/).",
-    )
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``forcechains run``."""
     parser.add_argument("scene", type=Path, metavar="SCENE", help="scene file (TOML)")
     parser.add_argument("--out", type=Path, metavar="RUN", help="run folder (default runs/<scene file name>)")
     parser.add_argument("--engine", choices=tuple(ENGINES), default="lammps", help="engine of a new run (default lammps)")
     parser.add_argument("--ranks", type=int, default=1, metavar="K", help="MPI ranks of the simulation (default 1)")
     parser.add_argument("--no-report", dest="report", action="store_false", help="simulate and analyse only")
-    parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,4 +1,9 @@
-"""`forcechains report RUN [RUN ...]`: the paper's figures and tables of analysed run folders (`forcechains.report`)."""
+"""Figures and a report of analysed run folders.
+
+The paper's Section VI from run folders of `forcechains simulate` analysed by `forcechains analyze
+RUN`: figures (PNG), report.md and report.html. Several RUNs (seeds of one scene) give mean +-
+standard deviation and error bars.
+"""
 
 from __future__ import annotations
 
@@ -7,19 +12,14 @@ from pathlib import Path
 
 from analysis.run_folder import REPORT_DIR
 
+NAME = "report"
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "report",
-        help="figures and a report of analysed run folders",
-        description="The paper's Section VI from run folders of `forcechains simulate` analysed by "
-        "`forcechains analyze RUN`: figures (PNG), report.md and report.html. Several RUNs (seeds of one "
-        "scene) give mean +- standard deviation and error bars.",
-    )
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``forcechains report``."""
     parser.add_argument("runs", nargs="+", type=Path, metavar="RUN", help="analysed run folder(s)")
     parser.add_argument("--out", type=Path, help=f"output folder (default: RUN/{REPORT_DIR} of the first RUN)")
     parser.add_argument("--alpha", type=float, default=45.0, help="search angle for the maps, degrees (default 45)")
-    parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

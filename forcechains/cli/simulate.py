@@ -1,4 +1,8 @@
-"""`forcechains simulate`: run a punch scene in LAMMPS and write a run folder.
+"""Run a punch scene in LAMMPS.
+
+Fill, settle, level, settle and indent the 2D flat punch of a scene file with LAMMPS (GRANULAR),
+writing contact snapshots at each depth into a run folder. Runs on the MPI ranks it is started on
+(mpiexec -n K).
 
     forcechains simulate inputs/punch-tiny.toml --out runs/tiny
     forcechains simulate --resume runs/tiny
@@ -18,15 +22,11 @@ from analysis.errors import InputError
 from analysis.run_folder import SCENE_FILE, STATE_FILE
 from workflow.engines import ENGINES
 
+NAME = "simulate"
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "simulate",
-        help="run a punch scene in LAMMPS",
-        description="Fill, settle, level, settle and indent the 2D flat punch of a scene file with "
-        "LAMMPS (GRANULAR), writing contact snapshots at each depth into a run folder. Runs on "
-        "the MPI ranks it is started on (mpiexec -n K).",
-    )
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``forcechains simulate``."""
     parser.add_argument("scene", nargs="?", type=Path, metavar="SCENE", help="scene file (TOML)")
     parser.add_argument("--out", type=Path, metavar="RUN", help="run folder (default runs/<scene name>)")
     parser.add_argument("--resume", type=Path, metavar="RUN", help="continue the run in this folder")
@@ -58,7 +58,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="LAMMPS only: write no snapshots (the trajectory is the same; to time what snapshots cost)",
     )
     parser.add_argument("--ranks", type=int, default=1, metavar="K", help="LIGGGHTS only: run it on K MPI ranks")
-    parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

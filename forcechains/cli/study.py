@@ -1,4 +1,7 @@
-"""`forcechains study`: speed against accuracy on a scene, measured and published (`forcechains.study`).
+"""Measure speed against accuracy on a scene.
+
+Sweep time step, spring softening, physics ingredients, snapshot frequency, scene scale and search
+angle on a shortened copy of SCENE; write study.csv, study.md and pareto.png.
 
     forcechains study inputs/punch-default.toml --work runs/study --out docs/study
     forcechains study inputs/punch-tiny.toml --sweeps dt,alpha --dt-ratios 0.05 --out /tmp/s
@@ -12,33 +15,20 @@ against its sweep's reference (`forcechains.study.measure`) and writes
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 import tomllib
 from pathlib import Path
 
+from forcechains.cli.arguments import positive_numbers
 from forcechains.study.plan import SWEEPS, PlanOptions
 
-
-def _numbers(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not values or not all(math.isfinite(v) and v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"expected positive numbers, got {text!r}")
-    return values
+NAME = "study"
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``forcechains study``."""
     defaults = PlanOptions()
-    parser = subparsers.add_parser(
-        "study",
-        help="measure speed against accuracy on a scene",
-        description="Sweep time step, spring softening, physics ingredients, snapshot frequency, scene "
-        "scale and search angle on a shortened copy of SCENE; write study.csv, study.md and pareto.png.",
-    )
     parser.add_argument("scene", type=Path, metavar="SCENE", help="base scene file (TOML, with a [punch])")
     parser.add_argument("--work", type=Path, default=Path("runs/study"), help="run folders (default runs/study)")
     parser.add_argument("--out", type=Path, default=Path("docs/study"), help="tables and plot (default docs/study)")
@@ -46,20 +36,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--sweeps", default=",".join(SWEEPS), help=f"comma-separated subset of {','.join(SWEEPS)}")
     parser.add_argument("--final-depth", type=float, default=defaults.final_depth,
                         help=f"indent to this fraction of the bed height (default {defaults.final_depth})")
-    parser.add_argument("--dt-ratios", type=_numbers, default=defaults.dt_ratios, metavar="R,R,...",
+    parser.add_argument("--dt-ratios", type=positive_numbers, default=defaults.dt_ratios, metavar="R,R,...",
                         help="dt / t_c settings besides the scene's own (default 0.01,0.03,0.1,0.195)")
     parser.add_argument("--forced-dt-ratio", type=float, default=defaults.forced_dt_ratio, metavar="R",
                         help="one run forced past the guard at this dt / t_c (default 0.25; 0: none)")
-    parser.add_argument("--softening", type=_numbers, default=defaults.softening, metavar="F,F,...",
+    parser.add_argument("--softening", type=positive_numbers, default=defaults.softening, metavar="F,F,...",
                         help="spring softening factors (default 10,100,1000)")
-    parser.add_argument("--snapshot-intervals", type=_numbers, default=defaults.snapshot_intervals,
+    parser.add_argument("--snapshot-intervals", type=positive_numbers, default=defaults.snapshot_intervals,
                         metavar="D,D,...", help="snapshot intervals besides 1%% (default 0.0025)")
-    parser.add_argument("--scales", type=_numbers, default=defaults.scales, metavar="S,S,...",
+    parser.add_argument("--scales", type=positive_numbers, default=defaults.scales, metavar="S,S,...",
                         help="scene scales of the count sweep (default 0.3,0.6,1)")
     parser.add_argument("--seeds", type=int, default=defaults.seeds, help="seeds per scale (default 3)")
-    parser.add_argument("--alphas", type=_numbers, default=defaults.alphas, metavar="A,A,...",
+    parser.add_argument("--alphas", type=positive_numbers, default=defaults.alphas, metavar="A,A,...",
                         help="search angles, degrees (default 15,30,45,60,75)")
-    parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

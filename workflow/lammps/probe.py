@@ -26,8 +26,9 @@ import logging
 import os
 from pathlib import Path
 
-from analysis.run_folder import RESTART_DIR, TEMPORARY, snapshot_path, snapshot_stem, write_snapshot
+from analysis.run_folder import RESTART_DIR, TEMPORARY, snapshot_stem
 
+from ..engine import save_snapshot
 from ..runstate import RunState
 from ..scene import Scene
 from . import commands
@@ -77,14 +78,4 @@ def take_snapshot(
         (folder / PROBE_RESTART).unlink()
     parts = session.comm.gather(part, root=0)
     if rank == 0:
-        snapshot = merge(parts, box, periodic).validate()
-        step = session.step
-        write_snapshot(snapshot_path(folder, depth), snapshot, depth, step, step * scene.numerics.timestep)
-        log.info(
-            "snapshot at depth %.4f (step %d): %d disks, %d contacts, %d wall contacts",
-            depth,
-            step,
-            snapshot.n_particles,
-            len(snapshot.pairs),
-            len(snapshot.wall_ids),
-        )
+        save_snapshot(folder, scene, depth, session.step, merge(parts, box, periodic).validate(), log)

@@ -18,11 +18,11 @@ from pathlib import Path
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR
 
 from ..contact import ContactLaw, law_of
-from ..engine import Options
+from ..engine import Engine, Options
 from ..runstate import RunState
 from ..scene import Scene
 from ..scene_file import copy_scene
-from ..stability import Stability, check_stability
+from ..stability import check_stability
 from . import commands
 from .driver import Driver
 from .mpi import world
@@ -41,28 +41,10 @@ def prepare_folder(scene: Scene, folder: Path) -> None:
 
 
 def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
-    """Run (or resume) ``scene`` in run ``folder``; collective over MPI ranks.
+    """Run (or resume) ``scene`` in run ``folder``, collectively over the MPI ranks (`workflow.engine.Engine.simulate`).
 
-    Parameters
-    ----------
-    scene : Scene
-    folder : Path
-        The run folder; for a fresh run it is created (or must hold no run).
-    resume : bool
-        Continue the run recorded in ``folder/state.json``.
-    options : Options, optional
-
-    Returns
-    -------
-    RunState
-        The final state (phase ``done``).
-
-    Raises
-    ------
-    analysis.errors.InputError
-        When the time step is unsafe for the scene.
-    workflow.engine.SimulationError
-        When LAMMPS fails or a guard trips.
+    Raises `analysis.errors.InputError` when the time step is unsafe, and
+    `workflow.engine.SimulationError` when LAMMPS fails or a guard trips.
     """
     options = options or Options()
     report = check_stability(scene, options.max_dt_ratio)
@@ -81,7 +63,7 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
     return driver.state
 
 
-class LammpsEngine:
+class LammpsEngine(Engine):
     """LAMMPS (GRANULAR package) in this process, on the MPI ranks it was started on."""
 
     name = "lammps"
@@ -90,9 +72,6 @@ class LammpsEngine:
     def law(self, scene: Scene) -> ContactLaw:
         """Every law of `workflow.contact`: LAMMPS expresses them all."""
         return law_of(scene)
-
-    def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
-        return check_stability(scene, max_dt_ratio, self.law(scene))
 
     def input_script(self, scene: Scene) -> str:
         return commands.input_script(scene)

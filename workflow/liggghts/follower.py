@@ -20,9 +20,18 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from analysis.run_folder import RESTART_DIR, snapshot_path, snapshot_stem, write_snapshot
+from analysis.run_folder import RESTART_DIR, snapshot_path, snapshot_stem
 
-from ..engine import ForcesLog, Options, add_punch_work, check_energy, depth_steps, progress_bar, punch_depth
+from ..engine import (
+    ForcesLog,
+    Options,
+    add_punch_work,
+    check_energy,
+    depth_steps,
+    progress_bar,
+    punch_depth,
+    save_snapshot,
+)
 from ..runstate import RunState
 from ..scene import Scene
 from .commands import thermo_columns
@@ -143,19 +152,10 @@ class Follower:
         self.forces.append(step, step * self.scene.numerics.timestep, depth, forces)
 
     def _snapshot(self, depth: float) -> None:
-        path = snapshot_path(self.folder, depth)
-        if path.exists():
+        if snapshot_path(self.folder, depth).exists():
             return
         step, snapshot = read_snapshot(self.scene, self.folder / snapshot_stem(depth))
-        write_snapshot(path, snapshot, depth, step, step * self.scene.numerics.timestep)
-        self.log.info(
-            "snapshot at depth %.4f (step %d): %d disks, %d contacts, %d wall contacts",
-            depth,
-            step,
-            snapshot.n_particles,
-            len(snapshot.pairs),
-            len(snapshot.wall_ids),
-        )
+        save_snapshot(self.folder, self.scene, depth, step, snapshot, self.log)
 
 
 def _numeric(words: list[str]) -> bool:

@@ -25,12 +25,12 @@ from analysis.errors import InputError
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
 
 from ..contact import Matched, matched_model
-from ..engine import ForcesLog, Options, SimulationError, close_logger, run_logger
+from ..engine import Engine, ForcesLog, Options, SimulationError, close_logger, run_logger
 from ..fill import fill_positions, overlap_energy
 from ..runstate import RunState
 from ..scene import Scene
 from ..scene_file import copy_scene
-from ..stability import Stability, check_stability
+from ..stability import check_stability
 from . import commands, data
 from .follower import Follower
 from .process import command, error_message, run_following
@@ -67,28 +67,12 @@ def initial_energy(scene: Scene) -> float:
 
 
 def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
-    """Run (or resume) `scene` (``[contact] model = "matched"``) with LIGGGHTS in run `folder`.
+    """Run (or resume) `scene` (``[contact] model = "matched"``) with LIGGGHTS in run `folder` (`workflow.engine.Engine.simulate`).
 
-    Parameters
-    ----------
-    scene : Scene
-    folder : Path
-        The run folder; created for a fresh run.
-    resume : bool
-        Continue the run recorded in ``folder/state.json``.
-    options : Options, optional
-
-    Returns
-    -------
-    RunState
-        The final state (phase ``done``).
-
-    Raises
-    ------
-    InputError
-        For a scene LIGGGHTS cannot run, an unsafe time step, or when LIGGGHTS is missing.
-    workflow.engine.SimulationError
-        When LIGGGHTS stops with an error or a guard trips.
+    Raises `analysis.errors.InputError` for a scene LIGGGHTS cannot run, an
+    unsafe time step, or when LIGGGHTS is missing, and
+    `workflow.engine.SimulationError` when LIGGGHTS stops with an error or a
+    guard trips.
     """
     options = options or Options()
     matched = matched_model(scene)
@@ -148,21 +132,17 @@ def _run(scene: Scene, folder: Path, state: RunState, options: Options, report: 
         close_logger(logger)
 
 
-class LiggghtsEngine:
+class LiggghtsEngine(Engine):
     """Debian's LIGGGHTS 3.8, as a subprocess (`workflow.liggghts.process`)."""
 
-    name = "liggghts"
-    input_file = INPUT_FILE
+    input_file, name = INPUT_FILE, "liggghts"
+
+    def input_script(self, scene: Scene) -> str:
+        return commands.input_script(scene, self.law(scene))
 
     def law(self, scene: Scene) -> Matched:
         """The engine-matched law only (`workflow.contact.matched_model` refuses the others)."""
         return matched_model(scene)
-
-    def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
-        return check_stability(scene, max_dt_ratio, self.law(scene))
-
-    def input_script(self, scene: Scene) -> str:
-        return commands.input_script(scene, self.law(scene))
 
     def rank(self) -> int:
         return 0  # a subprocess: this process is its only driver

@@ -1,0 +1,17 @@
+"""Argument types the subcommand parsers share."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def positive_numbers(text: str) -> tuple[float, ...]:
+    """Parse a comma-separated list of positive finite numbers."""
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected positive numbers, got {text!r}")
+    return values
