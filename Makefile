@@ -14,10 +14,11 @@ RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 setup: $(STAMP)
 
 # LIGGGHTS (the second engine) comes from Debian's archive; installed where we are root.
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py analysis/_kernels.c
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/python -c 'from analysis import kernels; print(kernels.describe())'
 	@if ! command -v liggghts >/dev/null && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null) \
 		|| echo "setup: liggghts not installed; its tests will skip"; fi
@@ -57,4 +58,4 @@ crosscheck: setup
 	$(BIN)/pytest -q tests/test_crosscheck.py -m "slow or not slow"
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info analysis/_kernels*.so

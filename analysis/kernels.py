@@ -1,234 +1,138 @@
-"""Compiled loops (numba) of the fast path: one pass over contacts or particles each.
+"""Compiled loops of the fast path: one pass over contacts or particles each.
 
 Every kernel here has a NumPy-level caller in `stress` or `chains` that
 documents its equation, units and conventions; the kernels take plain arrays.
 Periodic axes are given as ``lengths`` (d,) with 0 for a non-periodic axis.
+
+Two builds of the same loops exist, equal bit for bit:
+
+* ``analysis._kernels`` (``_kernels.c``), a C extension compiled once at
+  install (``pip install``, ``make setup``; see ``setup.py``): nothing is
+  compiled at run time, importing it takes about a millisecond (numba is
+  not imported), and it needs no writable folder, so a read-only shared
+  install runs at full speed from its first call. Used whenever it is built.
+* ``analysis._kernels_numba``, the numba originals: used only where the C
+  module is missing (a source tree that was never built, a failed build),
+  with a warning, or on request (``FORCECHAINS_KERNELS=numba``). Their first
+  call in a fresh cache compiles for 10-30 s; `warm_up` fills the cache.
+
+``FORCECHAINS_KERNELS`` = ``auto`` (default: C, else numba), ``c`` (C or an
+ImportError) or ``numba``. `BACKEND` names the build in use, `describe`
+says it (``make setup`` prints it). ``python -m analysis._kernels_check``
+compares the two builds bit for bit on packings.
 """
 
 from __future__ import annotations
 
-import math
+import importlib
+import os
+import warnings
 
-import numba
 import numpy as np
 
-
-@numba.njit(cache=True, inline="always")
-def _wrap(value, length):
-    """Minimum image of one component on an axis of period `length` (0: not periodic)."""
-    if length > 0.0:
-        return value - length * np.rint(value / length)
-    return value
+__all__ = ["BACKEND", "exact_sum", "link_contacts", "principal_2d", "sort_links", "stress_sum", "walk_kernel"]
 
 
-@numba.njit(cache=True)
-def stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wall_particles, wall_forces, wall_points,
-               lengths):
+def _load_c():
+    """The C module, or None with the reason."""
+    try:
+        return importlib.import_module(f"{__package__}._kernels"), None
+    except ImportError as error:
+        return None, error
+
+
+def _choose():
+    choice = os.environ.get("FORCECHAINS_KERNELS", "auto").strip().lower() or "auto"
+    if choice not in ("auto", "c", "numba"):
+        raise ValueError(f"FORCECHAINS_KERNELS must be 'auto', 'c' or 'numba', got {choice!r}")
+    compiled, error = _load_c()
+    if choice != "numba":
+        if compiled is not None:
+            return "c", compiled, compiled
+        if choice == "c":
+            raise error
+        warnings.warn(
+            f"forcechains: the compiled kernels (analysis/_kernels.c) are not built ({error}); falling back to "
+            "numba, whose first call compiles for 10-30 s. Build them with `pip install -e .` (or `make setup`), "
+            "or in place with `python setup.py build_ext --inplace`.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return "numba", importlib.import_module(f"{__package__}._kernels_numba"), compiled
+
+
+BACKEND, _module, _C = _choose()
+"""The build in use ("c" or "numba"), its module, and the C module (None if not built)."""
+
+
+def _f8(array) -> np.ndarray:
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
+def _i8(array) -> np.ndarray:
+    return np.ascontiguousarray(array, dtype=np.int64)
+
+
+def _c_stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wall_particles, wall_forces,
+                  wall_points, lengths):
     """Eq. (1): sym(sum_c f^c (outer) r^c) / V per particle, (N, d, d)."""
+    positions = _f8(positions)
     n, d = positions.shape
-    total = np.zeros((n, d * d))  # row-major [a * d + b], flat for speed
-    arm_i = np.empty(d)
-    arm_j = np.empty(d)
-    for c in range(pairs.shape[0]):
-        i, j = pairs[c, 0], pairs[c, 1]
-        if has_points:
-            for a in range(d):
-                arm_i[a] = _wrap(points[c, a] - positions[i, a], lengths[a])
-                arm_j[a] = _wrap(points[c, a] - positions[j, a], lengths[a])
-        else:
-            dist2 = 0.0
-            for a in range(d):
-                arm_i[a] = _wrap(positions[j, a] - positions[i, a], lengths[a])
-                dist2 += arm_i[a] * arm_i[a]
-            dist = math.sqrt(dist2)
-            half_overlap = 0.5 * (radii[i] + radii[j] - dist)
-            scale_i = (radii[i] - half_overlap) / dist
-            scale_j = -(radii[j] - half_overlap) / dist
-            for a in range(d):
-                arm_j[a] = arm_i[a] * scale_j
-                arm_i[a] = arm_i[a] * scale_i
-        for a in range(d):
-            force = forces[c, a]
-            for b in range(d):
-                total[i, a * d + b] += force * arm_i[b]
-                total[j, a * d + b] -= force * arm_j[b]
-    for k in range(wall_particles.shape[0]):
-        p = wall_particles[k]
-        for b in range(d):
-            arm_i[b] = _wrap(wall_points[k, b] - positions[p, b], lengths[b])
-        for a in range(d):
-            force = wall_forces[k, a]
-            for b in range(d):
-                total[p, a * d + b] += force * arm_i[b]
-    sigma = total.reshape((n, d, d))
-    for p in range(n):
-        for a in range(d):
-            sigma[p, a, a] /= volumes[p]
-            for b in range(a + 1, d):
-                symmetric = 0.5 * (sigma[p, a, b] + sigma[p, b, a]) / volumes[p]
-                sigma[p, a, b] = symmetric
-                sigma[p, b, a] = symmetric
-    return sigma
+    pairs, wall_particles = _i8(pairs), _i8(wall_particles)
+    total = np.zeros((n, d, d))
+    _C.stress_sum(positions, _f8(radii), _f8(volumes), pairs, _f8(forces), _f8(points), bool(has_points),
+                       wall_particles, _f8(wall_forces), _f8(wall_points), _f8(lengths), n, d, pairs.shape[0],
+                       wall_particles.shape[0], total)
+    return total
 
 
-@numba.njit(cache=True, inline="always")
-def _hypot(x, y):
-    """sqrt(x^2 + y^2) without under- or overflow; faster than libm's hypot."""
-    scale = max(abs(x), abs(y))
-    if scale == 0.0:
-        return 0.0
-    x, y = x / scale, y / scale
-    return scale * math.sqrt(x * x + y * y)
-
-
-@numba.njit(cache=True)
-def principal_2d(sigma, isotropic_tol, axis_zero_tol):
+def _c_principal_2d(sigma, isotropic_tol, axis_zero_tol):
     """Eqs. (2)-(4) per particle: sigma1, sigma3, unit v3 (sign rule applied, NaN if undefined), defined."""
+    sigma = _f8(sigma)
+    if sigma.ndim != 3 or sigma.shape[1:] != (2, 2):
+        raise ValueError(f"principal_2d needs (N, 2, 2) tensors, got shape {sigma.shape}")
     n = sigma.shape[0]
-    sigma1 = np.empty(n)
-    sigma3 = np.empty(n)
+    sigma1, sigma3 = np.empty(n), np.empty(n)
     direction = np.empty((n, 2))
     defined = np.empty(n, dtype=np.bool_)
-    for p in range(n):
-        s11, s33, s13 = sigma[p, 0, 0], sigma[p, 1, 1], sigma[p, 0, 1]
-        mean = 0.5 * (s11 + s33)
-        radius = _hypot(0.5 * (s11 - s33), s13)
-        sigma1[p] = mean + radius
-        sigma3[p] = mean - radius
-        defined[p] = (sigma1[p] - sigma3[p]) > isotropic_tol * max(abs(sigma1[p]), abs(sigma3[p]))
-        if not defined[p]:
-            direction[p, 0] = np.nan
-            direction[p, 1] = np.nan
-            continue
-        # Eigenvector of sigma3 (the direction of eq. 4 turned by 90 degrees), in the
-        # form without cancellation: (s13, sigma3 - s11) or (sigma3 - s33, s13).
-        half = 0.5 * (s11 - s33)
-        if half >= 0.0:
-            vx, vy = s13, -(half + radius)
-        else:
-            vx, vy = half - radius, s13
-        norm = _hypot(vx, vy)  # >= radius > 0 here
-        vx, vy = vx / norm, vy / norm
-        if vx < -axis_zero_tol or (abs(vx) <= axis_zero_tol and vy < 0.0):
-            vx, vy = -vx, -vy
-        direction[p, 0] = vx + 0.0
-        direction[p, 1] = vy + 0.0
+    _C.principal_2d(sigma, n, float(isotropic_tol), float(axis_zero_tol), sigma1, sigma3, direction, defined)
     return sigma1, sigma3, direction, defined
 
 
-@numba.njit(cache=True)
-def exact_sum(values):
+def _c_exact_sum(values):
     """Correctly rounded sum of float64 values (Shewchuk's algorithm, as `math.fsum`)."""
-    partials = np.empty(64)
-    count = 0
-    for x in values:
-        i = 0
-        for k in range(count):
-            y = partials[k]
-            if abs(x) < abs(y):
-                x, y = y, x
-            hi = x + y
-            lo = y - (hi - x)
-            if lo != 0.0:
-                partials[i] = lo
-                i += 1
-            x = hi
-        partials[i] = x
-        count = i + 1
-    # Round the expansion to the nearest double, half to even, as CPython's fsum.
-    if count == 0:
-        return 0.0
-    count -= 1
-    hi = partials[count]
-    lo = 0.0
-    while count > 0:
-        x = hi
-        count -= 1
-        y = partials[count]
-        hi = x + y
-        yr = hi - x
-        lo = y - yr
-        if lo != 0.0:
-            break
-    if count > 0 and ((lo < 0.0 and partials[count - 1] < 0.0) or (lo > 0.0 and partials[count - 1] > 0.0)):
-        y = lo * 2.0
-        x = hi + y
-        yr = x - hi
-        if y == yr:
-            hi = x
-    return hi
+    values = _f8(values)
+    if values.ndim != 1:
+        raise ValueError(f"exact_sum needs a 1-D array, got shape {values.shape}")
+    return _C.exact_sum(values, values.shape[0])
 
 
-@numba.njit(cache=True)
-def link_contacts(positions, pairs, direction, candidate, cos_alpha, lengths):
+def _c_link_contacts(positions, pairs, direction, candidate, cos_alpha, lengths):
     """Eqs. (6)-(7) over all contacts, as CSR by source particle (each link both ways).
 
     Returns start (N+1,), target, cosine |cos(l_PD, v_P)|, side sign(l_PD . v_P),
     back_side sign(l_DP . v_D), and the number of links.
     """
+    positions, pairs = _f8(positions), _i8(pairs)
     n, d = positions.shape
     m = pairs.shape[0]
-    linked = np.zeros(m, dtype=np.bool_)
-    cos_a = np.empty(m)
-    cos_b = np.empty(m)
-    side_a = np.empty(m, dtype=np.int8)
-    side_b = np.empty(m, dtype=np.int8)
+    linked = np.empty(m, dtype=np.bool_)
+    cos_a, cos_b = np.empty(m), np.empty(m)
+    side_a, side_b = np.empty(m, dtype=np.int8), np.empty(m, dtype=np.int8)
     degree = np.zeros(n + 1, dtype=np.int64)
-    branch = np.empty(d)
-    for c in range(m):
-        a, b = pairs[c, 0], pairs[c, 1]
-        if not (candidate[a] and candidate[b]):
-            continue
-        length2 = 0.0
-        dot_a = 0.0
-        dot_b = 0.0
-        for k in range(d):
-            branch[k] = _wrap(positions[b, k] - positions[a, k], lengths[k])
-            length2 += branch[k] * branch[k]
-            dot_a += branch[k] * direction[a, k]
-            dot_b += branch[k] * direction[b, k]
-        length = math.sqrt(length2)
-        ca = min(abs(dot_a) / length, 1.0)
-        cb = min(abs(dot_b) / length, 1.0)
-        if ca > cos_alpha and cb > cos_alpha:
-            linked[c] = True
-            cos_a[c], cos_b[c] = ca, cb
-            side_a[c] = 1 if dot_a > 0.0 else -1
-            side_b[c] = -1 if dot_b > 0.0 else 1  # l_BA . v_B = -(l_AB . v_B)
-            degree[a + 1] += 1
-            degree[b + 1] += 1
+    _C.link_mark(positions, pairs, _f8(direction), np.ascontiguousarray(candidate, dtype=np.bool_),
+                      float(cos_alpha), _f8(lengths), n, d, m, linked, cos_a, cos_b, side_a, side_b, degree)
     start = np.cumsum(degree)
-    fill = start[:-1].copy()
-    total = start[n]
+    total = int(start[n])
     target = np.empty(total, dtype=np.int64)
     cosine = np.empty(total)
-    side = np.empty(total, dtype=np.int8)
-    back_side = np.empty(total, dtype=np.int8)
-    for c in range(m):
-        if not linked[c]:
-            continue
-        a, b = pairs[c, 0], pairs[c, 1]
-        k = fill[a]
-        target[k], cosine[k], side[k], back_side[k] = b, cos_a[c], side_a[c], side_b[c]
-        fill[a] += 1
-        k = fill[b]
-        target[k], cosine[k], side[k], back_side[k] = a, cos_b[c], side_b[c], side_a[c]
-        fill[b] += 1
+    side, back_side = np.empty(total, dtype=np.int8), np.empty(total, dtype=np.int8)
+    _C.link_fill(pairs, linked, cos_a, cos_b, side_a, side_b, start, n, m, total, target, cosine, side,
+                      back_side)
     return start, target, cosine, side, back_side, total // 2
 
 
-@numba.njit(cache=True, inline="always")
-def _before(k, j, side, cosine, key):
-    """Link k sorts before link j: backward side first, then larger |cos|, then smaller id."""
-    if side[k] != side[j]:
-        return side[k] < side[j]
-    if cosine[k] != cosine[j]:
-        return cosine[k] > cosine[j]
-    return key[k] < key[j]
-
-
-@numba.njit(cache=True)
-def sort_links(start, target, cosine, side, back_side, ids):
+def _c_sort_links(start, target, cosine, side, back_side, ids):
     """Sort each particle's links best-first per side; return the sorted arrays and `middle`.
 
     Within the links of P: side -1 first, then side +1, each by |cos|
@@ -236,104 +140,85 @@ def sort_links(start, target, cosine, side, back_side, ids):
     link of a side is the walk's choice (Section V, branch rule).
     ``middle[P]`` is the first link of P on side +1.
     """
-    n = start.shape[0] - 1
-    key = ids[target]
-    order = np.arange(target.shape[0])
+    start, target = _i8(start), _i8(target)
+    n, total = start.shape[0] - 1, target.shape[0]
+    out_target = np.empty(total, dtype=np.int64)
+    out_cosine = np.empty(total)
+    out_side, out_back_side = np.empty(total, dtype=np.int8), np.empty(total, dtype=np.int8)
     middle = np.empty(n, dtype=np.int64)
-    for p in range(n):
-        lo, hi = start[p], start[p + 1]
-        if hi - lo <= 32:
-            for a in range(lo + 1, hi):  # insertion sort: degrees are small
-                k = order[a]
-                b = a - 1
-                while b >= lo and _before(k, order[b], side, cosine, key):
-                    order[b + 1] = order[b]
-                    b -= 1
-                order[b + 1] = k
-        else:  # a hub: three stable sorts, last key first
-            segment = order[lo:hi]
-            segment = segment[np.argsort(key[segment], kind="mergesort")]
-            segment = segment[np.argsort(-cosine[segment], kind="mergesort")]
-            order[lo:hi] = segment[np.argsort(side[segment], kind="mergesort")]
-        middle[p] = hi
-        for a in range(lo, hi):
-            if side[order[a]] > 0:
-                middle[p] = a
-                break
-    return target[order], cosine[order], side[order], back_side[order], middle
+    _C.sort_links(start, target, _f8(cosine), np.ascontiguousarray(side, dtype=np.int8),
+                       np.ascontiguousarray(back_side, dtype=np.int8), _i8(ids), n, total, out_target, out_cosine,
+                       out_side, out_back_side, middle)
+    return out_target, out_cosine, out_side, out_back_side, middle
 
 
-@numba.njit(cache=True)
-def extend_walk(p, side, start, middle, target, back_side, chain_id, stamp, walk, free, buffer, length):
-    """Append to `buffer` the particles walked from p, leaving p towards `side`.
-
-    The links of each side are sorted best-first (`sort_links`), so the
-    first one whose particle is neither in a chain nor in this walk is the
-    choice. ``free[0 or 1, P]`` skips, for good, the leading links of P
-    whose particles are in accepted chains, so that a hub with many links
-    is not rescanned by every walk that reaches it.
-    """
-    while True:
-        s = 0 if side < 0 else 1
-        hi = middle[p] if side < 0 else start[p + 1]
-        k = free[s, p]
-        while k < hi and chain_id[target[k]] >= 0:
-            k += 1
-        free[s, p] = k
-        best = -1
-        while k < hi:
-            q = target[k]
-            if chain_id[q] < 0 and stamp[q] != walk:
-                best = k
-                break
-            k += 1
-        if best < 0:
-            return length
-        q = target[best]
-        stamp[q] = walk
-        buffer[length] = q
-        length += 1
-        p = q
-        side = -back_side[best]
-
-
-@numba.njit(cache=True)
-def walk_kernel(start, middle, target, back_side, order, min_length):
+def _c_walk_kernel(start, middle, target, back_side, order, min_length):
     """Section V step 4 for every start in `order`: chain_id, members, offsets, number of chains.
 
     The links must be sorted by `sort_links`.
     """
+    start, order = _i8(start), _i8(order)
     n = start.shape[0] - 1
-    chain_id = np.full(n, -1, dtype=np.int64)
-    stamp = np.full(n, -1, dtype=np.int64)
-    forward = np.empty(n, dtype=np.int64)
-    backward = np.empty(n, dtype=np.int64)
+    target = _i8(target)
+    chain_id = np.empty(n, dtype=np.int64)
     members = np.empty(n, dtype=np.int64)
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    free = np.empty((2, n), dtype=np.int64)
-    free[0] = start[:-1]
-    free[1] = middle
-    n_chains = 0
-    n_members = 0
-    for walk in range(order.shape[0]):
-        a = order[walk]
-        if chain_id[a] >= 0 or start[a] == start[a + 1]:
-            continue
-        stamp[a] = walk
-        n_forward = extend_walk(a, 1, start, middle, target, back_side, chain_id, stamp, walk, free, forward, 0)
-        n_backward = extend_walk(a, -1, start, middle, target, back_side, chain_id, stamp, walk, free, backward, 0)
-        if n_forward + n_backward + 1 < min_length:
-            continue
-        for k in range(n_backward - 1, -1, -1):
-            members[n_members] = backward[k]
-            n_members += 1
-        members[n_members] = a
-        n_members += 1
-        for k in range(n_forward):
-            members[n_members] = forward[k]
-            n_members += 1
-        for k in range(offsets[n_chains], n_members):
-            chain_id[members[k]] = n_chains
-        n_chains += 1
-        offsets[n_chains] = n_members
+    offsets = np.empty(n + 1, dtype=np.int64)
+    n_chains, n_members = _C.walk(start, _i8(middle), target, np.ascontiguousarray(back_side, dtype=np.int8),
+                                       order, n, order.shape[0], target.shape[0], int(min_length), chain_id,
+                                       members, offsets)
     return chain_id, members[:n_members].copy(), offsets, n_chains
+
+
+if BACKEND == "c":
+    stress_sum = _c_stress_sum
+    principal_2d = _c_principal_2d
+    exact_sum = _c_exact_sum
+    link_contacts = _c_link_contacts
+    sort_links = _c_sort_links
+    walk_kernel = _c_walk_kernel
+else:
+    stress_sum = _module.stress_sum
+    principal_2d = _module.principal_2d
+    exact_sum = _module.exact_sum
+    link_contacts = _module.link_contacts
+    sort_links = _module.sort_links
+    walk_kernel = _module.walk_kernel
+
+
+def warm_up() -> float:
+    """Run every kernel once on a small packing; return the seconds taken.
+
+    For the C build this only shows that it loads and runs; for the numba
+    fallback it compiles the kernels and fills their cache (where writable),
+    so that the next process starts warm. ``make setup`` calls it (see
+    `describe`).
+    """
+    import time
+
+    from .finder import find_force_chains
+    from .snapshot import Snapshot
+
+    started = time.perf_counter()
+    rng = np.random.default_rng(0)
+    col, row = np.meshgrid(np.arange(8), np.arange(8))
+    positions = np.stack([col.ravel(), row.ravel()], axis=1) * 2.0 + rng.uniform(-0.1, 0.1, size=(64, 2))
+    index = np.arange(64).reshape(8, 8)
+    pairs = np.concatenate([np.stack([index[:, :-1].ravel(), index[:, 1:].ravel()], axis=1),
+                            np.stack([index[:-1].ravel(), index[1:].ravel()], axis=1)])
+    branch = positions[pairs[:, 1]] - positions[pairs[:, 0]]
+    forces = -branch * rng.lognormal(0.0, 1.0, size=(pairs.shape[0], 1))
+    bottom = index[0]
+    snapshot = Snapshot(ids=np.arange(1, 65), positions=positions, radii=np.full(64, 1.2), pairs=pairs, forces=forces,
+                        wall_particles=bottom, wall_ids=np.full(8, -1), wall_forces=np.tile([0.0, 1.0], (8, 1)),
+                        wall_points=positions[bottom] - [0.0, 1.2]).validate()
+    find_force_chains(snapshot)
+    find_force_chains(Snapshot(**{**snapshot.__dict__, "contact_points": positions[pairs[:, 0]] + 0.5 * branch}),
+                      branching="all")
+    return time.perf_counter() - started
+
+
+
+def describe() -> str:
+    """Which build is in use, where, and how long `warm_up` took: the line ``make setup`` prints."""
+    seconds = warm_up()
+    return f"analysis.kernels: the {BACKEND} build ({getattr(_module, '__file__', '?')}); every kernel ran, in {seconds:.2f} s"

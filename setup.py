@@ -1,0 +1,33 @@
+"""The one compiled module, analysis/_kernels.c; everything else is in pyproject.toml.
+
+`pip install` (and `make setup`) build it; `python setup.py build_ext --inplace`
+rebuilds it beside the sources. It must equal the numba kernels bit for bit,
+so the compiler may neither reassociate (no -ffast-math) nor fuse a multiply
+and an add into one FMA (-ffp-contract=off): these flags come after any
+CFLAGS, so a user's -ffast-math or -march=native cannot change the results.
+The build is optional: without a C compiler the install still succeeds and
+the analysis falls back to numba, with a warning (see analysis/kernels.py).
+"""
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+EXACT_FLOATING_POINT = {
+    "unix": ["-ffp-contract=off", "-fno-fast-math", "-fno-math-errno"],  # gcc, clang
+    "mingw32": ["-ffp-contract=off", "-fno-fast-math", "-fno-math-errno"],
+    "msvc": ["/fp:precise", "/fp:contract-"],
+}
+
+
+class BuildExt(build_ext):
+    def build_extensions(self):
+        flags = EXACT_FLOATING_POINT.get(self.compiler.compiler_type, [])
+        for extension in self.extensions:
+            extension.extra_compile_args = [*extension.extra_compile_args, *flags]
+        super().build_extensions()
+
+
+setup(
+    ext_modules=[Extension("analysis._kernels", ["analysis/_kernels.c"], optional=True)],
+    cmdclass={"build_ext": BuildExt},
+)
