@@ -45,12 +45,42 @@ from the numbers a law gives here (`ContactLaw`), once for every law.
     before, LIGGGHTS after the increment, and accumulate the rolling
     history as a displacement (LAMMPS) or a torque (LIGGGHTS): round-off
     per step, so trajectories diverge as DEM does.
+
+``model = "walton-braun"`` (`WaltonBraun`; LIGGGHTS only)
+    Table I's "ratio of loading to unloading modulus 0.1": the normal law of
+    Walton and Braun (J. Rheol. 30, 949 (1986)), linear on both branches,
+    with delta_p following the overlap down inside the force-free gap (the
+    rule of LIGGGHTS 3.8's ``edinburgh/stiffness``, which runs it):
+
+    * loading along k1 = kn while delta reaches a new maximum delta_max;
+    * unloading and reloading along k2 = kn / ``unloading_ratio`` from
+      delta_max: F_n = k2 (delta - delta_p), delta_p = (1 - k1/k2) delta_max,
+      the plastic overlap; back on the loading line where k2 (delta -
+      delta_p) reaches k1 delta (at delta_max);
+    * zero force, never tension, for 0 < delta <= delta_p; there delta_p
+      follows delta down (delta_max = k2 / (k2 - k1) delta, Luding's rule,
+      ``newDeltaMax`` in LIGGGHTS' ``src/normal_model_edinburgh_stiffness.h``),
+      so that a contact re-approaching from inside the gap reloads along k2
+      from the lowest overlap it reached, where the textbook law would keep
+      it force-free up to the old delta_p (`walton_braun_curve`,
+      ``follow_gap``);
+    * a separation (delta <= 0) clears delta_max, as every DEM contact
+      forgets its history;
+    * no dashpot: energy is lost by the hysteresis alone, and a head-on
+      collision rebounds at e = sqrt(k1 / k2) = sqrt(``unloading_ratio``)
+      (0.316 for Table I), whatever the masses;
+    * tangential and rolling as `Matched` (a spring kt capped at friction x
+      F_n; a torsion spring kt R*^2 capped at mu_roll F_n R*; no dashpots),
+      sphere inertia 2/5 m r^2. LIGGGHTS' model makes its tangential spring
+      equal to kn, so kt must equal kn there.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from analysis.errors import InputError
 
@@ -59,7 +89,8 @@ from .scene import Particles, Scene
 
 HOOKE_RESTITUTION = "lammps"
 MATCHED = "matched"
-MODELS = (HOOKE_RESTITUTION, MATCHED)
+WALTON_BRAUN = "walton-braun"
+MODELS = (HOOKE_RESTITUTION, MATCHED, WALTON_BRAUN)
 """The values of ``[contact] model``."""
 DISK_INERTIA = 0.5
 """I / (m r^2) of a disk (LAMMPS ``fix nve/sphere disc``)."""
@@ -99,10 +130,17 @@ class HookeRestitution:
 
     inertia = DISK_INERTIA
     rolling_remedy = "lower [numerics] timestep or [rolling] stiffness"
+    stiffest_branch = None
+    """Which branch `normal_stiffness` is, for the stability report (None: the law has one)."""
 
     @property
     def normal_stiffness(self) -> float:
         """The stiffest normal branch, N/m: kn."""
+        return self.kn
+
+    @property
+    def loading_stiffness(self) -> float:
+        """The normal stiffness of a contact being pressed in, N/m: kn."""
         return self.kn
 
     def damping_ratio(self, mass: float) -> float:
@@ -146,10 +184,16 @@ class Matched:
     inertia = SPHERE_INERTIA
     rolling_remedy = "lower [numerics] timestep"
     tangential_dashpot = None
+    stiffest_branch = None
 
     @property
     def normal_stiffness(self) -> float:
         """The stiffest normal branch, N/m: kn."""
+        return self.kn
+
+    @property
+    def loading_stiffness(self) -> float:
+        """The normal stiffness of a contact being pressed in, N/m: kn."""
         return self.kn
 
     def damping_ratio(self, mass: float) -> float:
@@ -161,7 +205,113 @@ class Matched:
         return None if self.rolling_friction is None else self.kt * radius**2
 
 
-ContactLaw = HookeRestitution | Matched
+@dataclass(frozen=True)
+class WaltonBraun:
+    """``model = "walton-braun"``: the hysteretic linear law of Table I (see the module docstring).
+
+    Attributes
+    ----------
+    kn : float, N/m
+        k1, the loading stiffness.
+    unloading_ratio : float
+        k1 / k2, in (0, 1): Table I's "ratio of loading to unloading modulus" (0.1).
+    kt : float, N/m
+        Tangential and rolling spring (LIGGGHTS: kt = kn).
+    friction, wall_friction, side_friction : float
+    rolling_friction : float or None
+        mu_roll; None without rolling resistance.
+    """
+
+    kn: float
+    unloading_ratio: float
+    kt: float
+    friction: float
+    wall_friction: float
+    side_friction: float
+    rolling_friction: float | None
+
+    inertia = SPHERE_INERTIA
+    rolling_remedy = "lower [numerics] timestep"
+    tangential_dashpot = None
+
+    @property
+    def unloading_stiffness(self) -> float:
+        """k2 = kn / unloading_ratio, N/m."""
+        return self.kn / self.unloading_ratio
+
+    @property
+    def normal_stiffness(self) -> float:
+        """The stiffest normal branch, N/m: k2, the unloading one."""
+        return self.unloading_stiffness
+
+    @property
+    def loading_stiffness(self) -> float:
+        """The normal stiffness of a contact being pressed in, N/m: k1 = kn."""
+        return self.kn
+
+    @property
+    def stiffest_branch(self) -> str:
+        """The branch that bounds the time step, for the stability report."""
+        return f"unloading branch k2 = {1.0 / self.unloading_ratio:.4g} kn"
+
+    @property
+    def restitution(self) -> float:
+        """Rebound of a head-on collision, sqrt(k1 / k2) (the hysteresis, no dashpot)."""
+        return math.sqrt(self.unloading_ratio)
+
+    def damping_ratio(self, mass: float) -> float:
+        """0: no dashpot."""
+        return 0.0
+
+    def rolling_torque_stiffness(self, radius: float) -> float | None:
+        """kt R*^2, N m/rad, for a disk of `radius` on a wall (R* = r); None without rolling resistance."""
+        return None if self.rolling_friction is None else self.kt * radius**2
+
+
+ContactLaw = HookeRestitution | Matched | WaltonBraun
+
+
+def walton_braun_force(delta: np.ndarray, delta_max: np.ndarray, k1: float, k2: float) -> np.ndarray:
+    """F_n, N, of Walton-Braun contacts at overlaps `delta` whose largest overlap is `delta_max` (m, >= delta).
+
+    k1 delta on the loading line (delta = delta_max); else max(0, k2 (delta -
+    delta_max) + k1 delta_max), the un/reloading branch down to zero at the
+    plastic overlap (1 - k1/k2) delta_max, in the order LIGGGHTS evaluates it.
+    """
+    delta, delta_max = np.asarray(delta, dtype=float), np.asarray(delta_max, dtype=float)
+    branch = k2 * (delta - delta_max) + k1 * delta_max
+    return np.where(branch >= k1 * delta, k1 * delta, np.maximum(branch, 0.0))
+
+
+def walton_braun_curve(
+    overlaps: np.ndarray, k1: float, k2: float, follow_gap: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """The normal force of one contact driven through `overlaps` (m, one per step), from no history.
+
+    Each step first raises delta_max to delta, then evaluates
+    `walton_braun_force`; delta <= 0 clears delta_max (separation). With
+    `follow_gap` (the project's law, LIGGGHTS' ``edinburgh/stiffness``), a
+    step in the force-free gap (0 < delta, force 0) lowers delta_max to k2 /
+    (k2 - k1) delta, so that delta_p follows delta down; without it
+    delta_max stays, the textbook law.
+
+    Returns
+    -------
+    forces : (n,) float64, N
+    delta_max : (n,) float64, m
+        After each step.
+    """
+    forces, maxima, delta_max = np.zeros(len(overlaps)), np.zeros(len(overlaps)), 0.0
+    for n, delta in enumerate(np.asarray(overlaps, dtype=float)):
+        if delta <= 0.0:
+            delta_max = 0.0
+            continue
+        delta_max = max(delta_max, delta)
+        forces[n] = walton_braun_force(delta, delta_max, k1, k2)
+        if follow_gap and forces[n] == 0.0:
+            delta_max = k2 / (k2 - k1) * delta
+        maxima[n] = delta_max
+    return forces, maxima
 
 
 def reference_mass(particles: Particles) -> float:
@@ -186,6 +336,17 @@ def matched_rolling_stiffness(kt: float, particles: Particles) -> float:
 def law_of(scene: Scene) -> ContactLaw:
     """The contact law of a scene's ``[contact]`` (and ``[rolling]``, ``[walls]``) tables."""
     c, rolling = scene.contact, scene.rolling
+    if c.model == WALTON_BRAUN:
+        assert c.unloading_ratio is not None
+        return WaltonBraun(
+            kn=c.kn,
+            unloading_ratio=c.unloading_ratio,
+            kt=c.kt,
+            friction=c.friction,
+            wall_friction=c.wall_friction,
+            side_friction=scene.walls.side_friction,
+            rolling_friction=None if rolling is None else rolling.friction,
+        )
     if c.model == MATCHED:
         return Matched(
             kn=c.kn,
@@ -211,7 +372,7 @@ def law_of(scene: Scene) -> ContactLaw:
 
 
 def matched_model(scene: Scene, where: str | None = None) -> Matched:
-    """The matched law of a scene, for an engine that runs no other (LIGGGHTS).
+    """The engine-matched law of a scene (the one LAMMPS and LIGGGHTS both run exactly).
 
     Raises
     ------
@@ -220,7 +381,7 @@ def matched_model(scene: Scene, where: str | None = None) -> Matched:
     """
     if scene.contact.model != MATCHED:
         raise InputError(
-            f"{where or scene.source or 'scene'}: LIGGGHTS runs only the engine-matched contact model; add "
+            f"{where or scene.source or 'scene'}: this needs the engine-matched contact model; add "
             f'model = "matched" to [contact] (got {scene.contact.model!r}): its dashpot is gamma_n m* (restitution '
             "then holds for two mean disks), it has no tangential dashpot and its rolling spring is kt R*^2 "
             "(see workflow.contact)"

@@ -57,11 +57,13 @@ class Contact:
 
     ``restitution`` is the rebound a collision has, dashpot clipping
     included (`workflow.restitution`). ``model`` is ``"lammps"`` (the
-    LAMMPS route's model, the default) or ``"matched"``, the model both
+    LAMMPS route's model, the default), ``"matched"``, the model both
     LAMMPS and LIGGGHTS express exactly (`workflow.contact`): its
     dashpot is proportional to the effective mass, so ``restitution`` holds
     for two disks of mean radius; it has no tangential dashpot and its
-    rolling spring is kt R*^2.
+    rolling spring is kt R*^2; or ``"walton-braun"``, Table I's hysteretic
+    law (loading kn, unloading kn / ``unloading_ratio``, no dashpot:
+    ``restitution`` is then sqrt(``unloading_ratio``), not a key).
     """
 
     kn: float
@@ -71,6 +73,7 @@ class Contact:
     friction: float
     wall_friction: float
     model: str = "lammps"
+    unloading_ratio: float | None = None
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ import numpy as np
 from analysis.errors import InputError
 from analysis.run_folder import POSITIONS_FILE, write_atomically
 
-from .contact import MATCHED, MODELS, matched_rolling_stiffness
+from .contact import MATCHED, MODELS, WALTON_BRAUN, matched_rolling_stiffness
 from .fill import read_packing
 from .restitution import lammps_coefficient
 from .scene import (
@@ -151,36 +151,16 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     fill = _fill(table("fill"), box, where, source)
     particles = _particles(table("particles"), fill.positions, where)
 
-    contact_t = table("contact")
-    model = contact_t.text("model", "lammps")
-    if model not in MODELS:
-        raise InputError(f"{where}: [contact] model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
-    matched = model == MATCHED
-    contact = Contact(
-        kn=contact_t.number("kn"),
-        kt=contact_t.number("kt"),
-        restitution=contact_t.number("restitution", at_most=1.0),
-        tangential_damping=contact_t.number("tangential_damping", 0.0 if matched else None, positive=False),
-        friction=contact_t.number("friction", positive=False),
-        wall_friction=contact_t.number("wall_friction", positive=False),
-        model=model,
-    )
-    contact_t.done()
-    if matched and contact.tangential_damping != 0:
-        raise InputError(f"{where}: [contact] tangential_damping must be 0 (or absent) with model = \"matched\"")
-    try:
-        lammps_coefficient(contact.restitution)
-    except ValueError as error:
-        raise InputError(f"{where}: [contact] {error}") from None
-
+    contact = _contact(table("contact"), where)
+    spring_rolling = contact.model in (MATCHED, WALTON_BRAUN)  # the rolling spring kt R*^2, undamped
     rolling = None
     if "rolling" in data:
         rolling_t = table("rolling")
-        if matched:
+        if spring_rolling:
             for key in ("stiffness", "damping"):
                 if key in rolling_t.data:
                     raise InputError(
-                        f"{where}: [rolling] {key} is not a key of model = \"matched\" (its rolling spring is "
+                        f"{where}: [rolling] {key} is not a key of model = \"{contact.model}\" (its rolling spring is "
                         "kt R*^2, undamped); give only friction"
                     )
             stiffness, damping = matched_rolling_stiffness(contact.kt, particles), 0.0
@@ -252,6 +232,52 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     elif punch is not None:
         _check_punch_over_disks(scene, where)
     return scene
+
+
+def _contact(contact_t: _Table, where: str) -> Contact:
+    """``[contact]``: the model and its numbers.
+
+    ``"walton-braun"`` takes ``unloading_ratio`` (k1 / k2, below 1) instead
+    of ``restitution`` and ``tangential_damping``: it has no dashpot, and
+    its rebound sqrt(``unloading_ratio``) becomes `Contact.restitution`.
+    """
+    model = contact_t.text("model", "lammps")
+    if model not in MODELS:
+        raise InputError(f"{where}: [contact] model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
+    matched, ratio = model == MATCHED, None
+    kn, kt = contact_t.number("kn"), contact_t.number("kt")
+    if model == WALTON_BRAUN:
+        for key in ("restitution", "tangential_damping"):
+            if key in contact_t.data:
+                raise InputError(
+                    f'{where}: [contact] {key} is not a key of model = "walton-braun" (no dashpot: a collision '
+                    "rebounds at sqrt(unloading_ratio), by the hysteresis alone)"
+                )
+        ratio = contact_t.number("unloading_ratio", at_most=1.0)
+        if ratio == 1.0:
+            raise InputError(f"{where}: [contact] unloading_ratio (k1 / k2) must be below 1 (1 leaves no hysteresis)")
+        restitution, tangential = math.sqrt(ratio), 0.0
+    else:
+        restitution = contact_t.number("restitution", at_most=1.0)
+        tangential = contact_t.number("tangential_damping", 0.0 if matched else None, positive=False)
+    contact = Contact(
+        kn=kn,
+        kt=kt,
+        restitution=restitution,
+        tangential_damping=tangential,
+        friction=contact_t.number("friction", positive=False),
+        wall_friction=contact_t.number("wall_friction", positive=False),
+        model=model,
+        unloading_ratio=ratio,
+    )
+    contact_t.done()
+    if matched and contact.tangential_damping != 0:
+        raise InputError(f"{where}: [contact] tangential_damping must be 0 (or absent) with model = \"matched\"")
+    try:
+        lammps_coefficient(contact.restitution)
+    except ValueError as error:
+        raise InputError(f"{where}: [contact] {error}") from None
+    return contact
 
 
 def _check_punch_over_disks(scene: Scene, where: str) -> None:

@@ -1,9 +1,11 @@
 """Time-step guards: collision times and the rolling-spring period against dt, for any contact law.
 
-A contact law (`workflow.contact`) gives its stiffest normal branch k and
-the damping ratio zeta of a contact of effective mass m; the contact is
-then a damped oscillator with collision time t_c = pi / (omega_0 sqrt(1 -
-zeta^2)), omega_0 = sqrt(k / m). The stiffest cases are the two smallest
+A contact law (`workflow.contact`) gives its stiffest normal branch k
+(Walton-Braun: the unloading branch k2, sqrt(k2 / k1) times faster than
+loading) and the damping ratio zeta of a contact of effective mass m; the
+contact is then a damped oscillator with collision time t_c = pi / (omega_0
+sqrt(1 - zeta^2)), omega_0 = sqrt(k / m) (on a Walton-Braun contact the
+time spent on each branch). The stiffest cases are the two smallest
 disks (m = m_min / 2) and the smallest disk on a wall (m = m_min); an
 overdamped contact (zeta >= 1) has no collision to resolve. The rolling
 spring turns the smallest disk (moment of inertia c m_min r_min^2, c the
@@ -14,7 +16,8 @@ its explicit limit (`tangential_dashpot`).
 The punch must not be faster than the bed can respond: a disk struck at
 speed v by a wall is pressed in by v t_c / pi within one wall collision
 time (the linear spring's amplitude v / omega), and for the smallest disk
-that must stay below `MAX_OVERLAP` of its radius.
+that must stay below `MAX_OVERLAP` of its radius, on the loading branch
+(the softer one, where a contact is pressed in).
 """
 
 from __future__ import annotations
@@ -55,6 +58,9 @@ class Stability:
         eta_t dt / m_t of the tangential dashpot of the two smallest disks
         (None without one): explicit integration of the dashpot needs it
         below 2 (`tangential_dashpot`).
+    branch : str or None
+        The normal branch the collision times are taken on, for a law with
+        several (`workflow.contact.WaltonBraun`: the stiff unloading one).
     """
 
     pair: float
@@ -62,12 +68,14 @@ class Stability:
     rolling: float | None
     punch: float | None = None
     tangential: float | None = None
+    branch: str | None = None
 
     def lines(self) -> list[str]:
         """Human-readable report, one line per time scale."""
-        out = [f"dt/t_c, two smallest disks:      {self.pair:.3f}"]
+        on = f" ({self.branch})" if self.branch else ""
+        out = [f"dt/t_c, two smallest disks:      {self.pair:.3f}{on}"]
         if self.wall is not None:
-            out.append(f"dt/t_c, smallest disk on wall:  {self.wall:.3f}")
+            out.append(f"dt/t_c, smallest disk on wall:  {self.wall:.3f}{on}")
         if self.rolling is not None:
             out.append(
                 f"rolling spring, smallest disk:  omega dt = {self.rolling:.3f} "
@@ -91,12 +99,15 @@ class Stability:
         return max(self.pair, self.wall or 0.0)
 
 
-def collision_time(law: ContactLaw, mass: float) -> float | None:
-    """pi / omega_d, s, of a contact of effective `mass` (kg) on the law's stiffest normal branch; None if overdamped."""
+def collision_time(law: ContactLaw, mass: float, stiffness: float | None = None) -> float | None:
+    """pi / omega_d, s, of a contact of effective `mass` (kg); None if overdamped.
+
+    On the law's stiffest normal branch, or on `stiffness` (N/m) when given.
+    """
     zeta = law.damping_ratio(mass)
     if zeta >= 1.0:
         return None
-    omega0 = math.sqrt(law.normal_stiffness / mass)
+    omega0 = math.sqrt((stiffness or law.normal_stiffness) / mass)
     return math.pi / (omega0 * math.sqrt(1.0 - zeta**2))
 
 
@@ -119,9 +130,11 @@ def stability(scene: Scene, law: ContactLaw | None = None) -> Stability:
         rolling = dt * math.sqrt(torque_stiffness / (law.inertia * p.mass_min * p.radius_min**2))
     punch = None
     if scene.punch is not None:
-        strike = collision_time(law, p.mass_min) or math.pi / math.sqrt(law.normal_stiffness / p.mass_min)
+        strike = collision_time(law, p.mass_min, law.loading_stiffness) or math.pi / math.sqrt(
+            law.loading_stiffness / p.mass_min
+        )
         punch = punch_overlap(scene, strike)
-    return Stability(pair, wall, rolling, punch, tangential_dashpot(scene, law))
+    return Stability(pair, wall, rolling, punch, tangential_dashpot(scene, law), law.stiffest_branch)
 
 
 def tangential_dashpot(scene: Scene, law: ContactLaw) -> float | None:
@@ -168,9 +181,10 @@ def check_stability(scene: Scene, max_ratio: float | None = None, law: ContactLa
     report = stability(scene, law)
     bound = scene.numerics.max_dt_ratio if max_ratio is None else max_ratio
     if report.worst >= bound:
+        on = f" (on the {report.branch})" if report.branch else ""
         raise InputError(
             f"time step {scene.numerics.timestep:.4g} s is {report.worst:.3f} of the shortest collision "
-            f"time, at or above the safe bound {bound:g}: lower [numerics] timestep, raise [particles] "
+            f"time{on}, at or above the safe bound {bound:g}: lower [numerics] timestep, raise [particles] "
             f"thickness or density, or override with --max-dt-ratio ({'; '.join(report.lines())})"
         )
     if report.rolling is not None and report.rolling >= VERLET_LIMIT:

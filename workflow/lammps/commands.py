@@ -33,7 +33,9 @@ from pathlib import Path
 from analysis.run_folder import snapshot_stem
 
 from .. import script
-from ..contact import DISK_INERTIA, HookeRestitution, Matched, law_of
+from analysis.errors import InputError
+
+from ..contact import DISK_INERTIA, HookeRestitution, Matched, WaltonBraun, law_of
 from ..engine import depth_steps
 from ..fill import fill_positions
 from ..scene import Scene
@@ -57,9 +59,28 @@ class Names:
 NAMES = Names()
 
 
+def lammps_law(scene: Scene) -> HookeRestitution | Matched:
+    """The law LAMMPS runs `scene` with.
+
+    Raises
+    ------
+    InputError
+        For ``model = "walton-braun"``: LAMMPS 2025.7's ``pair_style
+        granular`` has no linear hysteretic normal model (hooke, hertz,
+        hertz/material, dmt and jkr are elastic; mdr is Hertzian).
+    """
+    law = law_of(scene)
+    if isinstance(law, WaltonBraun):
+        raise InputError(
+            f'{scene.source or "scene"}: LAMMPS has no linear hysteretic normal model for [contact] model = '
+            '"walton-braun": run it with --engine liggghts'
+        )
+    return law
+
+
 def granular_model(scene: Scene, friction: float) -> str:
     """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction, under the scene's contact law."""
-    law = law_of(scene)
+    law = lammps_law(scene)
     if isinstance(law, Matched):
         model = (
             f"hooke {law.kn!r} {law.gamma_n!r} damping mass_velocity limit_damping "
@@ -120,7 +141,7 @@ def interactions(scene: Scene) -> list[str]:
         f"neighbor {number(scene.numerics.skin)} bin",
         "neigh_modify delay 0 every 1 check yes",
         f"timestep {number(scene.numerics.timestep)}",
-        "fix integrate all nve/sphere" + (" disc" if law_of(scene).inertia == DISK_INERTIA else ""),
+        "fix integrate all nve/sphere" + (" disc" if lammps_law(scene).inertia == DISK_INERTIA else ""),
     ]
     if scene.gravity is not None:
         cmds.append(f"fix gravity all gravity {number(scene.gravity)} vector 0 -1 0")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR
 
-from ..contact import ContactLaw, law_of
+from ..contact import ContactLaw
 from ..engine import Options
 from ..runstate import RunState
 from ..scene import Scene
@@ -65,7 +65,7 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
         When LAMMPS fails or a guard trips.
     """
     options = options or Options()
-    report = check_stability(scene, options.max_dt_ratio)
+    report = check_stability(scene, options.max_dt_ratio, commands.lammps_law(scene))
     comm = world()
     folder = folder.resolve()
     if comm.Get_rank() == 0 and not resume:
@@ -88,8 +88,8 @@ class LammpsEngine:
     input_file = INPUT_FILE
 
     def law(self, scene: Scene) -> ContactLaw:
-        """Every law of `workflow.contact`: LAMMPS expresses them all."""
-        return law_of(scene)
+        """Every law of `workflow.contact` but Walton-Braun (`workflow.lammps.commands.lammps_law`)."""
+        return commands.lammps_law(scene)
 
     def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
         return check_stability(scene, max_dt_ratio, self.law(scene))

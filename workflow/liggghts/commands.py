@@ -9,14 +9,13 @@ are emitted, as in `workflow.lammps.commands`. The indent is a new simulation
 wall/gran/local`` must be defined, after its mesh wall, before a
 simulation's first run.
 
-Contact model: the engine-matched one (`workflow.contact.Matched`):
-``pair_style gran model hooke/stiffness tangential history rolling_friction
-epsd2`` with ``limitForce on`` (the dashpot never pulls), its coefficients
-in ``fix property/global ... peratomtypepair N`` (type 1: disks, type 2:
-walls, for the wall friction; type 3: the side walls, only when ``[walls]
-side_friction`` differs from ``[contact] wall_friction``). True 2D:
-``dimension 2``, ``fix enforce2d``; ``read_data`` gives a disk mass pi r^2 x (density column), so
-the data file carries the areal density rho x thickness.
+Contact model: the engine-matched one (`workflow.contact.Matched`) or
+Walton-Braun (`workflow.contact.WaltonBraun`), as `workflow.liggghts.models`
+writes them (``pair_style gran``, ``fix wall/gran``, ``fix property/global
+... peratomtypepair N``; a Walton-Braun run also switches atom sorting off
+in every header). True 2D: ``dimension 2``, ``fix enforce2d``;
+``read_data`` gives a disk mass pi r^2 x (density column), so the data file
+carries the areal density rho x thickness.
 
 Walls: bottom and sides are primitive walls (``fix wall/gran ... primitive
 yplane``/``xplane``, exact planes as in the LAMMPS route) with ``store_force
@@ -54,37 +53,34 @@ from __future__ import annotations
 from analysis.run_folder import RESTART_DIR, snapshot_stem
 
 from .. import script
-from ..contact import Matched
 from ..engine import depth_steps
 from ..scene import Scene
 from ..script import number, thermo_style
 from .data import (
     DATA_FILE,
-    DISK_TYPE,
     FINAL_DUMP,
     MARKER,
     PAIR_COLUMNS,
     PAIR_KEYWORDS,
     PRIMITIVE_WALLS,
     PUNCH_STL,
-    SIDE_TYPE,
     WALL_COLUMNS,
     WALL_KEYWORDS,
     WALL_TYPE,
-    atom_types,
     primitive_walls,
     wall_type,
 )
+from .models import LiggghtsLaw, describe, header_settings, model, properties, settings
 
 
-def header(scene: Scene) -> list[str]:
+def header(scene: Scene, law: LiggghtsLaw) -> list[str]:
     """Settings before the box exists."""
     x_boundary = "f" if scene.walls.sides else "p"
     return [
         "units si",
         "dimension 2",
         "atom_style granular",
-        "atom_modify map array",
+        header_settings(law),
         f"boundary {x_boundary} f p",
         "newton off",
         "communicate single vel yes",
@@ -92,50 +88,14 @@ def header(scene: Scene) -> list[str]:
     ]
 
 
-def model(matched: Matched) -> str:
-    """Contact model arguments of ``pair_style gran`` and ``fix wall/gran``."""
-    rolling = " rolling_friction epsd2" if matched.rolling_friction is not None else ""
-    return f"model hooke/stiffness tangential history{rolling}"
-
-
-def _per_type_pair(name: str, types: int, pair: float, wall: float, side: float) -> str:
-    """``fix property/global`` of a type-pair matrix: disk-disk `pair`, disk-side wall `side`, else `wall`.
-
-    The side-wall type exists when `types` is 3 (`atom_types`); walls never touch walls.
-    """
-    matrix = [
-        pair if i == j == DISK_TYPE else side if SIDE_TYPE in (i, j) else wall
-        for i in range(1, types + 1)
-        for j in range(1, types + 1)
-    ]
-    return f"fix m_{name} all property/global {name} peratomtypepair {types} " + " ".join(map(number, matrix))
-
-
-def properties(scene: Scene, matched: Matched) -> list[str]:
-    """Material properties of the matched model (type 1 disks, type 2 walls, type 3 side walls if any)."""
-    m, types = matched, atom_types(scene)
-    cmds = [
-        _per_type_pair("kn", types, m.kn, m.kn, m.kn),
-        _per_type_pair("kt", types, m.kt, m.kt, m.kt),
-        _per_type_pair("gamman", types, m.gamma_n, m.gamma_n, m.gamma_n),
-        _per_type_pair("gammat", types, 0.0, 0.0, 0.0)
-        + "  # no tangential dashpot (dumped forces would not match the applied ones)",
-        _per_type_pair("coefficientFriction", types, m.friction, m.wall_friction, m.side_friction),
-    ]
-    if m.rolling_friction is not None:
-        mu = m.rolling_friction
-        cmds.append(_per_type_pair("coefficientRollingFriction", types, mu, mu, mu))
-    return cmds
-
-
-def interactions(scene: Scene, matched: Matched) -> list[str]:
+def interactions(scene: Scene, law: LiggghtsLaw) -> list[str]:
     """Pair style, properties, integrator, walls, gravity, computes and thermo."""
     cmds = [
         f"neighbor {number(scene.numerics.skin)} bin",
         "neigh_modify delay 0",
-        f"pair_style gran {model(matched)} limitForce on",
+        f"pair_style gran {model(law)} {settings(law)}",
         "pair_coeff * *",
-        *properties(scene, matched),
+        *properties(scene, law),
         f"timestep {number(scene.numerics.timestep)}",
         "fix integrate all nve/sphere  # sphere inertia 2/5 m r^2 (LIGGGHTS has no disk option)",
     ]
@@ -148,8 +108,8 @@ def interactions(scene: Scene, matched: Matched) -> list[str]:
     for name, position in primitive_walls(scene).items():
         style = PRIMITIVE_WALLS[name][0]
         cmds += [
-            f"fix {name} all wall/gran {model(matched)} primitive type {wall_type(scene, name)} {style} {number(position)} "
-            "store_force yes limitForce on",
+            f"fix {name} all wall/gran {model(law)} primitive type {wall_type(scene, name)} {style} {number(position)} "
+            f"store_force yes {settings(law)}",
             f"compute {name}_force all reduce sum f_force_{name}[1] f_force_{name}[2]",
             f"variable touch_{name} atom (c_radius-abs({'x' if style == 'xplane' else 'y'}-{number(position)}))>0",
         ]
@@ -219,7 +179,7 @@ def punch_start() -> list[str]:
     ]
 
 
-def punch(scene: Scene, matched: Matched, y0: str) -> list[str]:
+def punch(scene: Scene, law: LiggghtsLaw, y0: str) -> list[str]:
     """The punch mesh at height `y0` (a number, or ``${punch_y0}``), its wall and its motion.
 
     A resumed run moves the mesh by the travel already done (`y0` lower).
@@ -228,7 +188,7 @@ def punch(scene: Scene, matched: Matched, y0: str) -> list[str]:
     assert p is not None
     return [
         f"fix punchmesh all mesh/surface/stress file {PUNCH_STL} type {WALL_TYPE} move 0.0 {y0} 0.0",
-        f"fix punch all wall/gran {model(matched)} mesh n_meshes 1 meshes punchmesh limitForce on",
+        f"fix punch all wall/gran {model(law)} mesh n_meshes 1 meshes punchmesh {settings(law)}",
         f"fix punchmove all move/mesh mesh punchmesh linear 0.0 -{number(p.velocity)} 0.0",
         f"compute walls all wall/gran/local {' '.join(WALL_KEYWORDS)}",
         "unfix planar",
@@ -272,12 +232,12 @@ def indent(scene: Scene, done: set[float] = frozenset()) -> list[str]:
     return lines
 
 
-def fresh(scene: Scene, matched: Matched) -> list[str]:
+def fresh(scene: Scene, law: LiggghtsLaw) -> list[str]:
     """The start of a fresh run: header, fill, interactions."""
-    return [*header(scene), f"read_data {DATA_FILE}", *interactions(scene, matched)]
+    return [*header(scene, law), f"read_data {DATA_FILE}", *interactions(scene, law)]
 
 
-def phases(scene: Scene, matched: Matched, start: str, done: set[float] = frozenset()) -> list[str]:
+def phases(scene: Scene, law: LiggghtsLaw, start: str, done: set[float] = frozenset()) -> list[str]:
     """The phases from `start` (``settle_fill`` or ``settle_level``) to the end, in one script.
 
     The punch start is found at the end of ``settle_level``; the indent then
@@ -292,11 +252,11 @@ def phases(scene: Scene, matched: Matched, start: str, done: set[float] = frozen
         lines += ["# the punch will start on the highest disk under its face", *punch_start()]
     lines += [*end_phase("settle_level")]
     if scene.punch is not None:
-        lines += ["", "clear", *indent_block(scene, matched, done)]
+        lines += ["", "clear", *indent_block(scene, law, done)]
     return lines
 
 
-def indent_block(scene: Scene, matched: Matched, done: set[float] = frozenset()) -> list[str]:
+def indent_block(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset()) -> list[str]:
     """The indent phase from the ``settle_level`` restart file; needs ``punch_y0`` and ``punch_step0``.
 
     It starts a new simulation (after ``clear``, or in a new process)
@@ -307,10 +267,10 @@ def indent_block(scene: Scene, matched: Matched, done: set[float] = frozenset())
     return [
         "# indent: the punch starts on the highest disk under its face (new simulation from the restart file:",
         "# compute wall/gran/local must be defined, after the punch mesh wall, before the first run)",
-        *header(scene),
+        *header(scene, law),
         *resume(f"{RESTART_DIR}/settle_level.restart"),
-        *interactions(scene, matched),
-        *punch(scene, matched, "${punch_y0}"),
+        *interactions(scene, law),
+        *punch(scene, law, "${punch_y0}"),
         "variable now equal step-v_punch_step0",
         *indent(scene, done),
         f'write_dump all custom {FINAL_DUMP} id radius x y vx vy modify sort id format "%d %.17g %.17g %.17g %.17g %.17g"',
@@ -318,7 +278,7 @@ def indent_block(scene: Scene, matched: Matched, done: set[float] = frozenset())
     ]
 
 
-def input_script(scene: Scene, matched: Matched, done: set[float] = frozenset()) -> str:
+def input_script(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset()) -> str:
     """The whole run as one LIGGGHTS input: fill, settle, level, settle, indent.
 
     Snapshot depths in `done` are run through without snapshots.
@@ -327,18 +287,17 @@ def input_script(scene: Scene, matched: Matched, done: set[float] = frozenset())
         f"# forcechains scene '{scene.name}': 2D flat punch after Peters et al., PRE 72, 041307 (2005).",
         "# Generated by `forcechains simulate --engine liggghts`; run it in the run folder:",
         "#   liggghts -in in.liggghts -screen screen.log     (-screen none crashes on reading an STL)",
-        "# Contact model: engine-matched (workflow/contact.py); type 1 disks, type 2 walls.",
-        f"# gamma_n = {matched.gamma_n:.6g} 1/s: two disks of mean radius rebound with e = {scene.contact.restitution:.6g}",
+        *describe(scene, law),
         "",
-        *fresh(scene, matched),
-        *phases(scene, matched, "settle_fill", done),
+        *fresh(scene, law),
+        *phases(scene, law, "settle_fill", done),
         "",
     ]
     return "\n".join(lines)
 
 
 def resume_script(
-    scene: Scene, matched: Matched, state_phase: str, punch_start: tuple[float, int] | None, done: set[float]
+    scene: Scene, law: LiggghtsLaw, state_phase: str, punch_start: tuple[float, int] | None, done: set[float]
 ) -> str:
     """Continue a run at `state_phase` from the restart file of the phase before.
 
@@ -353,10 +312,10 @@ def resume_script(
     """
     lines = ["# forcechains: resumed run", ""]
     if state_phase == "settle_level":
-        lines += [*header(scene), *resume(f"{RESTART_DIR}/settle_fill.restart"), *interactions(scene, matched)]
-        lines += phases(scene, matched, "settle_level", done)
+        lines += [*header(scene, law), *resume(f"{RESTART_DIR}/settle_fill.restart"), *interactions(scene, law)]
+        lines += phases(scene, law, "settle_level", done)
     else:
         assert punch_start is not None
         lines += [f"variable punch_y0 equal {punch_start[0]!r}", f"variable punch_step0 equal {punch_start[1]}"]
-        lines += indent_block(scene, matched, done)
+        lines += indent_block(scene, law, done)
     return "\n".join(lines + [""])

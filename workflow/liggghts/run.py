@@ -24,7 +24,7 @@ import numpy as np
 from analysis.errors import InputError
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
 
-from ..contact import Matched, matched_model
+from ..contact import WaltonBraun
 from ..engine import ForcesLog, Options, SimulationError, close_logger, run_logger
 from ..fill import fill_positions, overlap_energy
 from ..runstate import RunState
@@ -33,6 +33,7 @@ from ..scene_file import copy_scene
 from ..stability import Stability, check_stability
 from . import commands, data
 from .follower import Follower
+from .models import LiggghtsLaw, liggghts_law
 from .process import command, error_message, run_following
 
 INPUT_FILE = "in.liggghts"
@@ -41,7 +42,7 @@ LIGGGHTS_LOG = "log.liggghts"
 RESUME_LOG_FILE = "log.resume.liggghts"
 
 
-def prepare_folder(scene: Scene, matched: Matched, folder: Path, snapshots: bool = True) -> None:
+def prepare_folder(scene: Scene, law: LiggghtsLaw, folder: Path, snapshots: bool = True) -> None:
     """A fresh run folder: scene copy, ``in.liggghts`` (without snapshots if asked), ``fill.data``, ``punch.stl``.
 
     The scene copy comes with its ``[fill] positions`` file (`workflow.scene_file.copy_scene`).
@@ -51,7 +52,7 @@ def prepare_folder(scene: Scene, matched: Matched, folder: Path, snapshots: bool
     (folder / RESTART_DIR).mkdir(exist_ok=True)
     copy_scene(scene, folder / SCENE_FILE)
     skipped = set() if snapshots or scene.punch is None else set(scene.punch.depths)
-    (folder / INPUT_FILE).write_text(commands.input_script(scene, matched, skipped))
+    (folder / INPUT_FILE).write_text(commands.input_script(scene, law, skipped))
     data.write_data_file(folder / data.DATA_FILE, scene)
     if scene.punch is not None:
         data.write_punch_stl(folder / data.PUNCH_STL, scene)
@@ -67,7 +68,7 @@ def initial_energy(scene: Scene) -> float:
 
 
 def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
-    """Run (or resume) `scene` (``[contact] model = "matched"``) with LIGGGHTS in run `folder`.
+    """Run (or resume) `scene` (``[contact] model = "matched"`` or ``"walton-braun"``) with LIGGGHTS in run `folder`.
 
     Parameters
     ----------
@@ -86,13 +87,19 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
     Raises
     ------
     InputError
-        For a scene LIGGGHTS cannot run, an unsafe time step, or when LIGGGHTS is missing.
+        For a scene LIGGGHTS cannot run, an unsafe time step, a Walton-Braun
+        scene on more than one rank, or when LIGGGHTS is missing.
     workflow.engine.SimulationError
         When LIGGGHTS stops with an error or a guard trips.
     """
     options = options or Options()
-    matched = matched_model(scene)
-    report = check_stability(scene, options.max_dt_ratio, matched).lines()
+    law = liggghts_law(scene)
+    if isinstance(law, WaltonBraun) and options.ranks > 1:
+        raise InputError(
+            f'--ranks {options.ranks}: model = "walton-braun" runs on one rank: LIGGGHTS 3.8 negates a '
+            "contact's deltaMax when another rank stores the pair, which resets it to the loading line"
+        )
+    report = check_stability(scene, options.max_dt_ratio, law).lines()
     folder = folder.resolve()
     if resume:
         state = RunState.load(folder)
@@ -103,14 +110,14 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
             script, log = INPUT_FILE, LIGGGHTS_LOG
         else:
             punch_start = None if state.punch_y0 is None else (state.punch_y0, state.punch_step0)
-            (folder / RESUME_FILE).write_text(commands.resume_script(scene, matched, state.phase, punch_start, done))
+            (folder / RESUME_FILE).write_text(commands.resume_script(scene, law, state.phase, punch_start, done))
             script, log = RESUME_FILE, RESUME_LOG_FILE
         if state.phase == "indent" and state.punch_step0 is not None:  # a resumed indent starts over
             ForcesLog(folder, []).truncate(state.punch_step0)
     else:
         if (folder / STATE_FILE).exists():
             raise InputError(f"{folder} already holds a run: resume it, or choose another folder")
-        prepare_folder(scene, matched, folder, options.snapshots)
+        prepare_folder(scene, law, folder, options.snapshots)
         budget = 2.0 * (initial_energy(scene) + overlap_energy(scene))  # overlaps of [fill] positions are released
         state = RunState(energy_budget=budget, particles=scene.particles.count)
         state.save(folder)
@@ -154,9 +161,9 @@ class LiggghtsEngine:
     name = "liggghts"
     input_file = INPUT_FILE
 
-    def law(self, scene: Scene) -> Matched:
-        """The engine-matched law only (`workflow.contact.matched_model` refuses the others)."""
-        return matched_model(scene)
+    def law(self, scene: Scene) -> LiggghtsLaw:
+        """The engine-matched or the Walton-Braun law (`workflow.liggghts.models.liggghts_law` refuses the others)."""
+        return liggghts_law(scene)
 
     def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
         return check_stability(scene, max_dt_ratio, self.law(scene))
