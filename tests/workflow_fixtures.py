@@ -1,4 +1,4 @@
-"""Shared helpers of the workflow tests: scene variants and small LAMMPS sessions."""
+"""Shared helpers of the workflow tests: scene variants, small LAMMPS sessions, LIGGGHTS run folders read back."""
 
 from __future__ import annotations
 
@@ -9,6 +9,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from analysis.snapshot import Snapshot
+from workflow.liggghts import data as liggghts_data
 
 ROOT = Path(__file__).resolve().parents[1]
 INPUTS = ROOT / "inputs"
@@ -169,3 +172,66 @@ def read_matched_scene(path: Path):
 
     scene = read_scene(path)
     return scene, matched_model(scene)
+
+
+def keyed_pairs(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
+    """Pair contact (lower id, higher id) -> force on the lower-id disk."""
+    out = {}
+    for (a, b), force in zip(snapshot.ids[snapshot.pairs], snapshot.forces):
+        out[(a, b) if a < b else (b, a)] = force if a < b else -force
+    return out
+
+
+def keyed_walls(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
+    """Wall contact (disk id, wall id) -> force on the disk (summed over a mesh's triangles)."""
+    out: dict[tuple[int, int], np.ndarray] = {}
+    for particle, wall, force in zip(snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces):
+        out[(int(particle), int(wall))] = out.get((int(particle), int(wall)), 0.0) + force
+    return out
+
+
+def generic_snapshot(scene, stem: Path) -> Snapshot:
+    """The dumps of one depth through `analysis.io.liggghts` (pairs, punch) and `analysis.io.lammps` (planes)."""
+    from analysis.io.lammps import read_lammps
+    from analysis.io.liggghts import read_liggghts
+
+    atoms, pairs, walls = (stem.with_name(f"{stem.name}.{kind}.dump") for kind in ("atoms", "pairs", "walls"))
+    snapshot = read_liggghts(atoms, pairs, walls, keywords=liggghts_data.PAIR_KEYWORDS, wall_keywords=liggghts_data.WALL_KEYWORDS)
+    snapshot.wall_ids = np.where(snapshot.wall_ids == -1, liggghts_data.PUNCH_ID, snapshot.wall_ids)  # mesh 0 is the punch here
+    parts = [snapshot]
+    for name, position in liggghts_data.primitive_walls(scene).items():
+        style, wall_id = liggghts_data.PRIMITIVE_WALLS[name]
+        point = f"cx={position!r},cy=y" if style == "xplane" else f"cx=x,cy={position!r}"
+        mapping = f"id1=id,touching=v_touch_{name},fx=f_force_{name}[1],fy=f_force_{name}[2],{point},wall={wall_id}"
+        parts.append(read_lammps(atoms, walls=atoms, wall_columns=mapping))
+    return Snapshot(
+        ids=snapshot.ids,
+        positions=snapshot.positions,
+        radii=snapshot.radii,
+        pairs=snapshot.pairs,
+        forces=snapshot.forces,
+        contact_points=snapshot.contact_points,
+        wall_particles=np.concatenate([p.wall_particles for p in parts]),
+        wall_ids=np.concatenate([p.wall_ids for p in parts]),
+        wall_forces=np.concatenate([p.wall_forces for p in parts]),
+        wall_points=np.concatenate([p.wall_points for p in parts]),
+        box=snapshot.box,
+        periodic=snapshot.periodic,
+        velocities=snapshot.velocities,
+    ).validate()
+
+
+def assert_run_equals_generic_readers(folder: Path, scene) -> None:
+    """Every snapshot of LIGGGHTS run `folder` equals its dumps read through the generic readers (`generic_snapshot`)."""
+    from analysis.run_folder import read_run, snapshot_stem
+
+    for depth, stored in read_run(folder):
+        generic = generic_snapshot(scene, folder / snapshot_stem(depth))
+        for name in ("ids", "positions", "radii", "velocities", "box", "periodic"):
+            np.testing.assert_array_equal(getattr(generic, name), getattr(stored, name), err_msg=name)
+        assert keyed_pairs(generic).keys() == keyed_pairs(stored).keys()
+        assert all(np.array_equal(keyed_pairs(generic)[k], f) for k, f in keyed_pairs(stored).items())
+        assert keyed_walls(generic).keys() == keyed_walls(stored).keys()
+        assert all(np.array_equal(keyed_walls(generic)[k], f) for k, f in keyed_walls(stored).items())
+        points = lambda s: sorted(map(tuple, np.column_stack([s.ids[s.wall_particles], s.wall_ids, s.wall_points])))
+        assert points(generic) == points(stored)
