@@ -188,9 +188,7 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
     lines += ["", "Where and why this run differs from the paper:", "",
               f"* Scene size: {particles:,} particles against the paper's 38,849; a smaller bed has relatively more "
               "particles near walls and the punch, and fewer, noisier chains.",
-              "* Contact model: LAMMPS `pair granular` with a restitution coefficient stands in for the paper's "
-              "Walton-Braun loading/unloading hysteresis (ratio 0.1 taken as restitution e = sqrt(0.1)): energy is "
-              "lost as in the paper, but no permanent plastic overlap builds up.",
+              _contact_model_note(scene),
               "* Table I is inconsistent: 2 s at 0.0127 m/s is 0.0254 m of punch travel, 5% of the 0.508 m bed, "
               "not the 10% of Section II; this project indents to the depths of the scene file "
               "(10% by default) at the Table I speed.",
@@ -208,6 +206,17 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
             lines.append(f"* wall time of `{folder.name}`: " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
     lines.append(f"* this report: {report_seconds:.1f} s")
     return "\n".join(lines) + "\n"
+
+
+def _contact_model_note(scene: dict) -> str:
+    """The report's line on how the run's contact law stands to the paper's (Walton-Braun)."""
+    if scene.get("contact", {}).get("model") == "walton-braun":
+        return ("* Contact model: the paper's Walton-Braun hysteresis (LIGGGHTS edinburgh/stiffness, no dashpot), "
+                "except that a contact unloaded into its force-free gap reloads from the lowest overlap it reached "
+                "(README, 'Walton-Braun', also for the disk thickness its time step needs).")
+    return ("* Contact model: LAMMPS `pair granular` with a restitution coefficient stands in for the paper's "
+            "Walton-Braun loading/unloading hysteresis (ratio 0.1 taken as restitution e = sqrt(0.1)): energy is "
+            "lost as in the paper, but no permanent plastic overlap builds up.")
 
 
 def _html(markdown: str, figures: list[Path]) -> str:

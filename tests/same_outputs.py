@@ -83,7 +83,9 @@ def make(out: Path) -> None:
     """Run the job list into `out` (which must not exist)."""
     out.mkdir(parents=True)
     for scene in sorted((ROOT / "inputs").glob("*.toml")):
-        engines = ["lammps"] + (["liggghts"] if 'model = "matched"' in scene.read_text() else [])
+        text = scene.read_text()
+        walton_braun = 'model = "walton-braun"' in text  # LIGGGHTS only
+        engines = ([] if walton_braun else ["lammps"]) + (["liggghts"] if walton_braun or 'model = "matched"' in text else [])
         for engine in engines:
             forcechains("simulate", "--dry-run", "--engine", engine, scene, out=out, job=f"dry-{scene.stem}-{engine}")
     tiny = ROOT / "inputs" / "punch-tiny.toml"

@@ -6,6 +6,7 @@
     mpiexec -n 2 forcechains simulate inputs/punch-default.toml --out runs/default
     forcechains simulate inputs/punch-default.toml --out runs/seeds --seeds 3   # runs/seeds/seed-1, -2, -3
     forcechains simulate --engine liggghts --ranks 2 SCENE.toml --out runs/lig   # [contact] model = "matched"
+    forcechains simulate --engine liggghts inputs/punch-paper-wb.toml           # model = "walton-braun": one rank
 """
 
 from __future__ import annotations
@@ -50,14 +51,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         choices=tuple(ENGINES),
         default="lammps",
         help="LAMMPS (in this process, on its MPI ranks) or LIGGGHTS (a subprocess; needs [contact] "
-        'model = "matched"); --resume takes it from the run folder',
+        'model = "matched" or "walton-braun", the latter LIGGGHTS only); --resume takes it from the run folder',
     )
     parser.add_argument(
         "--no-snapshots",
         action="store_true",
         help="LAMMPS only: write no snapshots (the trajectory is the same; to time what snapshots cost)",
     )
-    parser.add_argument("--ranks", type=int, default=1, metavar="K", help="LIGGGHTS only: run it on K MPI ranks")
+    parser.add_argument(
+        "--ranks", type=int, default=1, metavar="K", help='LIGGGHTS only: run it on K MPI ranks (1 for model = "walton-braun")'
+    )
     parser.set_defaults(run=run)
 
 
