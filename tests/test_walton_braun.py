@@ -32,6 +32,7 @@ from walton_braun_runs import (
     TRACE_EVERY,
     branches,
     gap_reloads,
+    levelling_reversals,
     pair_cycle,
     plastic_overlap,
     rebounds,
@@ -156,12 +157,16 @@ def test_bed_reverses_contacts_only_at_the_levelling(bed_run):
         for name, frames in phases.items()
     }
     (_, before), (_, after) = phases["settle_fill"][-1], phases["settle_level"][0]
-    levelled = reversed_pairs(before, after)
-    surviving = sum(1 for key in before if key in after and before[key][2] > 0 and after[key][2] > 0)
+    levelled, surviving = levelling_reversals(folder, before)
+    seen = reversed_pairs(before, after)  # those still in contact TRACE_EVERY steps later
+    assert set(seen) <= set(levelled)
     (step, settled), (restart_step, restarted) = phases["settle_level"][-1], phases["indent"][0]
-    print(f"reversed contacts: {flips} within phases; levelling {len(levelled)} of {surviving}; "
+    print(f"reversed contacts: {flips} within phases; levelling {len(levelled)} of {surviving} "
+          f"({len(seen)} of them still touching {TRACE_EVERY} steps later); "
           f"write_restart/clear/read_restart {len(reversed_pairs(settled, restarted))}")
-    for key in levelled:
+    jumps = [f"{before[key][1]:.3g} -> {law.kn * before[key][2]:.3g} N" for key in levelled]
+    print(f"  at the reset (positions unchanged, back on the loading line k1 delta): {', '.join(jumps)}")
+    for key in seen:
         end = settled.get(key)
         print(f"  {key}: delta_p {plastic_overlap(before[key], law):.4g} m before the levelling, "
               f"{plastic_overlap(after[key], law):.4g} m {TRACE_EVERY} steps after, "
@@ -170,10 +175,11 @@ def test_bed_reverses_contacts_only_at_the_levelling(bed_run):
     assert restart_step == step and reversed_pairs(settled, restarted) == []
     assert all(settled[key][1] == restarted[key][1] for key in settled)  # the restart keeps every contact exactly
     assert len(levelled) <= 0.02 * surviving
-    for key in levelled:  # their memory is lost: delta_p fell from the old delta_max to the loading line's
+    for key in seen:  # their memory is lost: delta_p fell from the old delta_max to the loading line's
         assert plastic_overlap(after[key], law) < plastic_overlap(before[key], law)
-        if key in settled:  # in a Walton-Braun state again, on its loading line or below it
-            assert 0 <= settled[key][1] <= law.kn * settled[key][2] * (1 + TOLERANCE)
+    for key in set(levelled) & set(settled):  # stored the new way round, in a Walton-Braun state again
+        assert settled[key][0] != before[key][0]
+        assert 0 <= settled[key][1] <= law.kn * settled[key][2] * (1 + TOLERANCE)
 
 
 @needs_liggghts

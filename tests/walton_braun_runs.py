@@ -253,18 +253,42 @@ TRACE_EVERY = 500
 
 
 def traced_script(original):
-    """`workflow.liggghts.commands.input_script` with a pair dump every `TRACE_EVERY` steps in each simulation."""
+    """`workflow.liggghts.commands.input_script` with a pair dump every `TRACE_EVERY` steps in each simulation.
+
+    Around the levelling's ``delete_atoms`` it also writes the atom ids in
+    storage order (a dump without ``sort``), ``order-before.dump`` and
+    ``order-after.dump``: a pair whose two atoms swap order there is
+    stored the other way round from then on (`levelling_reversals`).
+    """
 
     def script(scene, law, done=frozenset()):
         lines, simulations = [], 0
         for line in original(scene, law, done).splitlines():
+            if line.startswith("delete_atoms"):
+                lines.append("write_dump all custom order-before.dump id")
             lines.append(line)
+            if line.startswith("delete_atoms"):
+                lines.append("write_dump all custom order-after.dump id")
             if line.startswith("compute pairs all pair/gran/local"):
                 simulations += 1
                 lines += pairs_dump(TRACE_EVERY, f"trace-{simulations}.dump")
         return "\n".join(lines) + "\n"
 
     return script
+
+
+def levelling_reversals(folder: Path, before: dict) -> tuple[list[tuple[int, int]], int]:
+    """The contacts of `before` (a `pair_table` just before the levelling) that the levelling reverses.
+
+    Returns them and the number of contacts whose two disks both remain.
+    """
+    order = {}
+    for name in ("before", "after"):
+        ids = np.loadtxt(folder / f"order-{name}.dump", skiprows=9, ndmin=1).astype(int)
+        order[name] = {atom: k for k, atom in enumerate(ids)}
+    kept = [key for key, entry in before.items() if entry[2] > 0 and key[0] in order["after"] and key[1] in order["after"]]
+    first = {name: lambda key, o=o: o[key[0]] < o[key[1]] for name, o in order.items()}
+    return [key for key in kept if first["before"](key) != first["after"](key)], len(kept)
 
 
 def traced_bed(root: Path) -> tuple[Path, object, WaltonBraun, dict[str, list]]:
