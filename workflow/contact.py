@@ -98,8 +98,37 @@ SPHERE_INERTIA = 0.4
 """I / (m r^2) of LIGGGHTS' ``fix nve/sphere`` (and LAMMPS' without ``disc``)."""
 
 
+class _OneNormalBranch:
+    """A law whose normal spring kn is the same on loading and unloading (the stability bounds ask for both)."""
+
+    stiffest_branch = None
+    """Which branch `normal_stiffness` is, for the stability report (None: the law has one)."""
+
+    @property
+    def normal_stiffness(self) -> float:
+        """The stiffest normal branch, N/m: kn."""
+        return self.kn
+
+    @property
+    def loading_stiffness(self) -> float:
+        """The normal stiffness of a contact being pressed in, N/m: kn."""
+        return self.kn
+
+
+class _SpringRolling:
+    """The tangential and rolling law LIGGGHTS expresses: springs kt and kt R*^2, no dashpots, sphere inertia."""
+
+    inertia = SPHERE_INERTIA
+    rolling_remedy = "lower [numerics] timestep"
+    tangential_dashpot = None
+
+    def rolling_torque_stiffness(self, radius: float) -> float | None:
+        """kt R*^2, N m/rad, for a disk of `radius` on a wall (R* = r); None without rolling resistance."""
+        return None if self.rolling_friction is None else self.kt * radius**2
+
+
 @dataclass(frozen=True)
-class HookeRestitution:
+class HookeRestitution(_OneNormalBranch):
     """``model = "lammps"``: linear spring, restitution dashpot, tangential dashpot, free rolling spring.
 
     Attributes
@@ -130,18 +159,6 @@ class HookeRestitution:
 
     inertia = DISK_INERTIA
     rolling_remedy = "lower [numerics] timestep or [rolling] stiffness"
-    stiffest_branch = None
-    """Which branch `normal_stiffness` is, for the stability report (None: the law has one)."""
-
-    @property
-    def normal_stiffness(self) -> float:
-        """The stiffest normal branch, N/m: kn."""
-        return self.kn
-
-    @property
-    def loading_stiffness(self) -> float:
-        """The normal stiffness of a contact being pressed in, N/m: kn."""
-        return self.kn
 
     def damping_ratio(self, mass: float) -> float:
         """Normal damping ratio of a contact of effective `mass` (kg): the same for all, from e_c."""
@@ -158,7 +175,7 @@ class HookeRestitution:
 
 
 @dataclass(frozen=True)
-class Matched:
+class Matched(_OneNormalBranch, _SpringRolling):
     """``model = "matched"``: the law LAMMPS and LIGGGHTS both express exactly.
 
     Attributes
@@ -181,32 +198,13 @@ class Matched:
     rolling_friction: float | None
     side_friction: float
 
-    inertia = SPHERE_INERTIA
-    rolling_remedy = "lower [numerics] timestep"
-    tangential_dashpot = None
-    stiffest_branch = None
-
-    @property
-    def normal_stiffness(self) -> float:
-        """The stiffest normal branch, N/m: kn."""
-        return self.kn
-
-    @property
-    def loading_stiffness(self) -> float:
-        """The normal stiffness of a contact being pressed in, N/m: kn."""
-        return self.kn
-
     def damping_ratio(self, mass: float) -> float:
         """gamma_n sqrt(m*) / (2 sqrt(kn)) for a contact of effective `mass` (kg)."""
         return self.gamma_n * math.sqrt(mass) / (2.0 * math.sqrt(self.kn))
 
-    def rolling_torque_stiffness(self, radius: float) -> float | None:
-        """kt R*^2, N m/rad, for a disk of `radius` on a wall (R* = r); None without rolling resistance."""
-        return None if self.rolling_friction is None else self.kt * radius**2
-
 
 @dataclass(frozen=True)
-class WaltonBraun:
+class WaltonBraun(_SpringRolling):
     """``model = "walton-braun"``: the hysteretic linear law of Table I (see the module docstring).
 
     Attributes
@@ -229,10 +227,6 @@ class WaltonBraun:
     wall_friction: float
     side_friction: float
     rolling_friction: float | None
-
-    inertia = SPHERE_INERTIA
-    rolling_remedy = "lower [numerics] timestep"
-    tangential_dashpot = None
 
     @property
     def unloading_stiffness(self) -> float:
@@ -262,10 +256,6 @@ class WaltonBraun:
     def damping_ratio(self, mass: float) -> float:
         """0: no dashpot."""
         return 0.0
-
-    def rolling_torque_stiffness(self, radius: float) -> float | None:
-        """kt R*^2, N m/rad, for a disk of `radius` on a wall (R* = r); None without rolling resistance."""
-        return None if self.rolling_friction is None else self.kt * radius**2
 
 
 ContactLaw = HookeRestitution | Matched | WaltonBraun
