@@ -22,7 +22,8 @@ the disk inertia m r^2 / 2. With ``[contact] model = "matched"``
 (``hooke kn gamma_n damping mass_velocity limit_damping``, no tangential or
 rolling dashpot, ``rolling sds`` with k_roll = kt) and the inertia the
 sphere's, 2/5 m r^2 (``fix nve/sphere`` without ``disc``): LIGGGHTS has no
-disk inertia.
+disk inertia. ``model = "walton-braun"`` is refused (`lammps_law`): no
+normal model of LAMMPS 2025.7 is linear and hysteretic.
 """
 
 from __future__ import annotations
