@@ -2,7 +2,7 @@
 
 Real LIGGGHTS runs, small (`walton_braun_runs`): two disks through a
 prescribed approach-retreat cycle (about 3,600 steps of two atoms), free
-collisions (40 disks), and the tiny bed (about 370 disks after levelling)
+collisions (64 disks), and the tiny bed (about 370 disks after levelling)
 run by the project through every phase with its pairs traced, about 15 s
 on one core. The guard and refusal tests need no engine.
 """

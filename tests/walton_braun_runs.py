@@ -195,9 +195,13 @@ SPEED = 0.1
 """m/s: impact speed (the smallest pair presses in by 1.4% of its radius)."""
 PHASES = 8
 """Impact phases per case: the initial gaps differ by 1/PHASES of the distance covered in one step."""
-COLLISIONS = {"two smallest disks": (RADII[1], RADII[1]), "two largest disks": (RADII[0], RADII[0]),
-              "smallest on largest": (RADII[1], RADII[0]), "smallest disk on the floor": (RADII[1], None),
-              "largest disk on the floor": (RADII[0], None)}
+COLLISIONS = {
+    "two smallest disks": (RADII[1], RADII[1]),
+    "two largest disks": (RADII[0], RADII[0]),
+    "smallest on largest": (RADII[1], RADII[0]),
+    "smallest disk on the floor": (RADII[1], None),
+    "largest disk on the floor": (RADII[0], None),
+}
 """Case -> (radius of the moving disk, radius of the disk at rest or None for the floor), m."""
 
 
@@ -213,21 +217,22 @@ def rebounds(folder: Path, **tables) -> dict[str, np.ndarray]:
     scene, law = wb_scene(folder / "scene.toml", drop=("gravity", "punch"), walls={"sides": False},
                           box={"width": 0.02 * PHASES}, **tables)
     step = SPEED * scene.numerics.timestep
-    centres, radii, velocities = [], [], []
+    centres, radii, moving_ids = [], [], []
     for row, (moving, resting) in enumerate(COLLISIONS.values()):
-        for phase in range(PHASES):
+        for phase in range(PHASES):  # the two floor rows sit side by side (x shifted by every other row)
             x, gap = 0.005 + 0.02 * phase + 0.01 * (row % 2), (10 + phase / PHASES) * step
-            if resting is None:  # falls onto the floor, beside the other floor case
-                centres.append((x, moving + gap)), radii.append(moving), velocities.append((0.0, -SPEED))
-                continue
-            y = 0.02 * (row + 1)
-            centres += [(x, y), (x, y + resting + moving + gap)]
-            radii += [resting, moving]
-            velocities += [(0.0, 0.0), (0.0, -SPEED)]
+            if resting is None:
+                centres.append((x, moving + gap))
+                radii.append(moving)
+            else:
+                y = 0.02 * (row + 1)
+                centres += [(x, y), (x, y + resting + moving + gap)]
+                radii += [resting, moving]
+            moving_ids.append(len(radii))
     liggghts_data.write_data_file(folder / liggghts_data.DATA_FILE, scene, np.array(centres), np.array(radii))
-    lines = [*liggghts_commands.fresh(scene, law)]
-    lines += [f"set atom {k + 1} vy {vy!r}" for k, (_, vy) in enumerate(velocities) if vy]
-    duration = 20 * math.pi * math.sqrt(scene.particles.density * scene.particles.thickness * math.pi * RADII[0] ** 2 / law.kn)
+    lines = [*liggghts_commands.fresh(scene, law), *(f"set atom {k} vy {-SPEED!r}" for k in moving_ids)]
+    largest = scene.particles.density * scene.particles.thickness * math.pi * RADII[0] ** 2
+    duration = 20 * math.pi * math.sqrt(largest / law.kn)  # 20 times the longest loading half-period
     lines += [f"run {math.ceil(duration / scene.numerics.timestep)}", *liggghts_commands.dumps(scene, "after")]
     run_liggghts(folder, lines)
     atoms = np.loadtxt(folder / "after.atoms.dump", skiprows=9, ndmin=2)
