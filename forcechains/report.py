@@ -60,7 +60,7 @@ def _expected_depths(scene: dict) -> list[float]:
     return [round(d, 6) for d in scene.get("punch", {}).get("depths", [])]
 
 
-def _cell(format_: str, values: list) -> str:
+def _mean_cell(format_: str, values: list) -> str:
     values = [v for v in values if v is not None and not (isinstance(v, float) and np.isnan(v))]
     if not values:
         return "-"
@@ -158,13 +158,13 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
         cells = []
         for key, _, format_ in TABLE:
             if key == "decay_length":
-                value = _cell(format_, [run[depth][key] for run in runs if depth in run])
+                value = _mean_cell(format_, [run[depth][key] for run in runs if depth in run])
                 stderr = [run[depth]["decay_length_stderr"] for run in runs if depth in run]
                 if seeds == 1 and stderr[0] is not None:
                     value += f" +- {stderr[0]:.2f}"
                 cells.append(value)
             else:
-                cells.append(_cell(format_, [run[depth].get(key) for run in runs if depth in run]))
+                cells.append(_mean_cell(format_, [run[depth].get(key) for run in runs if depth in run]))
         lines.append(f"| {100 * depth:.1f} | " + " | ".join(cells) + " |")
     lines += ["", "Decay length: maximum-likelihood exponential fit of the chain lengths (particles), +- its "
               "standard error (one run) or the seed-to-seed standard deviation (several).", ""]

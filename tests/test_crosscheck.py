@@ -112,7 +112,7 @@ def lammps_snapshot(scene, matched, folder: Path, centres, radii, y0: float, ste
     try:
         with contextlib.chdir(folder):
             commands = lammps_commands.header(scene) + lammps_commands.create(scene) + lammps_commands.interactions(scene) + lammps_commands.punch(scene, repr(y0), "0")
-            for command in commands + [lammps_commands.run(steps, pre=True), lammps_commands.run(0, pre=True)]:
+            for command in commands + [lammps_commands.run_command(steps, pre=True), lammps_commands.run_command(0, pre=True)]:
                 lmp.command(command)
             walls = ["punch", *lammps_commands.fixed_walls(scene)]
             part = local_atoms(lmp) | local_walls(lmp, walls) | local_pairs(lmp)

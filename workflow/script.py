@@ -9,7 +9,7 @@ from __future__ import annotations
 from .scene import Scene
 
 
-def number(value: float) -> str:
+def float_text(value: float) -> str:
     """A float as input-script text, exact (repr)."""
     return repr(float(value))
 
@@ -30,7 +30,7 @@ def settle_loop(scene: Scene, label: str, run_command: str) -> list[str]:
         f"variable {label} loop {chunks}",
         f"label {label}_next",
         run_command,
-        f'if "${{ke_mean}} < {number(s.mean_ke)}" then "jump SELF {label}_done"',
+        f'if "${{ke_mean}} < {float_text(s.mean_ke)}" then "jump SELF {label}_done"',
         f"next {label}",
         f"jump SELF {label}_next",
         f"label {label}_done",
@@ -41,7 +41,7 @@ def settle_loop(scene: Scene, label: str, run_command: str) -> list[str]:
 def level(scene: Scene, radius: str) -> list[str]:
     """Delete the disks reaching above the bed height; `radius` is the engine's per-atom radius expression."""
     return [
-        f"variable above atom (y+{radius})>{number(scene.box.bed_height)}",
+        f"variable above atom (y+{radius})>{float_text(scene.box.bed_height)}",
         "group above variable above",
         "delete_atoms group above compress no",
         "group above delete",

@@ -11,7 +11,7 @@ overdamped contact (zeta >= 1) has no collision to resolve. The rolling
 spring turns the smallest disk (moment of inertia c m_min r_min^2, c the
 law's inertia factor) with torque stiffness K at omega = sqrt(K / I);
 velocity Verlet needs omega dt < 2. A tangential dashpot must stay below
-its explicit limit (`tangential_dashpot`).
+its explicit limit (`tangential_dashpot_ratio`).
 
 The punch must not be faster than the bed can respond: a disk struck at
 speed v by a wall is pressed in by v t_c / pi within one wall collision
@@ -57,7 +57,7 @@ class Stability:
     tangential : float or None
         eta_t dt / m_t of the tangential dashpot of the two smallest disks
         (None without one): explicit integration of the dashpot needs it
-        below 2 (`tangential_dashpot`).
+        below 2 (`tangential_dashpot_ratio`).
     branch : str or None
         The normal branch the collision times are taken on, for a law with
         several (`workflow.contact.WaltonBraun`: the stiff unloading one).
@@ -134,10 +134,10 @@ def stability(scene: Scene, law: ContactLaw | None = None) -> Stability:
             law.loading_stiffness / p.mass_min
         )
         punch = punch_overlap(scene, strike)
-    return Stability(pair, wall, rolling, punch, tangential_dashpot(scene, law), law.stiffest_branch)
+    return Stability(pair, wall, rolling, punch, tangential_dashpot_ratio(scene, law), law.stiffest_branch)
 
 
-def tangential_dashpot(scene: Scene, law: ContactLaw) -> float | None:
+def tangential_dashpot_ratio(scene: Scene, law: ContactLaw) -> float | None:
     """eta_t dt / m_t for two smallest disks: their tangential dashpot against its explicit limit 2.
 
     The normal dashpot is eta_n = 2 zeta sqrt(m* kn) (m* the effective
@@ -167,7 +167,7 @@ def check_stability(scene: Scene, max_ratio: float | None = None, law: ContactLa
 
     dt / t_c must stay below `max_ratio`, else the scene's ``[numerics]
     max_dt_ratio``; the rolling spring below the Verlet limit; the
-    tangential dashpot below 2 (`tangential_dashpot`), unless `max_ratio`
+    tangential dashpot below 2 (`tangential_dashpot_ratio`), unless `max_ratio`
     overrides the time-step bounds (it scales with dt / t_c: 1.79 at
     0.179); the punch's overlap in one collision time below `MAX_OVERLAP` of
     the smallest radius.

@@ -120,7 +120,7 @@ def keyword_list(text: str) -> tuple[str, ...]:
     return tuple(k.strip() for k in text.split(",") if k.strip())
 
 
-def read_snapshot(args: argparse.Namespace):
+def snapshot_from_arguments(args: argparse.Namespace):
     """The snapshot named by --format, --particles, --contacts and their options."""
     from analysis.io.csvfile import read_csv
     from analysis.io.lammps import read_lammps
@@ -176,7 +176,7 @@ def _analyze_one(args: argparse.Namespace, options) -> int:
     from analysis.run_folder import write_analysis
     from analysis.viewers import write_chains_vtp, write_ovito_dump
 
-    snapshot = read_snapshot(args)
+    snapshot = snapshot_from_arguments(args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
         write_analysis(args.json, result.to_json())

@@ -40,7 +40,7 @@ from ..contact import DISK_INERTIA, HookeRestitution, Matched, WaltonBraun, law_
 from ..engine import depth_steps
 from ..fill import fill_positions
 from ..scene import Scene
-from ..script import number, thermo_style
+from ..script import float_text, thermo_style
 
 DATA_FILE = "fill.data"
 """The fill's LAMMPS data file; the fix ID of each wall is its name in `analysis.run_folder.WALL_IDS`."""
@@ -92,12 +92,12 @@ def granular_model(scene: Scene, friction: float) -> str:
         return model
     assert isinstance(law, HookeRestitution)
     model = (
-        f"hooke {number(law.kn)} {number(law.coefficient)} damping coeff_restitution limit_damping "
-        f"tangential linear_history {number(law.kt)} {number(law.tangential_damping)} {number(friction)}"
+        f"hooke {float_text(law.kn)} {float_text(law.coefficient)} damping coeff_restitution limit_damping "
+        f"tangential linear_history {float_text(law.kt)} {float_text(law.tangential_damping)} {float_text(friction)}"
     )
     if scene.rolling is not None:
         r = scene.rolling
-        model += f" rolling sds {number(r.k_roll(scene.particles))} {number(r.damping)} {number(r.friction)}"
+        model += f" rolling sds {float_text(r.k_roll(scene.particles))} {float_text(r.damping)} {float_text(r.friction)}"
     return model
 
 
@@ -124,7 +124,7 @@ def create(scene: Scene) -> list[str]:
     areal = scene.particles.density * scene.particles.thickness
     return [
         f"read_data {DATA_FILE}",
-        f"set group all density/disc {number(areal)}  # rho x thickness, kg/m^2",
+        f"set group all density/disc {float_text(areal)}  # rho x thickness, kg/m^2",
     ]
 
 
@@ -139,19 +139,19 @@ def interactions(scene: Scene) -> list[str]:
     cmds = [
         "pair_style granular",
         f"pair_coeff * * {granular_model(scene, scene.contact.friction)}",
-        f"neighbor {number(scene.numerics.skin)} bin",
+        f"neighbor {float_text(scene.numerics.skin)} bin",
         "neigh_modify delay 0 every 1 check yes",
-        f"timestep {number(scene.numerics.timestep)}",
+        f"timestep {float_text(scene.numerics.timestep)}",
         "fix integrate all nve/sphere" + (" disc" if lammps_law(scene).inertia == DISK_INERTIA else ""),
     ]
     if scene.gravity is not None:
-        cmds.append(f"fix gravity all gravity {number(scene.gravity)} vector 0 -1 0")
+        cmds.append(f"fix gravity all gravity {float_text(scene.gravity)} vector 0 -1 0")
     wall_model = granular_model(scene, scene.contact.wall_friction)
     if scene.walls.bottom:
         cmds.append(f"fix bottom all wall/gran granular {wall_model} yplane 0 NULL contacts")
     if scene.walls.sides:
         side_model = granular_model(scene, scene.walls.side_friction)
-        cmds.append(f"fix sides all wall/gran granular {side_model} xplane 0 {number(scene.box.width)} contacts")
+        cmds.append(f"fix sides all wall/gran granular {side_model} xplane 0 {float_text(scene.box.width)} contacts")
     cmds += [
         "fix planar all enforce2d",
         f"compute {n.ke} all ke",
@@ -168,7 +168,7 @@ def interactions(scene: Scene) -> list[str]:
         half = 0.5 * scene.punch.width
         centre = 0.5 * scene.box.width
         cmds += [
-            f"variable {n.top} atom (abs(x-{number(centre)})<({number(half)}+radius))*(y+radius)",
+            f"variable {n.top} atom (abs(x-{float_text(centre)})<({float_text(half)}+radius))*(y+radius)",
             f"compute {n.top} all reduce max v_{n.top}",
         ]
         thermo.append(f"c_{n.top}")
@@ -206,13 +206,13 @@ def punch(scene: Scene, y0: str, step0: str, lead: float = 0.0) -> list[str]:
     p = scene.punch
     assert p is not None
     centre, half = 0.5 * scene.box.width, 0.5 * p.width
-    shifted = f"+{number(lead)}" if lead else ""
+    shifted = f"+{float_text(lead)}" if lead else ""
     return [
         f"variable punch_y0 equal {y0}{shifted}",
         f"variable punch_step0 equal {step0}",
-        f"variable punch_dy equal -{number(p.velocity)}*(step-v_punch_step0)*dt" + (f"-{number(lead)}" if lead else ""),
-        f"variable depth equal -(v_punch_dy{shifted})/{number(scene.box.bed_height)}",
-        f"region punch block {number(centre - half)} {number(centre + half)} ${{punch_y0}} $(v_punch_y0+{number(p.height)}) "
+        f"variable punch_dy equal -{float_text(p.velocity)}*(step-v_punch_step0)*dt" + (f"-{float_text(lead)}" if lead else ""),
+        f"variable depth equal -(v_punch_dy{shifted})/{float_text(scene.box.bed_height)}",
+        f"region punch block {float_text(centre - half)} {float_text(centre + half)} ${{punch_y0}} $(v_punch_y0+{float_text(p.height)}) "
         "INF INF side out move NULL v_punch_dy NULL units box",
         f"fix punch all wall/gran/region granular {granular_model(scene, scene.contact.wall_friction)} "
         "region punch contacts",
@@ -241,14 +241,14 @@ def dumps(scene: Scene, stem: str) -> list[str]:
     ]
 
 
-def run(steps: int, pre: bool) -> str:
+def run_command(steps: int, pre: bool) -> str:
     """A ``run`` command; ``pre no`` skips the setup (never after a new fix)."""
     return f"run {steps} pre {'yes' if pre else 'no'} post no"
 
 
 def settle_loop(scene: Scene, label: str) -> list[str]:
     """Run in chunks of ``run N pre yes post no`` until the mean kinetic energy is low enough (or max time)."""
-    return script.settle_loop(scene, label, run(scene.settle.chunk, pre=True))
+    return script.settle_loop(scene, label, run_command(scene.settle.chunk, pre=True))
 
 
 def input_script(scene: Scene) -> str:
@@ -274,14 +274,14 @@ def input_script(scene: Scene) -> str:
             "",
             "# indent: the punch starts on the highest disk under its face",
             *thermo_style(["step", f"c_{NAMES.top}"]),
-            run(0, pre=True),
+            run_command(0, pre=True),
             *punch(scene, f"$(c_{NAMES.top})", "$(step)"),
             "# each depth: run there, then run 0 evaluates all forces of that state for the dumps",
             "# (forcechains simulate reads pair contacts from a copy: compute pair/local alters sliding contacts)",
         ]
         done = 0
         for depth, step in zip(scene.punch.depths, depth_steps(scene)):
-            lines += [run(step - done, pre=True), run(0, pre=True), *dumps(scene, snapshot_stem(depth))]
+            lines += [run_command(step - done, pre=True), run_command(0, pre=True), *dumps(scene, snapshot_stem(depth))]
             done = step
     lines.append("")
     return "\n".join(lines)

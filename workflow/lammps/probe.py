@@ -65,7 +65,7 @@ def take_snapshot(
         lines = commands.resume(scene, PROBE_RESTART) + commands.interactions(scene)
         lead = scene.punch.velocity * scene.numerics.timestep
         lines += commands.punch(scene, repr(state.punch_y0), str(state.punch_step0), lead=lead)
-        for line in lines + [commands.run(0, pre=True)]:
+        for line in lines + [commands.run_command(0, pre=True)]:
             probe.command(line)
         part.update(local_pairs(probe))
         part.update(local_walls(probe, walls))

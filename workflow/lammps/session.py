@@ -57,7 +57,7 @@ class Session:
     def run(self, steps: int, pre: bool = False) -> float:
         """``run steps`` (with a set-up if asked or required); return its wall time, s."""
         started = time.monotonic()
-        self.command(commands.run(steps, pre or self.fresh))
+        self.command(commands.run_command(steps, pre or self.fresh))
         self.fresh = False
         return time.monotonic() - started
 

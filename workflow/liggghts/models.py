@@ -38,7 +38,7 @@ from analysis.errors import InputError
 
 from ..contact import HookeRestitution, Matched, WaltonBraun, law_of
 from ..scene import Scene
-from ..script import number
+from ..script import float_text
 from .data import DISK_TYPE, SIDE_TYPE, atom_types
 
 LiggghtsLaw = Matched | WaltonBraun
@@ -68,7 +68,7 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
     return law
 
 
-def describe(scene: Scene, law: LiggghtsLaw) -> list[str]:
+def header_comments(scene: Scene, law: LiggghtsLaw) -> list[str]:
     """The comment lines naming the law at the top of ``in.liggghts``."""
     if isinstance(law, Matched):
         return [
@@ -114,7 +114,7 @@ def _per_type_pair(name: str, types: int, pair: float, wall: float, side: float)
         for i in range(1, types + 1)
         for j in range(1, types + 1)
     ]
-    return f"fix m_{name} all property/global {name} peratomtypepair {types} " + " ".join(map(number, matrix))
+    return f"fix m_{name} all property/global {name} peratomtypepair {types} " + " ".join(map(float_text, matrix))
 
 
 def _same(name: str, types: int, value: float) -> str:

@@ -42,7 +42,7 @@ def liggghts_path() -> str:
     return found
 
 
-def command(script: str, log: str, ranks: int) -> list[str]:
+def command_line(script: str, log: str, ranks: int) -> list[str]:
     """The command line of a LIGGGHTS run of `script` in the run folder.
 
     ``-screen none`` would crash reading the STL, so the screen goes to a file.

@@ -34,7 +34,7 @@ from ..stability import check_stability
 from . import commands, data
 from .follower import Follower
 from .models import LiggghtsLaw, liggghts_law
-from .process import command, error_message, run_following
+from .process import command_line, error_message, run_following
 
 INPUT_FILE = "in.liggghts"
 RESUME_FILE = "in.resume.liggghts"
@@ -104,7 +104,7 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
         state = RunState(energy_budget=budget, particles=scene.particles.count)
         state.save(folder)
         script, log = INPUT_FILE, LIGGGHTS_LOG
-    _run(scene, folder, state, options, report, command(script, log, options.ranks), folder / log)
+    _run(scene, folder, state, options, report, command_line(script, log, options.ranks), folder / log)
     return state
 
 
