@@ -3,14 +3,41 @@ Phys. Rev. E 72, 041307 (2005), for snapshots of any DEM code.
 
 SI units throughout; stresses are tension positive, so sigma3 (the minor
 principal stress) is the most compressive.
+
+The names below are imported on first use, so that ``import analysis`` (and
+``forcechains --help``) load NumPy alone; `find_force_chains` brings the
+compiled kernels, the readers bring their parsers.
 """
 
-from .errors import InputError
-from .finder import ForceChains, find_force_chains
-from .io.csvfile import read_csv
-from .region import box_region
-from .run_folder import read_run, read_run_scene
-from .snapshot import Snapshot
+from __future__ import annotations
 
-__all__ = ["ForceChains", "InputError", "Snapshot", "box_region", "find_force_chains", "read_csv", "read_run",
-           "read_run_scene"]
+import importlib
+
+_EXPORTS = {
+    "ChainStep": "tracking",
+    "ChainTracks": "tracking",
+    "ForceChains": "finder",
+    "InputError": "errors",
+    "Snapshot": "snapshot",
+    "box_region": "region",
+    "find_force_chains": "finder",
+    "read_csv": "io.csvfile",
+    "read_run": "run_folder",
+    "read_run_scene": "run_folder",
+    "track_chains": "tracking",
+}
+"""Public name -> the module of this package that defines it."""
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -11,9 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
-
 from .geometry import periodic_lengths
 from .kernels import exact_sum, link_contacts, sort_links, walk_kernel
 from .snapshot import Snapshot
@@ -202,6 +199,11 @@ def cluster_chains(links: Links, order: np.ndarray, min_length: int = 3) -> Walk
     min_length : int
     """
     n = links.start.shape[0] - 1
+    from scipy.sparse import (
+        csr_matrix,  # only --branching all needs SciPy: the default path starts without it
+    )
+    from scipy.sparse.csgraph import connected_components
+
     graph = csr_matrix((np.ones(links.target.shape[0], dtype=np.int8), links.target, links.start), shape=(n, n))
     _, labels = connected_components(graph, directed=False)
     size = np.bincount(labels)

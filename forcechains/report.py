@@ -34,11 +34,14 @@ TABLE = (
     ("fraction_high_stress", "highly stressed %", "{:.1%}"),
     ("fraction_in_chains", "in chains %", "{:.1%}"),
     ("chain_fraction_of_high_stress", "in chains / highly stressed", "{:.3f}"),
-    ("n_chains", "chains", "{:.1f}"),
+    ("n_chains", "chains", "{:.0f}"),
     ("mean_length", "mean length", "{:.2f}"),
     ("decay_length", "decay length", "{:.2f}"),
     ("punch_force", "punch force (N)", "{:.3g}"),
 )
+"""Rows of the per-depth table: statistic, heading, format of one run's value (counts are whole numbers)."""
+MEAN_DIGITS = {"n_particles": "{:.1f}", "n_chains": "{:.1f}"}
+"""Formats of seed means and spreads where they differ from one run's (a mean count has a fraction)."""
 
 
 def _run_statistics(folder: Path) -> dict[float, dict]:
@@ -60,13 +63,18 @@ def _expected_depths(scene: dict) -> list[float]:
     return [round(d, 6) for d in scene.get("punch", {}).get("depths", [])]
 
 
-def _mean_cell(format_: str, values: list) -> str:
-    values = [v for v in values if v is not None and not (isinstance(v, float) and np.isnan(v))]
+def _mean_cell(key: str, format_: str, values: list) -> str:
+    """One run's value of `key`, or the mean +- standard deviation over seeds; ``-`` where there is none.
+
+    Adding 0.0 turns a negative zero (a punch not yet touching: -0.0 N) into 0.
+    """
+    values = [v + 0.0 for v in values if v is not None and not (isinstance(v, float) and np.isnan(v))]
     if not values:
         return "-"
     if len(values) == 1:
         return format_.format(values[0])
-    return f"{format_.format(np.mean(values))} +- {format_.format(np.std(values, ddof=1))}"
+    mean_format = MEAN_DIGITS.get(key, format_)
+    return f"{mean_format.format(np.mean(values))} +- {mean_format.format(np.std(values, ddof=1))}"
 
 
 def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
@@ -158,13 +166,13 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
         cells = []
         for key, _, format_ in TABLE:
             if key == "decay_length":
-                value = _mean_cell(format_, [run[depth][key] for run in runs if depth in run])
+                value = _mean_cell(key, format_, [run[depth][key] for run in runs if depth in run])
                 stderr = [run[depth]["decay_length_stderr"] for run in runs if depth in run]
                 if seeds == 1 and stderr[0] is not None:
                     value += f" +- {stderr[0]:.2f}"
                 cells.append(value)
             else:
-                cells.append(_mean_cell(format_, [run[depth].get(key) for run in runs if depth in run]))
+                cells.append(_mean_cell(key, format_, [run[depth].get(key) for run in runs if depth in run]))
         lines.append(f"| {100 * depth:.1f} | " + " | ".join(cells) + " |")
     lines += ["", "Decay length: maximum-likelihood exponential fit of the chain lengths (particles), +- its "
               "standard error (one run) or the seed-to-seed standard deviation (several).", ""]

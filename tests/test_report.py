@@ -49,7 +49,7 @@ def test_report_has_every_figure_and_the_analysis_numbers(tmp_path):
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert cells[1] == f"{stats['n_particles']}"
         assert cells[2] == f"{stats['fraction_high_stress']:.1%}" and cells[3] == f"{stats['fraction_in_chains']:.1%}"
-        assert cells[5] == f"{stats['n_chains']:.1f}" and cells[6] == f"{stats['mean_length']:.2f}"
+        assert cells[5] == f"{stats['n_chains']}" and cells[6] == f"{stats['mean_length']:.2f}"  # a count is whole
         assert cells[8] == f"{np.interp(depth, np.arange(30) * 0.001, 2.0 * np.arange(30)):.3g}"
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") == len(FIGURES)
@@ -80,3 +80,12 @@ def test_report_before_analysis_is_a_clear_error(tmp_path):
     run = build_run(tmp_path / "run")
     done = forcechains("report", str(run))
     assert done.returncode == 2 and "run `forcechains analyze" in done.stderr
+
+
+def test_table_cells_show_counts_whole_and_no_negative_zero():
+    from forcechains.report import _mean_cell
+
+    assert _mean_cell("punch_force", "{:.3g}", [-0.0]) == "0"
+    assert _mean_cell("n_chains", "{:.0f}", [206]) == "206"
+    assert _mean_cell("n_chains", "{:.0f}", [206, 209]) == "207.5 +- 2.1"
+    assert _mean_cell("mean_length", "{:.2f}", [None]) == "-"

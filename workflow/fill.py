@@ -18,7 +18,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from analysis.errors import InputError
 
@@ -128,6 +127,10 @@ def pair_overlaps(centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, n
         Indices, i < j.
     overlap : (M,) float64, m
     """
+    from scipy.spatial import (
+        cKDTree,  # only [fill] positions needs it: the grid fill starts without SciPy
+    )
+
     pairs = cKDTree(centres).query_pairs(2.0 * float(radii.max()), output_type="ndarray").astype(np.int64)
     distance = np.linalg.norm(centres[pairs[:, 0]] - centres[pairs[:, 1]], axis=1)
     overlap = radii[pairs[:, 0]] + radii[pairs[:, 1]] - distance

@@ -226,11 +226,11 @@ def _print_rows(rows: list[dict], out: Path) -> None:
     from analysis.run_folder import SUMMARY_FILE
 
     for row in rows:
-        key = next(iter(row))
+        where = f"depth {row['depth_percent']:5.1f}%" if "depth_percent" in row else f"step {row['timestep']}"
         mean = "-" if row["mean_length"] is None else f"{row['mean_length']:.2f}"
-        print(f"{key} {row[key]:>8}: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
+        print(f"{where}: highly stressed {100 * row['fraction_high_stress']:.1f}%, "
               f"in chains {100 * row['fraction_in_chains']:.1f}%, {row['n_chains']} chains, mean length {mean}")
-    print(f"{len(rows)} snapshots analysed: {out}/{SUMMARY_FILE}")
+    print(f"{len(rows)} snapshots analysed: one JSON each and {SUMMARY_FILE} in {out}")
 
 
 def summary(result: ForceChains) -> str:

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import SCENE_FILE, STATE_FILE
+from analysis.run_folder import SCENE_FILE, SNAPSHOT_DIR, STATE_FILE
 from workflow.engines import ENGINES
 
 NAME = "simulate"
@@ -113,5 +113,6 @@ def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> in
         print(f"forcechains simulate: error: {error}", file=sys.stderr)
         return 1
     if rank == 0:
-        print(f"{folder}: {state.particles} disks, phase {state.phase}", file=sys.stderr)
+        print(f"{folder}: simulated, {state.particles} disks after levelling; snapshots in "
+              f"{folder / SNAPSHOT_DIR} (next: forcechains analyze {folder})", file=sys.stderr)
     return 0
