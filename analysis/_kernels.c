@@ -11,8 +11,10 @@
  * The module only sees flat C-contiguous buffers (the buffer protocol; no
  * NumPy C API, so no NumPy headers at build time): the Python wrappers in
  * `kernels.py` check dtypes and layout, allocate the outputs and pass the
- * sizes; each function here checks that every buffer has the size those
- * sizes imply. The GIL is released inside the loops.
+ * sizes. Each kernel's table (`Kernel`, after its loop) names its arguments
+ * and the size each buffer must have in terms of those sizes; one wrapper
+ * (`call`) reads them, checks every buffer, runs the loop without the GIL
+ * and releases the buffers.
  */
 
 #define PY_SSIZE_T_CLEAN
@@ -71,15 +73,6 @@ static int check_size(const Py_buffer *view, const char *name, Py_ssize_t count,
     return 0;
 }
 
-static void release(Py_buffer *views, int count)
-{
-    for (int k = 0; k < count; k++) {
-        if (views[k].obj != NULL) {
-            PyBuffer_Release(&views[k]);
-        }
-    }
-}
-
 /* Allocate `count` items of `size` bytes (at least one byte); NULL and MemoryError on failure. */
 static void *allocate(Py_ssize_t count, size_t size)
 {
@@ -88,6 +81,196 @@ static void *allocate(Py_ssize_t count, size_t size)
         PyErr_NoMemory();
     }
     return p;
+}
+
+/* ---- calls from Python: one table-driven wrapper ------------------------ */
+
+/* The kinds of the positional arguments kernels.py passes, each read as its PyArg_Parse unit says. */
+typedef enum {
+    INPUT,     /* a read-only C-contiguous buffer (y*) */
+    OUTPUT,    /* a writable C-contiguous buffer (w*) */
+    SIZE,      /* a Py_ssize_t (n) */
+    DIMENSION, /* a SIZE from 1 to MAX_DIM */
+    FLAG,      /* a bool (p), held as a size of 0 or 1 */
+    REAL,      /* a double (d) */
+    INTEGER,   /* a long long (L) */
+} Kind;
+
+/* Bytes per item of a buffer, named as the NumPy dtypes kernels.py allocates. */
+enum { B1 = 1, I1 = 1, I8 = 8, F8 = 8 };
+
+/* A buffer's `count` is its number of items: a sum of products of integers and the names of the
+ * kernel's SIZE, DIMENSION and FLAG parameters ("n*d", "2*m", "n+1"). */
+typedef struct {
+    const char *name;
+    Kind kind;
+    const char *count;
+    Py_ssize_t itemsize;
+} Parameter;
+
+typedef struct {
+    Py_buffer buffer;  /* INPUT, OUTPUT */
+    void *data;        /* INPUT, OUTPUT: buffer.buf */
+    Py_ssize_t size;   /* SIZE, DIMENSION, FLAG */
+    double real;       /* REAL */
+    long long integer; /* INTEGER */
+} Value;
+
+/* What a loop hands back, and what Python gets: None, a float, an int or a tuple of two ints. */
+typedef struct {
+    double real;
+    long long integers[2];
+} Result;
+typedef enum { RETURNS_NONE, RETURNS_FLOAT, RETURNS_INT, RETURNS_TWO_INTS } Returns;
+
+#define MAX_PARAMETERS 16
+
+typedef struct Kernel {
+    const char *name;
+    const char *doc;
+    Parameter parameters[MAX_PARAMETERS + 1]; /* in the order of the Python call, up to a NULL name */
+    const char *scratch;                      /* a count of int64 work items for the loop; NULL: none */
+    int (*check)(const struct Kernel *kernel, const Value *values); /* after the sizes, -1 raising; or NULL */
+    void (*run)(const Value *values, i64 *scratch, Result *result); /* the loop, called without the GIL */
+    Returns returns;
+} Kernel;
+
+/* `count` evaluated for this call's values; -1 with SystemError where it names no size of the kernel. */
+static int count_items(const Kernel *kernel, const Value *values, const char *count, Py_ssize_t *items)
+{
+    Py_ssize_t sum = 0, product = 1;
+    for (const char *term = count;; term++) {
+        const size_t length = strcspn(term, "*+");
+        int k = 0;
+        if (term[0] >= '0' && term[0] <= '9') {
+            product *= (Py_ssize_t)strtoll(term, NULL, 10);
+        }
+        else {
+            const Parameter *p = kernel->parameters;
+            while (p[k].name != NULL && !(strncmp(p[k].name, term, length) == 0 && p[k].name[length] == '\0')) {
+                k++;
+            }
+            if (p[k].name == NULL || !(p[k].kind == SIZE || p[k].kind == DIMENSION || p[k].kind == FLAG)) {
+                PyErr_Format(PyExc_SystemError, "%s: the count %s names no size", kernel->name, count);
+                return -1;
+            }
+            product *= values[k].size;
+        }
+        term += length;
+        if (*term != '*') {
+            sum += product;
+            product = 1;
+        }
+        if (*term == '\0') {
+            *items = sum;
+            return 0;
+        }
+    }
+}
+
+/* Read one argument as its parameter's kind says; 0 with an exception where it is not of that kind. */
+static int parse_value(PyObject *argument, Kind kind, Value *value)
+{
+    int flag;
+    switch (kind) {
+    case INPUT:
+    case OUTPUT:
+        if (!PyArg_Parse(argument, kind == INPUT ? "y*" : "w*", &value->buffer)) {
+            return 0;
+        }
+        value->data = value->buffer.buf;
+        return 1;
+    case FLAG:
+        if (!PyArg_Parse(argument, "p", &flag)) {
+            return 0;
+        }
+        value->size = flag;
+        return 1;
+    case SIZE:
+    case DIMENSION:
+        return PyArg_Parse(argument, "n", &value->size);
+    case REAL:
+        return PyArg_Parse(argument, "d", &value->real);
+    case INTEGER:
+        return PyArg_Parse(argument, "L", &value->integer);
+    }
+    return 0;
+}
+
+/* The dimensions, then every buffer's size, then the kernel's own check; -1 with an exception. */
+static int check_values(const Kernel *kernel, const Value *values)
+{
+    const Parameter *p = kernel->parameters;
+    for (int k = 0; p[k].name != NULL; k++) {
+        if (p[k].kind == DIMENSION && (values[k].size < 1 || values[k].size > MAX_DIM)) {
+            PyErr_Format(PyExc_ValueError, "%s: dimension must be 1 to %d, got %zd", kernel->name, MAX_DIM,
+                         values[k].size);
+            return -1;
+        }
+    }
+    for (int k = 0; p[k].name != NULL; k++) {
+        Py_ssize_t items;
+        if ((p[k].kind == INPUT || p[k].kind == OUTPUT)
+            && (count_items(kernel, values, p[k].count, &items) < 0
+                || check_size(&values[k].buffer, p[k].name, items, p[k].itemsize) < 0)) {
+            return -1;
+        }
+    }
+    return kernel->check == NULL ? 0 : kernel->check(kernel, values);
+}
+
+/* The loop of checked values, on its scratch and without the GIL; its result as a Python object. */
+static PyObject *run_loop(const Kernel *kernel, const Value *values)
+{
+    Py_ssize_t items = 0;
+    if (kernel->scratch != NULL && count_items(kernel, values, kernel->scratch, &items) < 0) {
+        return NULL;
+    }
+    i64 *scratch = allocate(items, sizeof(i64)); /* one byte where the loop needs none */
+    if (scratch == NULL) {
+        return NULL;
+    }
+    Result result = {0};
+    Py_BEGIN_ALLOW_THREADS
+    kernel->run(values, scratch, &result);
+    Py_END_ALLOW_THREADS
+    free(scratch);
+    switch (kernel->returns) {
+    case RETURNS_FLOAT:
+        return PyFloat_FromDouble(result.real);
+    case RETURNS_INT:
+        return PyLong_FromLongLong(result.integers[0]);
+    case RETURNS_TWO_INTS:
+        return Py_BuildValue("LL", result.integers[0], result.integers[1]);
+    case RETURNS_NONE:
+        break;
+    }
+    Py_RETURN_NONE;
+}
+
+/* `kernel` called with the positional `args` of Python: read, checked, run; the buffers released on every exit. */
+static PyObject *call(const Kernel *kernel, PyObject *args)
+{
+    const Parameter *p = kernel->parameters;
+    int expected = 0, parsed = 0;
+    while (p[expected].name != NULL) {
+        expected++;
+    }
+    if (PyTuple_GET_SIZE(args) != expected) {
+        return PyErr_Format(PyExc_TypeError, "%s() takes exactly %d arguments (%zd given)", kernel->name, expected,
+                            PyTuple_GET_SIZE(args));
+    }
+    Value values[MAX_PARAMETERS];
+    while (parsed < expected && parse_value(PyTuple_GET_ITEM(args, parsed), p[parsed].kind, &values[parsed])) {
+        parsed++;
+    }
+    PyObject *result = parsed == expected && check_values(kernel, values) == 0 ? run_loop(kernel, values) : NULL;
+    for (int k = 0; k < parsed; k++) {
+        if (p[k].kind == INPUT || p[k].kind == OUTPUT) {
+            PyBuffer_Release(&values[k].buffer);
+        }
+    }
+    return result;
 }
 
 /* ---- eq. (1): particle stress -------------------------------------------- */
@@ -155,41 +338,24 @@ static void stress_sum_loop(const double *positions, const double *radii, const 
     }
 }
 
-PyDoc_STRVAR(stress_sum_doc,
-             "stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wall_particles, wall_forces,\n"
-             "           wall_points, lengths, n, d, m, k, total)\n\n"
-             "Eq. (1) into `total` (n * d * d float64, zeroed by the caller).");
-
-static PyObject *py_stress_sum(PyObject *self, PyObject *args)
+static void run_stress_sum(const Value *a, i64 *scratch, Result *result)
 {
-    Py_buffer v[12] = {{0}};
-    int has_points;
-    Py_ssize_t n, d, m, k;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*py*y*y*y*nnnnw*", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
-                          &has_points, &v[6], &v[7], &v[8], &v[9], &n, &d, &m, &k, &v[10])) {
-        release(v, 12);
-        return NULL;
-    }
-    const Py_ssize_t n_points = has_points ? m : 0;
-    if (d < 1 || d > MAX_DIM) {
-        PyErr_Format(PyExc_ValueError, "stress_sum: dimension must be 1 to %d, got %zd", MAX_DIM, d);
-    }
-    else if (check_size(&v[0], "positions", n * d, 8) == 0 && check_size(&v[1], "radii", n, 8) == 0
-             && check_size(&v[2], "volumes", n, 8) == 0 && check_size(&v[3], "pairs", 2 * m, 8) == 0
-             && check_size(&v[4], "forces", m * d, 8) == 0 && check_size(&v[5], "points", n_points * d, 8) == 0
-             && check_size(&v[6], "wall_particles", k, 8) == 0 && check_size(&v[7], "wall_forces", k * d, 8) == 0
-             && check_size(&v[8], "wall_points", k * d, 8) == 0 && check_size(&v[9], "lengths", d, 8) == 0
-             && check_size(&v[10], "total", n * d * d, 8) == 0) {
-        Py_BEGIN_ALLOW_THREADS
-        stress_sum_loop(v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, has_points, v[6].buf, v[7].buf,
-                        v[8].buf, v[9].buf, n, d, m, k, v[10].buf);
-        Py_END_ALLOW_THREADS
-        release(v, 12);
-        Py_RETURN_NONE;
-    }
-    release(v, 12);
-    return NULL;
+    stress_sum_loop(a[0].data, a[1].data, a[2].data, a[3].data, a[4].data, a[5].data, (int)a[6].size, a[7].data,
+                    a[8].data, a[9].data, a[10].data, a[11].size, a[12].size, a[13].size, a[14].size, a[15].data);
 }
+
+static const Kernel STRESS_SUM = {
+    .name = "stress_sum", .run = run_stress_sum,
+    .doc = "stress_sum(positions, radii, volumes, pairs, forces, points, has_points, wall_particles, wall_forces,\n"
+           "           wall_points, lengths, n, d, m, k, total)\n\n"
+           "Eq. (1) into `total` (n * d * d float64, zeroed by the caller).",
+    .parameters = {{"positions", INPUT, "n*d", F8}, {"radii", INPUT, "n", F8}, {"volumes", INPUT, "n", F8},
+                   {"pairs", INPUT, "2*m", I8}, {"forces", INPUT, "m*d", F8},
+                   {"points", INPUT, "has_points*m*d", F8}, /* empty without has_points */
+                   {"has_points", FLAG}, {"wall_particles", INPUT, "k", I8}, {"wall_forces", INPUT, "k*d", F8},
+                   {"wall_points", INPUT, "k*d", F8}, {"lengths", INPUT, "d", F8}, {"n", SIZE}, {"d", DIMENSION},
+                   {"m", SIZE}, {"k", SIZE}, {"total", OUTPUT, "n*d*d", F8}},
+};
 
 /* ---- eqs. (2)-(4): principal stresses in 2D ---------------------------- */
 
@@ -231,32 +397,19 @@ static void principal_2d_loop(const double *sigma, Py_ssize_t n, double isotropi
     }
 }
 
-PyDoc_STRVAR(principal_2d_doc,
-             "principal_2d(sigma, n, isotropic_tol, axis_zero_tol, sigma1, sigma3, direction, defined)\n\n"
-             "Eqs. (2)-(4) per particle into the four output buffers.");
-
-static PyObject *py_principal_2d(PyObject *self, PyObject *args)
+static void run_principal_2d(const Value *a, i64 *scratch, Result *result)
 {
-    Py_buffer v[5] = {{0}};
-    Py_ssize_t n;
-    double isotropic_tol, axis_zero_tol;
-    if (!PyArg_ParseTuple(args, "y*nddw*w*w*w*", &v[0], &n, &isotropic_tol, &axis_zero_tol, &v[1], &v[2], &v[3],
-                          &v[4])) {
-        release(v, 5);
-        return NULL;
-    }
-    if (check_size(&v[0], "sigma", 4 * n, 8) == 0 && check_size(&v[1], "sigma1", n, 8) == 0
-        && check_size(&v[2], "sigma3", n, 8) == 0 && check_size(&v[3], "direction", 2 * n, 8) == 0
-        && check_size(&v[4], "defined", n, 1) == 0) {
-        Py_BEGIN_ALLOW_THREADS
-        principal_2d_loop(v[0].buf, n, isotropic_tol, axis_zero_tol, v[1].buf, v[2].buf, v[3].buf, v[4].buf);
-        Py_END_ALLOW_THREADS
-        release(v, 5);
-        Py_RETURN_NONE;
-    }
-    release(v, 5);
-    return NULL;
+    principal_2d_loop(a[0].data, a[1].size, a[2].real, a[3].real, a[4].data, a[5].data, a[6].data, a[7].data);
 }
+
+static const Kernel PRINCIPAL_2D = {
+    .name = "principal_2d", .run = run_principal_2d,
+    .doc = "principal_2d(sigma, n, isotropic_tol, axis_zero_tol, sigma1, sigma3, direction, defined)\n\n"
+           "Eqs. (2)-(4) per particle into the four output buffers.",
+    .parameters = {{"sigma", INPUT, "4*n", F8}, {"n", SIZE}, {"isotropic_tol", REAL}, {"axis_zero_tol", REAL},
+                   {"sigma1", OUTPUT, "n", F8}, {"sigma3", OUTPUT, "n", F8}, {"direction", OUTPUT, "2*n", F8},
+                   {"defined", OUTPUT, "n", B1}},
+};
 
 /* ---- correctly rounded sum (Shewchuk, as math.fsum) -------------------- */
 
@@ -316,27 +469,16 @@ static double exact_sum_loop(const double *values, Py_ssize_t n)
     return hi;
 }
 
-PyDoc_STRVAR(exact_sum_doc, "exact_sum(values, n) -> float\n\nCorrectly rounded sum of n float64 values.");
-
-static PyObject *py_exact_sum(PyObject *self, PyObject *args)
+static void run_exact_sum(const Value *a, i64 *scratch, Result *result)
 {
-    Py_buffer v[1] = {{0}};
-    Py_ssize_t n;
-    if (!PyArg_ParseTuple(args, "y*n", &v[0], &n)) {
-        release(v, 1);
-        return NULL;
-    }
-    if (check_size(&v[0], "values", n, 8) < 0) {
-        release(v, 1);
-        return NULL;
-    }
-    double total;
-    Py_BEGIN_ALLOW_THREADS
-    total = exact_sum_loop(v[0].buf, n);
-    Py_END_ALLOW_THREADS
-    release(v, 1);
-    return PyFloat_FromDouble(total);
+    result->real = exact_sum_loop(a[0].data, a[1].size);
 }
+
+static const Kernel EXACT_SUM = {
+    .name = "exact_sum", .run = run_exact_sum, .returns = RETURNS_FLOAT,
+    .doc = "exact_sum(values, n) -> float\n\nCorrectly rounded sum of n float64 values.",
+    .parameters = {{"values", INPUT, "n", F8}, {"n", SIZE}},
+};
 
 /* ---- eqs. (6)-(7): links, in two passes -------------------------------- */
 
@@ -379,41 +521,24 @@ static i64 link_mark_loop(const double *positions, const i64 *pairs, const doubl
     return count;
 }
 
-PyDoc_STRVAR(link_mark_doc,
-             "link_mark(positions, pairs, direction, candidate, cos_alpha, lengths, n, d, m,\n"
-             "          linked, cos_a, cos_b, side_a, side_b, degree) -> int\n\n"
-             "Pass 1 of `link_contacts`; returns the number of links.");
-
-static PyObject *py_link_mark(PyObject *self, PyObject *args)
+static void run_link_mark(const Value *a, i64 *scratch, Result *result)
 {
-    Py_buffer v[11] = {{0}};
-    double cos_alpha;
-    Py_ssize_t n, d, m;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*dy*nnnw*w*w*w*w*w*", &v[0], &v[1], &v[2], &v[3], &cos_alpha, &v[4], &n,
-                          &d, &m, &v[5], &v[6], &v[7], &v[8], &v[9], &v[10])) {
-        release(v, 11);
-        return NULL;
-    }
-    if (d < 1 || d > MAX_DIM) {
-        PyErr_Format(PyExc_ValueError, "link_mark: dimension must be 1 to %d, got %zd", MAX_DIM, d);
-    }
-    else if (check_size(&v[0], "positions", n * d, 8) == 0 && check_size(&v[1], "pairs", 2 * m, 8) == 0
-             && check_size(&v[2], "direction", n * d, 8) == 0 && check_size(&v[3], "candidate", n, 1) == 0
-             && check_size(&v[4], "lengths", d, 8) == 0 && check_size(&v[5], "linked", m, 1) == 0
-             && check_size(&v[6], "cos_a", m, 8) == 0 && check_size(&v[7], "cos_b", m, 8) == 0
-             && check_size(&v[8], "side_a", m, 1) == 0 && check_size(&v[9], "side_b", m, 1) == 0
-             && check_size(&v[10], "degree", n + 1, 8) == 0) {
-        i64 count;
-        Py_BEGIN_ALLOW_THREADS
-        count = link_mark_loop(v[0].buf, v[1].buf, v[2].buf, v[3].buf, cos_alpha, v[4].buf, d, m, v[5].buf,
-                               v[6].buf, v[7].buf, v[8].buf, v[9].buf, v[10].buf);
-        Py_END_ALLOW_THREADS
-        release(v, 11);
-        return PyLong_FromLongLong(count);
-    }
-    release(v, 11);
-    return NULL;
+    result->integers[0] = link_mark_loop(a[0].data, a[1].data, a[2].data, a[3].data, a[4].real, a[5].data, a[7].size,
+                                         a[8].size, a[9].data, a[10].data, a[11].data, a[12].data, a[13].data,
+                                         a[14].data);
 }
+
+static const Kernel LINK_MARK = {
+    .name = "link_mark", .run = run_link_mark, .returns = RETURNS_INT,
+    .doc = "link_mark(positions, pairs, direction, candidate, cos_alpha, lengths, n, d, m,\n"
+           "          linked, cos_a, cos_b, side_a, side_b, degree) -> int\n\n"
+           "Pass 1 of `link_contacts`; returns the number of links.",
+    .parameters = {{"positions", INPUT, "n*d", F8}, {"pairs", INPUT, "2*m", I8}, {"direction", INPUT, "n*d", F8},
+                   {"candidate", INPUT, "n", B1}, {"cos_alpha", REAL}, {"lengths", INPUT, "d", F8}, {"n", SIZE},
+                   {"d", DIMENSION}, {"m", SIZE}, {"linked", OUTPUT, "m", B1}, {"cos_a", OUTPUT, "m", F8},
+                   {"cos_b", OUTPUT, "m", F8}, {"side_a", OUTPUT, "m", I1}, {"side_b", OUTPUT, "m", I1},
+                   {"degree", OUTPUT, "n+1", I8}},
+};
 
 /* Pass 2: each link both ways, as CSR by source (start = cumsum(degree)); fill is scratch (n). */
 static void link_fill_loop(const i64 *pairs, const uint8_t *linked, const double *cos_a, const double *cos_b,
@@ -441,46 +566,35 @@ static void link_fill_loop(const i64 *pairs, const uint8_t *linked, const double
     }
 }
 
-PyDoc_STRVAR(link_fill_doc,
-             "link_fill(pairs, linked, cos_a, cos_b, side_a, side_b, start, n, m, total,\n"
-             "          target, cosine, side, back_side)\n\n"
-             "Pass 2 of `link_contacts`: the CSR arrays of `total` entries.");
-
-static PyObject *py_link_fill(PyObject *self, PyObject *args)
+/* The outputs hold start[n] entries: it must be `total`. */
+static int check_link_fill(const Kernel *kernel, const Value *a)
 {
-    Py_buffer v[11] = {{0}};
-    Py_ssize_t n, m, total;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*nnnw*w*w*w*", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &n,
-                          &m, &total, &v[7], &v[8], &v[9], &v[10])) {
-        release(v, 11);
-        return NULL;
+    const i64 *start = a[6].data;
+    const Py_ssize_t n = a[7].size, total = a[9].size;
+    if (start[n] != total) {
+        PyErr_Format(PyExc_ValueError, "%s: start[n] = %lld, expected %zd", kernel->name, (long long)start[n], total);
+        return -1;
     }
-    if (check_size(&v[0], "pairs", 2 * m, 8) == 0 && check_size(&v[1], "linked", m, 1) == 0
-        && check_size(&v[2], "cos_a", m, 8) == 0 && check_size(&v[3], "cos_b", m, 8) == 0
-        && check_size(&v[4], "side_a", m, 1) == 0 && check_size(&v[5], "side_b", m, 1) == 0
-        && check_size(&v[6], "start", n + 1, 8) == 0 && check_size(&v[7], "target", total, 8) == 0
-        && check_size(&v[8], "cosine", total, 8) == 0 && check_size(&v[9], "side", total, 1) == 0
-        && check_size(&v[10], "back_side", total, 1) == 0) {
-        const i64 *start = v[6].buf;
-        if (start[n] != total) {
-            PyErr_Format(PyExc_ValueError, "link_fill: start[n] = %lld, expected %zd", (long long)start[n], total);
-        }
-        else {
-            i64 *fill = allocate(n, sizeof(i64));
-            if (fill != NULL) {
-                Py_BEGIN_ALLOW_THREADS
-                link_fill_loop(v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, start, n, m, fill,
-                               v[7].buf, v[8].buf, v[9].buf, v[10].buf);
-                Py_END_ALLOW_THREADS
-                free(fill);
-                release(v, 11);
-                Py_RETURN_NONE;
-            }
-        }
-    }
-    release(v, 11);
-    return NULL;
+    return 0;
 }
+
+static void run_link_fill(const Value *a, i64 *fill, Result *result)
+{
+    link_fill_loop(a[0].data, a[1].data, a[2].data, a[3].data, a[4].data, a[5].data, a[6].data, a[7].size, a[8].size,
+                   fill, a[10].data, a[11].data, a[12].data, a[13].data);
+}
+
+static const Kernel LINK_FILL = {
+    .name = "link_fill", .run = run_link_fill, .check = check_link_fill, .scratch = "n", /* fill */
+    .doc = "link_fill(pairs, linked, cos_a, cos_b, side_a, side_b, start, n, m, total,\n"
+           "          target, cosine, side, back_side)\n\n"
+           "Pass 2 of `link_contacts`: the CSR arrays of `total` entries.",
+    .parameters = {{"pairs", INPUT, "2*m", I8}, {"linked", INPUT, "m", B1}, {"cos_a", INPUT, "m", F8},
+                   {"cos_b", INPUT, "m", F8}, {"side_a", INPUT, "m", I1}, {"side_b", INPUT, "m", I1},
+                   {"start", INPUT, "n+1", I8}, {"n", SIZE}, {"m", SIZE}, {"total", SIZE},
+                   {"target", OUTPUT, "total", I8}, {"cosine", OUTPUT, "total", F8}, {"side", OUTPUT, "total", I1},
+                   {"back_side", OUTPUT, "total", I1}},
+};
 
 /* ---- Section V: sort each particle's links best-first ------------------- */
 
@@ -569,40 +683,24 @@ static void sort_links_loop(const i64 *start, const i64 *target, const double *c
     }
 }
 
-PyDoc_STRVAR(sort_links_doc,
-             "sort_links(start, target, cosine, side, back_side, ids, n, total,\n"
-             "           out_target, out_cosine, out_side, out_back_side, middle)\n\n"
-             "Each particle's links best-first per side into the output buffers, and `middle`.");
-
-static PyObject *py_sort_links(PyObject *self, PyObject *args)
+static void run_sort_links(const Value *a, i64 *work, Result *result)
 {
-    Py_buffer v[11] = {{0}};
-    Py_ssize_t n, total;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*nnw*w*w*w*w*", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &n, &total,
-                          &v[6], &v[7], &v[8], &v[9], &v[10])) {
-        release(v, 11);
-        return NULL;
-    }
-    if (check_size(&v[0], "start", n + 1, 8) == 0 && check_size(&v[1], "target", total, 8) == 0
-        && check_size(&v[2], "cosine", total, 8) == 0 && check_size(&v[3], "side", total, 1) == 0
-        && check_size(&v[4], "back_side", total, 1) == 0 && check_size(&v[5], "ids", n, 8) == 0
-        && check_size(&v[6], "out_target", total, 8) == 0 && check_size(&v[7], "out_cosine", total, 8) == 0
-        && check_size(&v[8], "out_side", total, 1) == 0 && check_size(&v[9], "out_back_side", total, 1) == 0
-        && check_size(&v[10], "middle", n, 8) == 0) {
-        i64 *work = allocate(3 * total, sizeof(i64)); /* key, order, merge scratch */
-        if (work != NULL) {
-            Py_BEGIN_ALLOW_THREADS
-            sort_links_loop(v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, n, total, work, work + total,
-                            work + 2 * total, v[6].buf, v[7].buf, v[8].buf, v[9].buf, v[10].buf);
-            Py_END_ALLOW_THREADS
-            free(work);
-            release(v, 11);
-            Py_RETURN_NONE;
-        }
-    }
-    release(v, 11);
-    return NULL;
+    const Py_ssize_t total = a[7].size; /* work: key, order, merge scratch */
+    sort_links_loop(a[0].data, a[1].data, a[2].data, a[3].data, a[4].data, a[5].data, a[6].size, total, work,
+                    work + total, work + 2 * total, a[8].data, a[9].data, a[10].data, a[11].data, a[12].data);
 }
+
+static const Kernel SORT_LINKS = {
+    .name = "sort_links", .run = run_sort_links, .scratch = "3*total",
+    .doc = "sort_links(start, target, cosine, side, back_side, ids, n, total,\n"
+           "           out_target, out_cosine, out_side, out_back_side, middle)\n\n"
+           "Each particle's links best-first per side into the output buffers, and `middle`.",
+    .parameters = {{"start", INPUT, "n+1", I8}, {"target", INPUT, "total", I8}, {"cosine", INPUT, "total", F8},
+                   {"side", INPUT, "total", I1}, {"back_side", INPUT, "total", I1}, {"ids", INPUT, "n", I8},
+                   {"n", SIZE}, {"total", SIZE}, {"out_target", OUTPUT, "total", I8},
+                   {"out_cosine", OUTPUT, "total", F8}, {"out_side", OUTPUT, "total", I1},
+                   {"out_back_side", OUTPUT, "total", I1}, {"middle", OUTPUT, "n", I8}},
+};
 
 /* ---- Section V step 4: the walks ---------------------------------------- */
 
@@ -686,53 +784,48 @@ static i64 walk_loop(const i64 *start, const i64 *middle, const i64 *target, con
     return n_chains;
 }
 
-PyDoc_STRVAR(walk_doc,
-             "walk(start, middle, target, back_side, order, n, n_order, total, min_length, chain_id, members, offsets)\n"
-             "    -> (n_chains, n_members)\n\n"
-             "Section V step 4 for every start in `order`; links sorted by `sort_links`.");
-
-static PyObject *py_walk(PyObject *self, PyObject *args)
+static void run_walk(const Value *a, i64 *work, Result *result)
 {
-    Py_buffer v[8] = {{0}};
-    Py_ssize_t n, n_order, total;
-    long long min_length;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*nnnLw*w*w*", &v[0], &v[1], &v[2], &v[3], &v[4], &n, &n_order, &total,
-                          &min_length, &v[5], &v[6], &v[7])) {
-        release(v, 8);
-        return NULL;
-    }
-    if (check_size(&v[0], "start", n + 1, 8) == 0 && check_size(&v[1], "middle", n, 8) == 0
-        && check_size(&v[2], "target", total, 8) == 0 && check_size(&v[3], "back_side", total, 1) == 0
-        && check_size(&v[4], "order", n_order, 8) == 0 && check_size(&v[5], "chain_id", n, 8) == 0
-        && check_size(&v[6], "members", n, 8) == 0 && check_size(&v[7], "offsets", n + 1, 8) == 0) {
-        i64 *work = allocate(5 * n, sizeof(i64));
-        if (work != NULL) {
-            i64 n_chains, n_members;
-            Py_BEGIN_ALLOW_THREADS
-            n_chains = walk_loop(v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, n, n_order, min_length, v[5].buf,
-                                 v[6].buf, v[7].buf, work, &n_members);
-            Py_END_ALLOW_THREADS
-            free(work);
-            release(v, 8);
-            return Py_BuildValue("LL", (long long)n_chains, (long long)n_members);
-        }
-    }
-    release(v, 8);
-    return NULL;
+    i64 n_members;
+    result->integers[0] = walk_loop(a[0].data, a[1].data, a[2].data, a[3].data, a[4].data, a[5].size, a[6].size,
+                                    a[8].integer, a[9].data, a[10].data, a[11].data, work, &n_members);
+    result->integers[1] = n_members;
 }
+
+static const Kernel WALK = {
+    .name = "walk", .run = run_walk, .returns = RETURNS_TWO_INTS, .scratch = "5*n",
+    .doc = "walk(start, middle, target, back_side, order, n, n_order, total, min_length, chain_id, members, offsets)\n"
+           "    -> (n_chains, n_members)\n\n"
+           "Section V step 4 for every start in `order`; links sorted by `sort_links`.",
+    .parameters = {{"start", INPUT, "n+1", I8}, {"middle", INPUT, "n", I8}, {"target", INPUT, "total", I8},
+                   {"back_side", INPUT, "total", I1}, {"order", INPUT, "n_order", I8}, {"n", SIZE},
+                   {"n_order", SIZE}, {"total", SIZE}, {"min_length", INTEGER}, {"chain_id", OUTPUT, "n", I8},
+                   {"members", OUTPUT, "n", I8}, {"offsets", OUTPUT, "n+1", I8}},
+};
 
 /* ---- module --------------------------------------------------------------- */
 
-static PyMethodDef methods[] = {
-    {"stress_sum", py_stress_sum, METH_VARARGS, stress_sum_doc},
-    {"principal_2d", py_principal_2d, METH_VARARGS, principal_2d_doc},
-    {"exact_sum", py_exact_sum, METH_VARARGS, exact_sum_doc},
-    {"link_mark", py_link_mark, METH_VARARGS, link_mark_doc},
-    {"link_fill", py_link_fill, METH_VARARGS, link_fill_doc},
-    {"sort_links", py_sort_links, METH_VARARGS, sort_links_doc},
-    {"walk", py_walk, METH_VARARGS, walk_doc},
-    {NULL, NULL, 0, NULL},
+static PyObject *py_stress_sum(PyObject *module, PyObject *args) { return call(&STRESS_SUM, args); }
+static PyObject *py_principal_2d(PyObject *module, PyObject *args) { return call(&PRINCIPAL_2D, args); }
+static PyObject *py_exact_sum(PyObject *module, PyObject *args) { return call(&EXACT_SUM, args); }
+static PyObject *py_link_mark(PyObject *module, PyObject *args) { return call(&LINK_MARK, args); }
+static PyObject *py_link_fill(PyObject *module, PyObject *args) { return call(&LINK_FILL, args); }
+static PyObject *py_sort_links(PyObject *module, PyObject *args) { return call(&SORT_LINKS, args); }
+static PyObject *py_walk(PyObject *module, PyObject *args) { return call(&WALK, args); }
+
+/* The module's functions: each calls its kernel, and takes its name and doc from it. */
+static const struct {
+    const Kernel *kernel;
+    PyCFunction function;
+} FUNCTIONS[] = {
+    {&STRESS_SUM, py_stress_sum}, {&PRINCIPAL_2D, py_principal_2d}, {&EXACT_SUM, py_exact_sum},
+    {&LINK_MARK, py_link_mark},   {&LINK_FILL, py_link_fill},       {&SORT_LINKS, py_sort_links},
+    {&WALK, py_walk},
 };
+
+#define N_FUNCTIONS (sizeof FUNCTIONS / sizeof FUNCTIONS[0])
+
+static PyMethodDef methods[N_FUNCTIONS + 1]; /* from FUNCTIONS at import; the last stays zero */
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "analysis._kernels",
@@ -740,4 +833,11 @@ static struct PyModuleDef module = {
     NULL, NULL, NULL, NULL,
 };
 
-PyMODINIT_FUNC PyInit__kernels(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__kernels(void)
+{
+    for (size_t k = 0; k < N_FUNCTIONS; k++) {
+        const Kernel *kernel = FUNCTIONS[k].kernel;
+        methods[k] = (PyMethodDef){kernel->name, FUNCTIONS[k].function, METH_VARARGS, kernel->doc};
+    }
+    return PyModule_Create(&module);
+}

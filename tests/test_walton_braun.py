@@ -44,24 +44,27 @@ from walton_braun_runs import (
 )
 from workflow_fixtures import INPUTS, assert_run_equals_generic_readers, scene_data, write_scene
 
-needs_liggghts = pytest.mark.skipif(
-    shutil.which("liggghts") is None, reason="LIGGGHTS is not installed (apt-get install liggghts)"
-)
+WITHOUT_LIGGGHTS = "LIGGGHTS is not installed (apt-get install liggghts)"
+needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason=WITHOUT_LIGGGHTS)
 
 
-def skip_without_liggghts() -> None:
-    if shutil.which("liggghts") is None:
-        pytest.skip("LIGGGHTS is not installed (apt-get install liggghts)")
+def run_once_per_module(run, name: str):
+    """A module-scoped fixture `name`: ``run(folder)`` (`walton_braun_runs`) in a fresh folder; skips without LIGGGHTS."""
+
+    @pytest.fixture(scope="module", name=name)
+    def fixture(tmp_path_factory):
+        """The result of the run, computed at the first test that asks for it."""
+        if shutil.which("liggghts") is None:
+            pytest.skip(WITHOUT_LIGGGHTS)
+        return run(tmp_path_factory.mktemp(f"wb-{name}"))
+
+    return fixture
 
 
 # -- two disks, a prescribed cycle --------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def cycle(tmp_path_factory):
-    """`walton_braun_runs.pair_cycle` with sorting off, once for the module."""
-    skip_without_liggghts()
-    return pair_cycle(tmp_path_factory.mktemp("wb-cycle"))
+cycle = run_once_per_module(pair_cycle, "cycle")  # sorting off throughout (no `sort_after`)
 
 
 @needs_liggghts
@@ -135,11 +138,7 @@ def test_collisions_rebound_at_the_square_root_of_the_stiffness_ratio(tmp_path):
 # -- a bed through every phase ------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def bed_run(tmp_path_factory):
-    """`walton_braun_runs.traced_bed`, once for the module."""
-    skip_without_liggghts()
-    return traced_bed(tmp_path_factory.mktemp("wb-bed"))
+bed_run = run_once_per_module(traced_bed, "bed_run")
 
 
 @needs_liggghts

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import tomllib
 from pathlib import Path
@@ -170,7 +171,10 @@ def keyed_walls(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
 
 
 def generic_snapshot(scene, stem: Path) -> Snapshot:
-    """The dumps of one depth through `analysis.io.liggghts` (pairs, punch) and `analysis.io.lammps` (planes)."""
+    """The dumps of one depth through `analysis.io.liggghts` (pairs, punch) and `analysis.io.lammps` (planes).
+
+    The LIGGGHTS snapshot, its wall contacts joined by those the LAMMPS reader finds on each plane.
+    """
     from analysis.io.lammps import read_lammps
     from analysis.io.liggghts import read_liggghts
 
@@ -183,20 +187,9 @@ def generic_snapshot(scene, stem: Path) -> Snapshot:
         point = f"cx={position!r},cy=y" if style == "xplane" else f"cx=x,cy={position!r}"
         mapping = f"id1=id,touching=v_touch_{name},fx=f_force_{name}[1],fy=f_force_{name}[2],{point},wall={wall_id}"
         parts.append(read_lammps(atoms, walls=atoms, wall_columns=mapping))
-    return Snapshot(
-        ids=snapshot.ids,
-        positions=snapshot.positions,
-        radii=snapshot.radii,
-        pairs=snapshot.pairs,
-        forces=snapshot.forces,
-        contact_points=snapshot.contact_points,
-        wall_particles=np.concatenate([p.wall_particles for p in parts]),
-        wall_ids=np.concatenate([p.wall_ids for p in parts]),
-        wall_forces=np.concatenate([p.wall_forces for p in parts]),
-        wall_points=np.concatenate([p.wall_points for p in parts]),
-        box=snapshot.box,
-        periodic=snapshot.periodic,
-        velocities=snapshot.velocities,
+    wall_contacts = ("wall_particles", "wall_ids", "wall_forces", "wall_points")
+    return dataclasses.replace(
+        snapshot, **{name: np.concatenate([getattr(part, name) for part in parts]) for name in wall_contacts}
     ).validate()
 
 

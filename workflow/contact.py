@@ -98,8 +98,17 @@ SPHERE_INERTIA = 0.4
 """I / (m r^2) of LIGGGHTS' ``fix nve/sphere`` (and LAMMPS' without ``disc``)."""
 
 
-class _OneNormalBranch:
-    """A law whose normal spring kn is the same on loading and unloading (the stability bounds ask for both)."""
+class _LoadingSpring:
+    """A law that presses contacts in along the linear spring kn: all three (the stability bounds ask for it)."""
+
+    @property
+    def loading_stiffness(self) -> float:
+        """The normal stiffness of a contact being pressed in, N/m: kn (k1 of `WaltonBraun`)."""
+        return self.kn
+
+
+class _OneNormalBranch(_LoadingSpring):
+    """A law whose normal spring kn is the same on loading and unloading: kn is its stiffest branch too."""
 
     stiffest_branch = None
     """Which branch `normal_stiffness` is, for the stability report (None: the law has one)."""
@@ -107,11 +116,6 @@ class _OneNormalBranch:
     @property
     def normal_stiffness(self) -> float:
         """The stiffest normal branch, N/m: kn."""
-        return self.kn
-
-    @property
-    def loading_stiffness(self) -> float:
-        """The normal stiffness of a contact being pressed in, N/m: kn."""
         return self.kn
 
 
@@ -204,7 +208,7 @@ class Matched(_OneNormalBranch, _SpringRolling):
 
 
 @dataclass(frozen=True)
-class WaltonBraun(_SpringRolling):
+class WaltonBraun(_LoadingSpring, _SpringRolling):
     """``model = "walton-braun"``: the hysteretic linear law of Table I (see the module docstring).
 
     Attributes
@@ -233,15 +237,8 @@ class WaltonBraun(_SpringRolling):
         """k2 = kn / unloading_ratio, N/m."""
         return self.kn / self.unloading_ratio
 
-    @property
-    def normal_stiffness(self) -> float:
-        """The stiffest normal branch, N/m: k2, the unloading one."""
-        return self.unloading_stiffness
-
-    @property
-    def loading_stiffness(self) -> float:
-        """The normal stiffness of a contact being pressed in, N/m: k1 = kn."""
-        return self.kn
+    normal_stiffness = unloading_stiffness
+    """The stiffest normal branch, N/m: k2, the unloading one."""
 
     @property
     def stiffest_branch(self) -> str:
@@ -326,38 +323,25 @@ def matched_rolling_stiffness(kt: float, particles: Particles) -> float:
 def law_of(scene: Scene) -> ContactLaw:
     """The contact law of a scene's ``[contact]`` (and ``[rolling]``, ``[walls]``) tables."""
     c, rolling = scene.contact, scene.rolling
-    if c.model == WALTON_BRAUN:
-        assert c.unloading_ratio is not None
-        return WaltonBraun(
-            kn=c.kn,
-            unloading_ratio=c.unloading_ratio,
-            kt=c.kt,
-            friction=c.friction,
-            wall_friction=c.wall_friction,
-            side_friction=scene.walls.side_friction,
-            rolling_friction=None if rolling is None else rolling.friction,
-        )
-    if c.model == MATCHED:
-        return Matched(
-            kn=c.kn,
-            kt=c.kt,
-            gamma_n=gamma_n_for(scene),
-            friction=c.friction,
-            wall_friction=c.wall_friction,
-            rolling_friction=None if rolling is None else rolling.friction,
-            side_friction=scene.walls.side_friction,
-        )
-    return HookeRestitution(
+    springs_and_friction = dict(
         kn=c.kn,
         kt=c.kt,
-        coefficient=lammps_coefficient(c.restitution),
-        tangential_damping=c.tangential_damping,
         friction=c.friction,
         wall_friction=c.wall_friction,
         side_friction=scene.walls.side_friction,
+        rolling_friction=None if rolling is None else rolling.friction,
+    )
+    if c.model == WALTON_BRAUN:
+        assert c.unloading_ratio is not None
+        return WaltonBraun(unloading_ratio=c.unloading_ratio, **springs_and_friction)
+    if c.model == MATCHED:
+        return Matched(gamma_n=gamma_n_for(scene), **springs_and_friction)
+    return HookeRestitution(
+        coefficient=lammps_coefficient(c.restitution),
+        tangential_damping=c.tangential_damping,
         rolling_stiffness=None if rolling is None else rolling.stiffness,
         rolling_damping=0.0 if rolling is None else rolling.damping,
-        rolling_friction=None if rolling is None else rolling.friction,
+        **springs_and_friction,
     )
 
 
