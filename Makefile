@@ -13,7 +13,7 @@ RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 setup: $(STAMP)
 
 # LIGGGHTS (the second engine) comes from Debian's archive; installed where we are root.
-$(STAMP): pyproject.toml setup.py analysis/_kernels.c
+$(STAMP): pyproject.toml setup.py $(wildcard analysis/_kernels*.c analysis/_kernels.h)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'

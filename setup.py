@@ -1,4 +1,4 @@
-"""The one compiled module, analysis/_kernels.c; everything else is in pyproject.toml.
+"""The one compiled module, analysis._kernels (KERNEL_SOURCES); everything else is in pyproject.toml.
 
 `pip install` (and `make setup`) build it; `python setup.py build_ext --inplace`
 rebuilds it beside the sources. It must equal the numba kernels bit for bit,
@@ -19,6 +19,16 @@ EXACT_FLOATING_POINT = {
 }
 
 
+KERNEL_SOURCES = [
+    "analysis/_kernels.c",  # the module: its method table and init
+    "analysis/_kernels_call.c",  # the buffers and the one table-driven wrapper
+    "analysis/_kernels_stress.c",  # eq. (1), eqs. (2)-(4)
+    "analysis/_kernels_links.c",  # eq. (5)'s sum, eqs. (6)-(7)
+    "analysis/_kernels_walks.c",  # Section V: link sorting, walks
+]
+"""The translation units of the one extension; each includes analysis/_kernels.h (see there)."""
+
+
 class BuildExt(build_ext):
     def build_extensions(self):
         flags = EXACT_FLOATING_POINT.get(self.compiler.compiler_type, [])
@@ -28,6 +38,9 @@ class BuildExt(build_ext):
 
 
 setup(
-    ext_modules=[Extension("analysis._kernels", ["analysis/_kernels.c"], optional=True)],
+    ext_modules=[
+        # depends: rebuilt when the header changes, and the header is in the sdist (no MANIFEST.in needed)
+        Extension("analysis._kernels", KERNEL_SOURCES, depends=["analysis/_kernels.h"], optional=True),
+    ],
     cmdclass={"build_ext": BuildExt},
 )

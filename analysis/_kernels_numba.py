@@ -1,9 +1,9 @@
 """The fast path's loops as numba JIT functions: the fallback of `analysis.kernels`.
 
-`analysis.kernels` uses the C build of these loops (``_kernels.c``, equal
+`analysis.kernels` uses the C build of these loops (``_kernels*.c``, equal
 bit for bit) whenever it is built, and these only where it is not, or with
 ``FORCECHAINS_KERNELS=numba``; see its docstring. A change here must be made
-in ``_kernels.c`` too (``python -m tests.kernels_check`` compares them).
+in ``_kernels*.c`` too (``python -m tests.kernels_check`` compares them).
 
 The first call compiles (10-30 s) and caches the result in the first
 writable one of NUMBA_CACHE_DIR, ``__pycache__`` beside this file and

@@ -6,7 +6,7 @@ Periodic axes are given as ``lengths`` (d,) with 0 for a non-periodic axis.
 
 Two builds of the same loops exist, equal bit for bit:
 
-* ``analysis._kernels`` (``_kernels.c``), a C extension compiled once at
+* ``analysis._kernels`` (``_kernels*.c``), a C extension compiled once at
   install (``pip install``, ``make setup``; see ``setup.py``): nothing is
   compiled at run time, importing it takes about a millisecond (numba is
   not imported), and it needs no writable folder, so a read-only shared
@@ -52,7 +52,7 @@ def _choose():
         if choice == "c":
             raise error
         warnings.warn(
-            f"forcechains: the compiled kernels (analysis/_kernels.c) are not built ({error}); falling back to "
+            f"forcechains: the compiled kernels (analysis/_kernels*.c) are not built ({error}); falling back to "
             "numba, whose first call compiles for 10-30 s. Build them with `pip install -e .` (or `make setup`), "
             "or in place with `python setup.py build_ext --inplace`.",
             RuntimeWarning,

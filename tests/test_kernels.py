@@ -12,7 +12,7 @@ from analysis import kernels
 @pytest.mark.skipif(shutil.which(sysconfig.get_config_var("CC").split()[0]) is None and not os.environ.get("CI"),
                     reason="no C compiler: the numba fallback is in use")
 def test_the_c_kernels_are_in_use():
-    """`make setup` builds analysis/_kernels.c wherever a compiler is (CI has one): a failed build must not pass unseen."""
+    """`make setup` builds analysis/_kernels*.c wherever a compiler is (CI has one): a failed build must not pass unseen."""
     assert kernels.BACKEND == "c", kernels.describe()
 
 
