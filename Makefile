@@ -8,7 +8,7 @@ RUNS   ?= runs
 SCENE  ?= inputs/punch-default.toml
 RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 
-.PHONY: setup test test-slow bench run paper study seeds crosscheck clean
+.PHONY: setup test test-slow bench run paper paper-wb study seeds crosscheck clean
 
 setup: $(STAMP)
 
@@ -39,6 +39,10 @@ run: setup
 
 paper: setup
 	$(BIN)/forcechains run inputs/punch-paper.toml --out $(RUNS)/punch-paper --ranks $(RANKS)
+
+# The full-scale scene on the paper's own Walton-Braun law: LIGGGHTS on one rank (its hysteresis needs it).
+paper-wb: setup
+	$(BIN)/forcechains run inputs/punch-paper-wb.toml --engine liggghts --out $(RUNS)/punch-paper-wb --ranks 1
 
 # Speed against accuracy on the default scene: about 30 core-minutes, resumable.
 study: setup
