@@ -158,6 +158,16 @@ def add_punch_work(state: RunState, scene: Scene, punch_force_y: float, steps: i
     state.energy_budget += 2.0 * work
 
 
+def log_settled(log: logging.Logger, scene: Scene, phase: str, mean_kinetic: float, seconds: float) -> None:
+    """Say how a settle phase ended: below the scene's mean kinetic energy per disk (J), or at its maximum time."""
+    settle = scene.settle
+    if mean_kinetic < settle.mean_ke:
+        log.info("%s: mean kinetic energy %.3g J after %.4g s", phase, mean_kinetic, seconds)
+    else:
+        log.warning("%s: mean kinetic energy still %.3g J >= %.3g J after the maximum %.4g s; continuing", phase,
+                    mean_kinetic, settle.mean_ke, settle.max_time)
+
+
 def save_snapshot(folder: Path, scene: Scene, depth: float, step: int, snapshot: Snapshot,
                   log: logging.Logger) -> None:
     """Write the run folder's NPZ of the snapshot at `depth` (taken at `step`) and say so in the log."""

@@ -29,6 +29,7 @@ from ..engine import (
     check_energy,
     close_logger,
     depth_steps,
+    log_settled,
     progress_bar,
     punch_depth,
     run_logger,
@@ -144,16 +145,7 @@ class Driver:
                 if mean < settle.mean_ke:
                     break
                 self.restarts.periodic()
-        if mean < settle.mean_ke:
-            self.log.info("%s: mean kinetic energy %.3g J after %.4g s", phase, mean, s.chunks * settle.chunk * dt)
-        else:
-            self.log.warning(
-                "%s: mean kinetic energy still %.3g J >= %.3g J after the maximum %.4g s; continuing",
-                phase,
-                mean,
-                settle.mean_ke,
-                settle.max_time,
-            )
+        log_settled(self.log, self.scene, phase, mean, s.chunks * settle.chunk * dt)
         self.clock.stop()
 
     def _place_punch(self) -> None:

@@ -28,6 +28,7 @@ from ..engine import (
     add_punch_work,
     check_energy,
     depth_steps,
+    log_settled,
     progress_bar,
     punch_depth,
     save_snapshot,
@@ -61,6 +62,8 @@ class Follower:
         self.columns: list[str] = []
         self.bar: _Bar | None = None
         self.last_forces_step: int | None = None
+        self.settling: tuple[float, float] | None = None
+        """The mean kinetic energy per disk (J) of the last thermo row of a settle phase, and its time in it (s)."""
         self.atom_steps = 0.0
         self.loop_seconds = 0.0
         walls = ["punch"] + [wall for wall, on in (("bottom", scene.walls.bottom), ("sides", scene.walls.sides)) if on]
@@ -93,6 +96,9 @@ class Follower:
         s = self.state
         if words[0] == "phase" and words[2] == "done":
             phase, step = words[1], int(words[3])
+            if phase != "indent" and self.settling is not None:
+                log_settled(self.log, self.scene, phase, *self.settling)
+                self.settling = None
             s.phase, s.restart, s.step, s.chunks = NEXT_PHASE[phase], f"{RESTART_DIR}/{phase}.restart", step, 0
             if phase == "indent" or (phase == "settle_level" and self.scene.punch is None):
                 s.phase = "done"
@@ -121,7 +127,9 @@ class Follower:
             bar.bar.set_postfix_str(f"t={t:.4f} s depth={depth:.2f}% N={s.particles} KE/N={row['v_ke_mean']:.2e} J")
             self._forces(step, row)
         else:
-            bar.bar.update(round((step - bar.start) * self.scene.numerics.timestep, 6) - bar.bar.n)
+            settled_for = (step - bar.start) * self.scene.numerics.timestep
+            self.settling = (row["v_ke_mean"], settled_for)
+            bar.bar.update(round(settled_for, 6) - bar.bar.n)
             bar.bar.set_postfix_str(f"N={s.particles} KE/N={row['v_ke_mean']:.2e} J")
 
     def _open_bar(self, phase: str, step: int) -> None:
