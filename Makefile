@@ -29,8 +29,9 @@ test: setup
 test-slow: setup
 	$(BIN)/pytest -q -m slow
 
+# One table against benchmarks/baseline.json (build/bench.md); make bench BENCH_ARGS=--save-baseline renews it.
 bench: setup
-	$(BIN)/python -m benchmarks.run
+	$(BIN)/python -m benchmarks.run $(BENCH_ARGS)
 
 # simulate (resuming if the run folder holds a run), analyse and report one scene (forcechains.pipeline).
 # make run SCENE=inputs/punch-tiny.toml runs another scene the same way.

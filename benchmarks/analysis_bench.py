@@ -1,112 +1,108 @@
-"""Analysis benchmarks: fast path against the reference, throughput, memory, CSV reading.
+"""Reading and finding separately, in process: time and peak memory per particle, and the reference.
 
-Every figure is measured in this one run on this machine, and the headline
-numbers are ratios (fast / reference) or rates; nothing is asserted.
+    python -m benchmarks.analysis_bench [--runs 3]
+
+Each run is a fresh process of this tree (`PROBE`) that reads and analyses a 1,000-particle dump
+first (kernels loaded, pyarrow's threads and the allocator warm), takes its resident size as the
+baseline, then times ``read_liggghts`` on the dumps of `benchmarks.dumps` and
+``find_force_chains`` (alpha 45 degrees; the median of `CALLS` calls) on what it read. Memory is
+the peak resident size (``VmHWM``, reset through ``/proc/self/clear_refs``) during the read over the
+baseline, and during the first find over the size before it (its input excluded), per particle.
+At 38,849 particles the same process also times `analysis.reference.reference_force_chains` on
+the same snapshot, once: the fast path against it is a ratio. The sizes are taken in turn, round
+after round; medians over the processes.
 """
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
-from statistics import median
+import argparse
+import json
 
-import numpy as np
+from benchmarks import processes
+from benchmarks.dumps import liggghts_dumps
+from benchmarks.table import Row, markdown
 
-from analysis import find_force_chains, read_csv
-from analysis.reference import reference_force_chains
-from benchmarks.packing import synthetic_packing
-
-SIZES = (38_849, 400_000, 2_000_000)
 PAPER_SIZE = 38_849
+SIZES = (PAPER_SIZE, 400_000, 2_000_000)
+WARM_UP = 1_000
+CALLS = 3
 
-MEMORY_PROBE = """
-import sys, numpy as np
-from analysis import Snapshot, find_force_chains
-data = np.load(sys.argv[1])
-snapshot = Snapshot(**{k: data[k] for k in data.files}).validate()
-find_force_chains(snapshot)  # load the compiled kernels before measuring
+PROBE = r"""
+import json, sys, time
+from analysis import find_force_chains
+from analysis.io.liggghts import read_liggghts
+from analysis.reference import reference_force_chains
+
 def status(key):
     for line in open('/proc/self/status'):
         if line.startswith(key):
             return int(line.split()[1]) * 1024
+
+def timed(work):
+    open('/proc/self/clear_refs', 'w').write('5')  # the peak (VmHWM) back to the current size
+    start = time.perf_counter()
+    value = work()
+    return value, time.perf_counter() - start, status('VmHWM:')
+
+atoms, pairs, warm_atoms, warm_pairs, calls, reference = sys.argv[1:7]
+find_force_chains(read_liggghts(warm_atoms, warm_pairs), alpha=45.0)
+baseline = status('VmRSS:')
+snapshot, read, read_peak = timed(lambda: read_liggghts(atoms, pairs))
 before = status('VmRSS:')
-open('/proc/self/clear_refs', 'w').write('5')  # reset the peak (VmHWM) to the current RSS
-find_force_chains(snapshot)
-print(status('VmHWM:') - before)
+finds = [timed(lambda: find_force_chains(snapshot, alpha=45.0)) for _ in range(int(calls))]
+out = {"n": snapshot.n_particles, "read": read, "read_peak": read_peak - baseline,
+       "find": sorted(t for _, t, _ in finds)[len(finds) // 2], "find_peak": finds[0][2] - before}
+if reference == "yes":
+    out["reference"] = timed(lambda: reference_force_chains(snapshot, alpha=45.0))[1]
+print(json.dumps(out))
 """
 
 
-def timed(function, repeat: int = 3) -> tuple[float, float]:
-    """Median wall and CPU seconds of `function()` over `repeat` calls."""
-    wall, cpu = [], []
-    for _ in range(repeat):
-        w, c = time.perf_counter(), time.process_time()
-        function()
-        wall.append(time.perf_counter() - w)
-        cpu.append(time.process_time() - c)
-    return median(wall), median(cpu)
+def probe(n_particles: int, reference: bool = False) -> dict:
+    """One fresh `PROBE` process on the dumps of `n_particles`; its JSON (seconds, bytes)."""
+    atoms, pairs = liggghts_dumps(n_particles)
+    warm_atoms, warm_pairs = liggghts_dumps(WARM_UP)
+    arguments = [str(atoms), str(pairs), str(warm_atoms), str(warm_pairs), str(CALLS), "yes" if reference else "no"]
+    return json.loads(processes.run(["-c", PROBE, *arguments]).stdout.splitlines()[-1])
 
 
-def peak_memory(snapshot, folder: Path) -> int:
-    """Peak resident memory added by `find_force_chains`, in bytes, in a fresh process."""
-    path = folder / "snapshot.npz"
-    fields = ("ids", "positions", "radii", "pairs", "forces", "wall_particles", "wall_ids", "wall_forces", "wall_points")
-    np.savez(path, **{name: getattr(snapshot, name) for name in fields})
-    done = subprocess.run([sys.executable, "-c", MEMORY_PROBE, str(path)], capture_output=True, text=True, check=True)
-    return int(done.stdout.strip().splitlines()[-1])
+def measure(runs: dict[int, int]) -> list[Row]:
+    """Rows: read and find seconds and bytes per particle at each size, the fast path against the reference.
+
+    Parameters
+    ----------
+    runs : dict
+        Fresh processes per particle count (median); the reference runs at `PAPER_SIZE` when it is there.
+    """
+    results: dict[int, list[dict]] = {n: [] for n in runs}
+    for k in range(max(runs.values())):
+        for n, count in runs.items():
+            if k < count:
+                results[n].append(probe(n, reference=n == PAPER_SIZE))
+    rows = []
+    for n, found in results.items():
+        rows += [
+            Row(f"inprocess.{n}.read", f"in process {n:,}: read (`read_liggghts`)", "s", [r["read"] for r in found],
+                target=2.0 if n == 2_000_000 else None),
+            Row(f"inprocess.{n}.find", f"in process {n:,}: find (`find_force_chains`)", "s", [r["find"] for r in found]),
+            Row(f"inprocess.{n}.read_peak", f"in process {n:,}: read, peak memory per particle", "B/particle",
+                [r["read_peak"] / r["n"] for r in found]),
+            Row(f"inprocess.{n}.find_peak", f"in process {n:,}: find, peak memory per particle (input excluded)",
+                "B/particle", [r["find_peak"] / r["n"] for r in found]),
+        ]
+    if PAPER_SIZE in results:
+        rows.append(Row("inprocess.38849.reference", f"fast path against the reference at {PAPER_SIZE:,} "
+                        "(reference s / find s)", "x", [r["reference"] / r["find"] for r in results[PAPER_SIZE]],
+                        better="higher"))
+    return rows
 
 
-def write_csv(snapshot, folder: Path) -> tuple[Path, Path]:
-    particles, contacts = folder / "particles.csv", folder / "contacts.csv"
-    table = np.column_stack([snapshot.ids, snapshot.positions, snapshot.radii])
-    np.savetxt(particles, table, fmt=["%d", "%.17g", "%.17g", "%.17g"], delimiter=",", header="id,x,y,radius", comments="")
-    ids = snapshot.ids
-    rows = np.column_stack([ids[snapshot.pairs[:, 0]], ids[snapshot.pairs[:, 1]], snapshot.forces])
-    walls = np.column_stack([ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces, snapshot.wall_points])
-    midpoints = 0.5 * (snapshot.positions[snapshot.pairs[:, 0]] + snapshot.positions[snapshot.pairs[:, 1]])
-    with open(contacts, "w") as handle:
-        handle.write("i,j,fx,fy,cx,cy\n")
-        np.savetxt(handle, np.column_stack([rows, midpoints]), fmt=["%d", "%d"] + ["%.17g"] * 4, delimiter=",")
-        np.savetxt(handle, walls, fmt=["%d", "%d"] + ["%.17g"] * 4, delimiter=",")
-    return particles, contacts
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.analysis_bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3, help="fresh processes per size (median); default 3")
+    args = parser.parse_args(argv)
+    print("\n".join(markdown([("in process", measure(dict.fromkeys(SIZES, args.runs)))], {})))
 
 
-def run() -> list[str]:
-    """Run every analysis benchmark; return Markdown lines."""
-    lines = ["## Analysis", ""]
-    small = synthetic_packing(200)
-    find_force_chains(small)  # compile (or load the numba cache) outside the timings
-
-    paper = synthetic_packing(PAPER_SIZE)
-    fast_wall, _ = timed(lambda: find_force_chains(paper))
-    ref_wall, _ = timed(lambda: reference_force_chains(paper), repeat=1)
-    lines += [
-        f"Fast path against the reference at {PAPER_SIZE:,} particles: {ref_wall:.2f} s / {fast_wall:.4f} s = "
-        f"**{ref_wall / fast_wall:.0f}x** (target >= 50x).",
-        "",
-        "| particles | contacts | wall s | CPU s | particles/s (wall) | particles/s (CPU) | peak bytes/particle | CSV read s | CSV read particles/s |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    with tempfile.TemporaryDirectory() as scratch:
-        folder = Path(scratch)
-        for n in SIZES:
-            snapshot = paper if n == PAPER_SIZE else synthetic_packing(n)
-            wall, cpu = timed(lambda: find_force_chains(snapshot))
-            memory = peak_memory(snapshot, folder)
-            particles, contacts = write_csv(snapshot, folder)
-            read_wall, _ = timed(lambda: read_csv(particles, contacts), repeat=1)
-            lines.append(
-                f"| {n:,} | {snapshot.pairs.shape[0]:,} | {wall:.3f} | {cpu:.3f} | {n / wall / 1e6:.2f} M | "
-                f"{n / cpu / 1e6:.2f} M | {memory / n:.0f} | {read_wall:.2f} | {n / read_wall / 1e6:.2f} M |"
-            )
-            print(lines[-1], flush=True)
-    lines += [
-        "",
-        "Throughput covers stress (eq. 1), principal stresses (eqs. 2-4), strong network, links and chains "
-        "(one core; targets: >= 3 M particles/s, < 300 bytes/particle). Peak memory is the resident-set "
-        "growth during `find_force_chains` in a fresh process, input excluded.",
-    ]
-    return lines
+if __name__ == "__main__":
+    main()

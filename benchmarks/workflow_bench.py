@@ -2,10 +2,12 @@
 
     python -m benchmarks.workflow_bench inputs/punch-default.toml --ranks 1 2
 
-`run` returns the same as Markdown lines, for ``benchmarks/run.py``.
+`run` returns the same as Markdown lines; `rows` the table's row of ``make bench``
+(``benchmarks/run.py``): one rank, one run.
 
 For each rank count, runs the scene twice in a scratch folder: once with
-``forcechains simulate`` (Python driver, snapshots, guards, logs) and once
+``python -m forcechains simulate`` of this tree (`benchmarks.processes`: Python
+driver, snapshots, guards, logs) and once
 with the wheel's ``lmp -in in.lammps`` (the same phases as one input script),
 and reports atom-steps per second of each, from the ``Loop time`` lines of
 their ``log.lammps`` (steps x atoms summed over runs, over the wall time of
@@ -23,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks import processes
+from benchmarks.table import Row
 from workflow.lammps.driver import LAMMPS_LOG
 from workflow.lammps.run import INPUT_FILE, prepare_folder
 from workflow.scene_file import read_scene
@@ -42,14 +46,15 @@ def _mpi(ranks: int, command: list[str]) -> list[str]:
 
 def _timed(command: list[str], cwd: Path) -> float:
     started = time.monotonic()
-    subprocess.run(command, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(command, cwd=cwd, env=processes.child_environment(), check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
     return time.monotonic() - started
 
 
 def bench(scene_file: Path, ranks: int, scratch: Path) -> dict[str, float]:
     """Atom-steps/s of the driver and of plain LAMMPS on ``ranks`` ranks."""
     driver_run, plain_run = scratch / f"driver-{ranks}", scratch / f"plain-{ranks}"
-    simulate = [str(BIN / "forcechains"), "simulate", str(scene_file), "--out", str(driver_run)]
+    simulate = [sys.executable, "-m", "forcechains", "simulate", str(scene_file), "--out", str(driver_run)]
     driver_seconds = _timed(_mpi(ranks, simulate), scratch)
     prepare_folder(read_scene(scene_file), plain_run)
     plain = [str(BIN / "lmp"), "-in", INPUT_FILE, "-log", LAMMPS_LOG, "-screen", "none"]
@@ -85,6 +90,14 @@ def run(scene_file: Path = Path("inputs/punch-tiny.toml"), ranks: tuple[int, ...
     finally:
         shutil.rmtree(scratch)
     return lines + [""]
+
+
+def rows(scene_file: Path = Path("inputs/punch-tiny.toml")) -> list[Row]:
+    """The row of ``make bench``: the driver's atom-steps/s over plain LAMMPS', one rank, one run."""
+    with tempfile.TemporaryDirectory(prefix="forcechains-bench-") as scratch:
+        r = bench(scene_file.resolve(), 1, Path(scratch))
+    return [Row(f"workflow.{scene_file.stem}.ranks1", f"workflow: `simulate` atom-steps/s over plain `lmp`'s "
+                f"({scene_file.name}, 1 rank, 1 run)", "x", [r["driver"] / r["plain"]], better="higher")]
 
 
 def main(argv: list[str] | None = None) -> int:
