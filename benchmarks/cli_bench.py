@@ -2,9 +2,9 @@
 
     python -m forcechains analyze --format liggghts --particles ATOMS --contacts PAIRS --json OUT
 
-run in this tree (`benchmarks.processes`) on the dumps of `benchmarks.dumps`, timed by the
-parent from start to exit, the peak resident memory of the child from ``wait4`` (read, find and
-the JSON included). Measured:
+run in this tree on the dumps of `benchmarks.dumps`: wall time from start to exit and the peak
+resident memory (read, find and the JSON included), both taken by the small process that starts
+it (`benchmarks.processes.WRAPPER`). Measured:
 
 * warm: as a second run, the tree's bytecode compiled (by the untimed ``-X importtime`` run
   below, first) and the dumps in the OS file cache (read through once); the sizes taken in

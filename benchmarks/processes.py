@@ -7,11 +7,11 @@ editable install of another checkout put on the path (`check_tree` makes sure).
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +26,7 @@ class Finished:
     Attributes
     ----------
     wall : float
-        Seconds from start to exit, measured by the parent.
+        Seconds from start to exit, measured by the process that started it.
     peak_rss : int
         Peak resident set size of the child (``ru_maxrss`` from ``wait4``), bytes.
     stdout, stderr : str
@@ -44,8 +44,26 @@ def child_environment(root: Path = ROOT, **extra: str) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": path, **extra}
 
 
+WRAPPER = r"""
+import json, os, subprocess, sys, time
+started = time.perf_counter()
+child = subprocess.Popen(sys.argv[2:])
+_, status, usage = os.wait4(child.pid, 0)
+report = {"wall": time.perf_counter() - started, "peak_rss": usage.ru_maxrss * 1024,
+          "status": os.waitstatus_to_exitcode(status)}
+with open(sys.argv[1], "w") as handle:
+    json.dump(report, handle)
+"""
+"""A small process (``python -I -S``, about 10 MB) that starts, waits for and measures one child.
+
+Linux keeps a process' peak resident size across ``exec``, so a child started straight from the
+benchmark would count the benchmark's own resident size (hundreds of MB once it has written the
+inputs) as its own; started from this wrapper, it counts at most the wrapper's.
+"""
+
+
 def run(arguments: list[str], root: Path = ROOT, **extra: str) -> Finished:
-    """Run ``python ARGUMENTS`` in `root` in a fresh process; its wall time and peak RSS.
+    """Run ``python ARGUMENTS`` in `root` in a fresh process (through `WRAPPER`); its wall time and peak RSS.
 
     Parameters
     ----------
@@ -61,18 +79,15 @@ def run(arguments: list[str], root: Path = ROOT, **extra: str) -> Finished:
     RuntimeError
         When the child exits with another status than 0 (with its stderr's end).
     """
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-        started = time.perf_counter()
-        child = subprocess.Popen([sys.executable, *arguments], cwd=root, env=child_environment(root, **extra),
-                                 stdin=subprocess.DEVNULL, stdout=out, stderr=err)
-        _, status, usage = os.wait4(child.pid, 0)
-        wall = time.perf_counter() - started
-        child.returncode = os.waitstatus_to_exitcode(status)
-        out.seek(0), err.seek(0)
-        stdout, stderr = out.read(), err.read()
-    if child.returncode != 0:
-        raise RuntimeError(f"python {' '.join(arguments)} exited {child.returncode}:\n{stderr[-3000:]}")
-    return Finished(wall, usage.ru_maxrss * 1024, stdout, stderr)
+    with tempfile.TemporaryDirectory(prefix="forcechains-bench-run-") as scratch:
+        report = Path(scratch) / "report.json"
+        command = [sys.executable, "-I", "-S", "-c", WRAPPER, str(report), sys.executable, *arguments]
+        done = subprocess.run(command, cwd=root, env=child_environment(root, **extra), stdin=subprocess.DEVNULL,
+                              capture_output=True, text=True, check=True)
+        measured = json.loads(report.read_text())
+    if measured["status"] != 0:
+        raise RuntimeError(f"python {' '.join(arguments)} exited {measured['status']}:\n{done.stderr[-3000:]}")
+    return Finished(measured["wall"], measured["peak_rss"], done.stdout, done.stderr)
 
 
 MARK = "benchmarks.processes: measured from here"
