@@ -11,6 +11,7 @@ and a pair ``periodic`` field against the minimum image.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Collection, Generator, Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass, field
@@ -21,12 +22,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Labeller, Snapshot, Where
+from .checks import check_periodic_flags, contact_indices
 from .columns import (
-    ColumnMap, ColumnSource, ColumnSpec, DefaultPairColumns, column_source, evaluate, project_wall_columns,
+    ColumnMap, ColumnSource, ColumnSpec, DefaultPairColumns, Source, column_source, evaluate, project_wall_columns,
     resolve_fields,
 )
 from .dump import AXES, DumpFile, FrameHeader, place
-from .table import ids_to_indices, integer_column
+from .table import integer_column
 
 POSITION_STYLES = (("", False, False), ("u", False, True), ("s", True, False), ("su", True, True))
 """(column suffix, scaled, unwrapped), in the order they are looked for."""
@@ -207,14 +209,16 @@ def _partner(header: FrameHeader, dump: DumpFile, stream: Iterator[FrameHeader])
 
 @dataclass(frozen=True)
 class _Contacts:
-    """Contact fields of one frame (kept rows only) and the labeller of their file lines."""
+    """Contact fields of one frame (kept rows only), the labeller of their file lines, fields read side by side."""
 
     fields: dict[str, np.ndarray]
     label: Labeller
+    stacked: dict[tuple[str, ...], np.ndarray] = field(default_factory=dict)
 
     def column(self, names: list[str]) -> np.ndarray:
-        """The fields `names` side by side, (rows, len(names))."""
-        return np.column_stack([self.fields[name] for name in names])
+        """The fields `names` side by side, (rows, len(names)): the array they were read into, if any."""
+        given = self.stacked.get(tuple(names))
+        return np.column_stack([self.fields[name] for name in names]) if given is None else given
 
 
 def assemble(fields: dict[str, np.ndarray], particle_label: Labeller, contacts: dict[str, ContactFrame]) -> Snapshot:
@@ -240,9 +244,12 @@ def assemble(fields: dict[str, np.ndarray], particle_label: Labeller, contacts: 
     force, point = [f"f{a}" for a in AXES[:d]], [f"c{a}" for a in AXES[:d]]
     where = Where(particle=particle_label)
     if "pairs" in contacts:
-        pairs = _contacts(contacts["pairs"], ["id1", "id2", *force], [*point, "periodic"])
+        pairs = _contacts(contacts["pairs"], ["id1", "id2", *force], [*point, "periodic"], (force, point))
+        indices = np.empty((pairs.fields["id1"].shape[0], 2), dtype=np.int64)
+        for column, name in enumerate(("id1", "id2")):
+            indices[:, column] = contact_indices(ids, pairs.fields.pop(name), pairs.label)
         fields.update(
-            pairs=np.stack([_indices(ids, pairs.fields[k], pairs.label) for k in ("id1", "id2")], axis=1),
+            pairs=indices,
             forces=pairs.column(force),
             contact_points=pairs.column(point) if point[0] in pairs.fields else None,
         )
@@ -250,9 +257,9 @@ def assemble(fields: dict[str, np.ndarray], particle_label: Labeller, contacts: 
     else:
         fields.update(pairs=np.zeros((0, 2)), forces=np.zeros((0, d)))
     if "walls" in contacts:
-        walls = _contacts(contacts["walls"], ["id1", *force, *point, "wall"], [])
+        walls = _contacts(contacts["walls"], ["id1", *force, *point, "wall"], [], (force, point))
         fields.update(
-            wall_particles=_indices(ids, walls.fields["id1"], walls.label),
+            wall_particles=contact_indices(ids, walls.fields["id1"], walls.label),
             wall_ids=integer_column(walls.fields["wall"], "wall id", walls.label),
             wall_forces=walls.column(force),
             wall_points=walls.column(point),
@@ -291,35 +298,49 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
     size = "radius" if "radius" in columns or "diameter" not in columns else "diameter"
     velocity = [f"v{a}" for a in AXES[:d]]
     has_velocity = all(v in columns for v in velocity)
-    names = ["id", *(f"{a}{suffix}" for a in AXES[:d]), size, *(velocity if has_velocity else [])]
-    table = dump.read(header, names)
+    coordinates = [f"{a}{suffix}" for a in AXES[:d]]
+    positions, radii = np.empty((header.count, d)), np.empty(header.count)
+    velocities = np.empty((header.count, d)) if has_velocity else None
+    out = {name: positions[:, k] for k, name in enumerate(coordinates)} | {size: radii}
+    out |= {name: velocities[:, k] for k, name in enumerate(velocity)} if has_velocity else {}
+    table = dump.read(header, ["id", *coordinates, size, *(velocity if has_velocity else [])], out, integers=["id"])
     box, periodic = header.box[:d], header.periodic[:d]
     lengths = box[:, 1] - box[:, 0]
-    positions = np.column_stack([table[name] for name in names[1 : 1 + d]])
-    if scaled:
-        positions = box[:, 0] + positions * lengths
+    if scaled:  # in place, the same arithmetic as box[:, 0] + positions * lengths
+        positions *= lengths
+        positions += box[:, 0]
     if unwrapped:
-        positions = np.where(periodic, box[:, 0] + np.mod(positions - box[:, 0], lengths), positions)
+        for axis in np.flatnonzero(periodic):
+            positions[:, axis] = box[axis, 0] + np.mod(positions[:, axis] - box[axis, 0], lengths[axis])
+    if size == "diameter":
+        radii *= 0.5
     return {
         "ids": integer_column(table["id"], "id", header.row_label()),
         "positions": positions,
-        "radii": table[size] * 0.5 if size == "diameter" else table[size],
-        "velocities": np.column_stack([table[v] for v in velocity]) if has_velocity else None,
+        "radii": radii,
+        "velocities": velocities,
         "box": box,
         "periodic": periodic,
     }
 
 
-def _contacts(frame: ContactFrame, required: list[str], optional: list[str]) -> _Contacts:
+def _contacts(
+    frame: ContactFrame, required: list[str], optional: list[str], stacked: tuple[list[str], ...]
+) -> _Contacts:
     """Contact fields of one frame, the rows of each mapping in turn, rows with ``touching == 0`` dropped.
 
-    The columns of all mappings are parsed in one pass over the frame.
+    The columns of all mappings are parsed in one pass over the frame. With
+    one mapping and no ``touching`` field every row is a contact: the fields
+    of each group of `stacked` (the force, the contact point) that the
+    mapping gives all of are read straight into one (rows, len(group)) array.
     """
     header = frame.header
     per_mapping = [resolve_fields(mapping, header, required, optional + ["touching"]) for mapping in frame.mappings]
     names = list(dict.fromkeys(c for sources in per_mapping for source in sources.values() for c in source.columns))
     if not names:
         raise InputError(f"{frame.dump.path}: the column mapping names no column of the file, only constants")
+    if len(per_mapping) == 1 and "touching" not in per_mapping[0]:
+        return _contacts_in_place(frame, per_mapping[0], names, stacked)
     table = frame.dump.read(header, names)
     parts, rows = [], []
     for sources in per_mapping:
@@ -333,65 +354,22 @@ def _contacts(frame: ContactFrame, required: list[str], optional: list[str]) -> 
     return _Contacts(fields, lambda k: label(int(file_rows[k])))
 
 
-def _indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray:
-    """`ids_to_indices` after refusing ids that LAMMPS rounded to 6 digits."""
-    _refuse_rounded_ids(wanted, label)
-    return ids_to_indices(ids, integer_column(wanted, "particle id", label), label)
-
-
-def _refuse_rounded_ids(values: np.ndarray, label: Labeller, digits: int = 6, evidence: int = 20) -> None:
-    """InputError when the ids of a contact file were written with ``%g`` (6 significant digits).
-
-    LAMMPS writes ``dump local`` values with ``%g``: id 1234567 becomes
-    ``1.23457e+06``, which reads back as another particle's id. Ids of 7 or
-    more digits whose trailing digits are all zero give it away once there
-    are `evidence` of them (chance of a false alarm below 1e-20).
-    """
-    large = values[values >= 10.0**digits][:1000]
-    if large.size < evidence:
-        return
-    places = np.floor(np.log10(large)) + 1
-    if np.all(np.mod(large, 10.0 ** (places - digits)) == 0):
-        row = int(np.flatnonzero(values >= 10.0**digits)[0])
-        raise InputError(
-            f"{label(row)}: particle id {values[row]:.0f}: the first {large.size} ids of {digits + 1} or more "
-            f"digits in this column have only {digits} significant digits, so the file was written with %g "
-            "(the LAMMPS default for dump local); "
-            "write it with 'dump_modify ID format float %.16g' (or 'modify format float %.16g' in write_dump)"
-        )
-
-
-def check_periodic_flags(snapshot: Snapshot, flags: np.ndarray, label: Labeller) -> None:
-    """Check a dump's per-contact periodic flags against the minimum image.
-
-    A contact crosses a periodic boundary exactly when the separation of the
-    two centres exceeds half the box length on some periodic axis.
-
-    Parameters
-    ----------
-    snapshot : Snapshot
-        With ``box`` and ``periodic``; positions as the particle file gives them.
-    flags : (M,) float64
-        1 (crossing) or 0 per pair contact.
-    label : Labeller
-        Names the file line of a pair contact.
-
-    Raises
-    ------
-    InputError
-        At the first contact whose flag disagrees with the geometry.
-    """
-    lengths = np.where(snapshot.periodic, snapshot.box[:, 1] - snapshot.box[:, 0], np.inf)
-    separation = snapshot.positions[snapshot.pairs[:, 1]] - snapshot.positions[snapshot.pairs[:, 0]]
-    crossing = np.any(np.abs(separation) > 0.5 * lengths, axis=1)
-    bad = np.flatnonzero(crossing != (flags != 0))
-    if bad.size:
-        k = bad[0]
-        first, second = snapshot.ids[snapshot.pairs[k]]
-        geometry = "cross" if crossing[k] else "do not cross"
-        raise InputError(
-            f"{label(int(k))}: periodic flag {flags[k]:g}, but particles {first} and {second} "
-            f"(separation {np.round(separation[k], 9).tolist()} m, periodic box lengths "
-            f"{(snapshot.box[:, 1] - snapshot.box[:, 0]).tolist()} m, periodic axes {snapshot.periodic.tolist()}) "
-            f"{geometry} a periodic boundary: the particle file, the contact file and the box do not describe one state"
-        )
+def _contacts_in_place(
+    frame: ContactFrame, sources: dict[str, Source], names: list[str], stacked: tuple[list[str], ...]
+) -> _Contacts:
+    """`_contacts` of a frame whose every row is a contact: stacked fields read into their arrays, ids as integers."""
+    count = frame.header.count
+    blocks = {tuple(group): np.empty((count, len(group))) for group in stacked if all(f in sources for f in group)}
+    into = {name: block[:, k] for group, block in blocks.items() for k, name in enumerate(group)}
+    uses = Counter(column for source in sources.values() for column in source.columns)
+    direct = {name: source.columns[0] for name, source in sources.items() if len(source.columns) == 1
+              and (source.scale, source.offset) == (1.0, 0.0) and uses[source.columns[0]] == 1}
+    table = frame.dump.read(frame.header, names, {direct[name]: into[name] for name in into if name in direct},
+                            integers=[direct[name] for name in ("id1", "id2") if name in direct])
+    fields = {}
+    for name, source in sources.items():
+        values = evaluate(source, table, count)
+        if name in into and values is not into[name]:
+            into[name][:] = values
+        fields[name] = into.get(name, values)
+    return _Contacts(fields, frame.header.row_label(), blocks)

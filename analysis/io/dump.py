@@ -18,35 +18,27 @@ boundary flag is ``pp`` (``f``, ``s``, ``m`` are not periodic). A header
 without flags (old LAMMPS) counts as non-periodic.
 
 `DumpFile` memory-maps the file and scans its frames lazily: only the frame
-being read is parsed. The data block of a frame goes through pyarrow's
-multithreaded CSV reader with a space delimiter; blocks it refuses (padded
-columns from ``dump_modify format``, a row of another width, text in a
-number) go to `numpy.loadtxt`, which reads them or words the error with the
-file line.
+being read is parsed, piece by piece into its final arrays
+(`analysis.io.blocks`), and the pages of the file it went through are
+released from the resident set after a scan or a parse.
 """
 
 from __future__ import annotations
 
 import mmap
-import re
-import warnings
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.csv as pa_csv
 
 from ..errors import InputError
 from ..snapshot import Labeller
+from .blocks import read_block, release_pages
 from .table import line_of_row, require_columns
 
 AXES = ("x", "y", "z")
-TRAILING_COLUMN = "\x00trailing"
-"""Name of the empty field after a row's trailing space (LAMMPS ends each row with one)."""
-BLOCK_SIZE = 1 << 22
-"""Bytes per pyarrow parsing task: 4 MiB measured fastest on 2 cores."""
 
 
 @dataclass(frozen=True)
@@ -121,7 +113,7 @@ class DumpFile:
                 if handle.seek(0, 2) == 0:
                     raise InputError(f"{self.path}: empty file (expected an 'ITEM: TIMESTEP' header)")
                 self._map = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
-            self._arrow = pa.memory_map(str(self.path))
+            self._buffer = pa.py_buffer(self._map)
         except OSError as error:
             raise InputError(f"{self.path}: cannot read: {error.strerror}") from None
 
@@ -129,8 +121,11 @@ class DumpFile:
         return self
 
     def __exit__(self, *exc) -> None:
-        self._map.close()
-        self._arrow.close()
+        self._buffer = None
+        try:
+            self._map.close()
+        except BufferError:  # a pyarrow buffer still over the file: the mapping goes with the last one
+            pass
 
     def headers(self) -> Iterator[FrameHeader]:
         """The frame headers in file order, each parsed when reached."""
@@ -140,8 +135,23 @@ class DumpFile:
             yield header
             position = header.end
 
-    def read(self, header: FrameHeader, names: list[str]) -> dict[str, np.ndarray]:
-        """The columns `names` of the frame's rows, each a (count,) float64 array.
+    def read(
+        self, header: FrameHeader, names: list[str], out: dict[str, np.ndarray] | None = None,
+        integers: Collection[str] = (),
+    ) -> dict[str, np.ndarray]:
+        """The columns `names` of the frame's rows, each a (count,) array, float64 unless read as integers.
+
+        Parameters
+        ----------
+        header : FrameHeader
+            One of this file's frames.
+        names : list of str
+            Columns to read.
+        out : dict of str to (count,) float64 array, optional
+            Arrays (or views) to read some of the columns into; returned as they are.
+        integers : collection of str
+            Columns not in `out` to return as int64 where every value is an
+            integer literal (else float64, see `analysis.io.blocks`).
 
         Raises
         ------
@@ -150,9 +160,7 @@ class DumpFile:
             value that is not a number, or a row count other than announced.
         """
         require_columns(self.path, list(header.columns), names)
-        self._arrow.seek(header.start)
-        columns = _parse_block(header, self._arrow.read_buffer(header.end - header.start), names)
-        rows = columns[names[0]].shape[0]
+        columns, rows = read_block(self._map, self._buffer, header, names, out, integers)
         if rows != header.count:
             raise InputError(
                 f"{place(self.path, header.count_offset, 1)}: NUMBER OF {header.kind} "
@@ -162,9 +170,13 @@ class DumpFile:
 
     def _next_item(self, position: int) -> int:
         """Byte offset of the next line starting with ``ITEM:`` at or after `position`, else the file size."""
-        while (found := self._map.find(b"ITEM:", position)) > 0 and self._map[found - 1] != ord("\n"):
+        data = self._map
+        while (found := data.find(b"I", position)) >= 0:  # one byte is found at memchr speed, "ITEM:" is not
+            if data[found : found + 5] == b"ITEM:" and (found == 0 or data[found - 1] == ord("\n")):
+                break
             position = found + 1
-        return len(self._map) if found < 0 else found
+        release_pages(data)
+        return len(data) if found < 0 else found
 
     def _parse_header(self, position: int) -> FrameHeader:
         """The header of the frame whose first line starts at byte `position`."""
@@ -242,55 +254,6 @@ def _bounds(path: Path, offset: int, axis: int, line: bytes) -> list[float]:
         raise InputError(
             f"{place(path, offset, 1 + axis)}: box bounds of {AXES[axis]} must be two numbers, got {line.strip()!r}"
         ) from None
-
-
-def _parse_block(header: FrameHeader, block: pa.Buffer, names: list[str]) -> dict[str, np.ndarray]:
-    """Columns `names` of the rows in `block` (zero-copy over the mapped file), float64: pyarrow, else numpy."""
-    first = block.slice(0, min(4096, block.size)).to_pybytes().partition(b"\n")[0]
-    column_names = list(header.columns) + ([TRAILING_COLUMN] if first.endswith(b" ") else [])
-    try:
-        return _parse_block_arrow(block, column_names, names)
-    except (pa.ArrowInvalid, pa.ArrowTypeError):
-        return _parse_block_numpy(header, block.to_pybytes(), names)
-
-
-def _parse_block_arrow(block: pa.Buffer, column_names: list[str], names: list[str]) -> dict[str, np.ndarray]:
-    """The fast route: pyarrow's CSV reader, space-delimited, every wanted column float64."""
-    table = pa_csv.read_csv(
-        pa.BufferReader(block),
-        read_options=pa_csv.ReadOptions(column_names=column_names, block_size=BLOCK_SIZE),
-        parse_options=pa_csv.ParseOptions(delimiter=" "),
-        convert_options=pa_csv.ConvertOptions(
-            include_columns=names,
-            column_types={name: pa.float64() for name in names},
-            null_values=[],
-            strings_can_be_null=False,
-        ),
-    )
-    return {name: table.column(name).to_numpy() for name in names}
-
-
-def _parse_block_numpy(header: FrameHeader, block: bytes, names: list[str]) -> dict[str, np.ndarray]:
-    """What pyarrow refuses: `numpy.loadtxt`, or an InputError naming the line and the problem."""
-    lines = block.decode("utf-8", errors="replace").splitlines()
-    first_line = line_number(header.path, header.start)
-    width = len(header.columns)
-    for k, line in enumerate(lines):
-        count = len(line.split())
-        if count and count != width:
-            raise InputError(
-                f"{header.path}, line {first_line + k}: {count} values but ITEM: {header.kind} names {width} columns"
-            )
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            data = np.loadtxt(lines, usecols=[header.columns.index(n) for n in names], ndmin=2, comments=None)
-    except ValueError as error:
-        row = re.search(r"at row (\d+)", str(error))
-        where = header.row_label()(int(row.group(1))) if row else str(header.path)
-        reason = re.sub(r"\s*at row \d+(, column \d+)?\.?", "", str(error)).split(";")[0]
-        raise InputError(f"{where}: {reason}") from None
-    return dict(zip(names, data.reshape(-1, len(names)).T))
 
 
 def first_frame(path: str | Path) -> tuple[FrameHeader, dict[str, np.ndarray]]:

@@ -196,7 +196,12 @@ def _explain(path: Path, message: str) -> str:
 
 
 def integer_column(values: np.ndarray, what: str, label: Labeller) -> np.ndarray:
-    """Integers from a float column; InputError (placed by `label`) at the first NaN or fraction."""
+    """Integers from a float column; InputError (placed by `label`) at the first NaN or fraction.
+
+    An integer column (the dump reader's fast route, `analysis.io.blocks`) is returned as int64 as it is.
+    """
+    if values.dtype.kind in "iu":
+        return values.astype(np.int64, copy=False)
     bad = np.flatnonzero(~np.isfinite(values) | (values != np.round(values)))
     if bad.size:
         raise InputError(f"{label(int(bad[0]))}: {what} must be an integer, got {values[bad[0]]!r}")

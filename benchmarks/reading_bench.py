@@ -1,0 +1,204 @@
+"""Reading LIGGGHTS dumps, finding chains and writing the JSON: time and peak memory, each in a fresh process.
+
+    python -m benchmarks.reading_bench [--sizes 38849 400000 2000000] [--runs 3] [--root DIR ...] [--json dict]
+
+The inputs are LIGGGHTS-format dumps of `benchmarks.packing.synthetic_packing`
+(`liggghts_dumps`): a per-atom dump ``ITEM: ATOMS id type x y z ix iy iz vx
+vy vz fx fy fz omegax omegay omegaz radius`` and a ``compute pair/gran/local
+id pos delta force`` local dump (``p1x p1y p1z p2x p2y p2z id1 id2 periodic
+fx fy fz overlap``), values written with ``%g`` as LIGGGHTS does (ids as
+integers: at 2M particles ``%g`` ids would be refused), a box periodic in x
+and y. They are written once into `CACHE` and reused.
+
+Each measurement is one fresh process (`PROBE`) that imports the reader,
+the finder and the JSON writer, runs the whole pipeline once on a small dump
+(so that the kernels, pyarrow's thread pool and the allocators are warm),
+takes its resident size as the baseline, then times the three phases:
+``read_liggghts``, ``find_force_chains`` (alpha 45 degrees) and
+``write_analysis``, resetting the peak resident size (``VmHWM``, through
+``/proc/self/clear_refs``) before each. Reported per phase: wall seconds and
+the peak over the baseline; and the whole process' peak (``VmHWM`` of the
+entire run, imports included). Medians over ``--runs`` processes; with
+several ``--root`` checkouts the runs alternate between them, so that the
+load of the machine hits each alike.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from statistics import median
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CACHE = Path(os.environ.get("FORCECHAINS_BENCH_CACHE", "/tmp/forcechains-bench"))
+SIZES = (38_849, 400_000, 2_000_000)
+WARM_UP = 1_000
+ATOM_COLUMNS = "id type x y z ix iy iz vx vy vz fx fy fz omegax omegay omegaz radius"
+PAIR_COLUMNS = " ".join(f"c_3[{k}]" for k in range(1, 14))
+ATOM_FORMAT = "%d 1 %.6g %.6g %.6g 0 0 0" + " %.6g" * 10 + " \n"
+PAIR_FORMAT = "%.6g %.6g %.6g %.6g %.6g %.6g %d %d 0 %.6g %.6g %.6g %.6g \n"
+ROWS_PER_WRITE = 50_000
+
+
+def liggghts_dumps(n_particles: int, folder: Path = CACHE, seed: int = 0) -> tuple[Path, Path]:
+    """The per-atom and pair dumps of a synthetic packing of `n_particles`, written once into `folder`.
+
+    Parameters
+    ----------
+    n_particles : int
+        Particles of `benchmarks.packing.synthetic_packing` (2D, written as a
+        slab at constant z = 2.54 mm).
+    folder : Path
+        Cache folder; existing files are reused.
+    seed : int
+        Seed of the packing and of the velocities, forces and spins.
+
+    Returns
+    -------
+    atoms, pairs : Path
+        ``atoms-N.liggghts`` and ``pairs-N.txt`` in `folder`.
+    """
+    atoms, pairs = folder / f"atoms-{n_particles}.liggghts", folder / f"pairs-{n_particles}.txt"
+    if atoms.exists() and pairs.exists():
+        return atoms, pairs
+    from benchmarks.packing import R_MAX, synthetic_packing
+
+    folder.mkdir(parents=True, exist_ok=True)
+    snapshot = synthetic_packing(n_particles, seed)
+    n, m = snapshot.n_particles, snapshot.pairs.shape[0]
+    rng = np.random.default_rng(seed + 1)
+    positions = np.column_stack([snapshot.positions, np.full(n, R_MAX)])
+    low, high = positions.min(axis=0) - 2 * R_MAX, positions.max(axis=0) + 2 * R_MAX
+    box = "".join(f"{lo:.6g} {hi:.6g}\n" for lo, hi in zip(low, high))
+    per_atom = np.column_stack([snapshot.ids, positions, 0.1 * rng.normal(size=(n, 3)), rng.normal(size=(n, 3)),
+                                10 * rng.normal(size=(n, 3)), snapshot.radii])
+    first, second = snapshot.pairs[:, 0], snapshot.pairs[:, 1]
+    overlap = snapshot.radii[first] + snapshot.radii[second] - np.linalg.norm(
+        snapshot.positions[second] - snapshot.positions[first], axis=1)
+    per_pair = np.column_stack([positions[first], positions[second], snapshot.ids[first], snapshot.ids[second],
+                                snapshot.forces, np.zeros(m), overlap])
+    _write_dump(atoms, "ATOMS", ATOM_COLUMNS, box, per_atom, ATOM_FORMAT)
+    _write_dump(pairs, "ENTRIES", PAIR_COLUMNS, box, per_pair, PAIR_FORMAT)
+    return atoms, pairs
+
+
+def _write_dump(path: Path, kind: str, columns: str, box: str, rows: np.ndarray, row_format: str) -> None:
+    """One LIGGGHTS frame (timestep 0, box periodic in x and y) of `rows` formatted by `row_format`, atomically."""
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "w") as stream:
+        stream.write(f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF {kind}\n{rows.shape[0]}\nITEM: BOX BOUNDS pp pp ff\n{box}"
+                     f"ITEM: {kind} {columns} \n")
+        for start in range(0, rows.shape[0], ROWS_PER_WRITE):
+            chunk = rows[start:start + ROWS_PER_WRITE]
+            stream.write(row_format * chunk.shape[0] % tuple(chunk.ravel().tolist()))
+    os.replace(temporary, path)
+
+
+PROBE = r"""
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+from pathlib import Path
+atoms, pairs, warm_atoms, warm_pairs, out, mode = sys.argv[2:8]
+out = Path(out)
+def status(key):
+    for line in open('/proc/self/status'):
+        if line.startswith(key):
+            return int(line.split()[1]) * 1024
+import analysis
+from analysis import find_force_chains
+from analysis.io.liggghts import read_liggghts
+from analysis.run_folder import write_analysis
+assert analysis.__file__.startswith(sys.argv[1]), analysis.__file__
+def phases(atoms, pairs):
+    times, peaks = {}, {}
+    def phase(name, work):
+        open('/proc/self/clear_refs', 'w').write('5')
+        start = time.perf_counter()
+        value = work()
+        times[name], peaks[name] = time.perf_counter() - start, status('VmHWM:')
+        return value
+    snapshot = phase('read', lambda: read_liggghts(atoms, pairs))
+    result = phase('find', lambda: find_force_chains(snapshot, alpha=45.0))
+    document = result if mode == 'result' else None
+    phase('json', lambda: write_analysis(out, document or result.to_json()))
+    return times, peaks, snapshot.n_particles, snapshot.pairs.shape[0]
+phases(warm_atoms, warm_pairs)
+whole_before = status('VmHWM:')
+baseline = status('VmRSS:')
+times, peaks, n, m = phases(atoms, pairs)
+print(json.dumps({"times": times, "peaks": {k: v - baseline for k, v in peaks.items()}, "baseline": baseline,
+                  "whole": max(whole_before, *peaks.values()), "n": n, "m": m}))
+"""
+
+
+def probe(root: Path, n_particles: int, mode: str = "result") -> dict:
+    """One fresh process running `PROBE` on the dumps of `n_particles` with the checkout at `root`.
+
+    Parameters
+    ----------
+    root : Path
+        Checkout whose ``analysis`` package is measured (its C kernels built).
+    n_particles : int
+    mode : {"result", "dict"}
+        ``write_analysis(path, result)`` (streamed) or ``write_analysis(path, result.to_json())``.
+
+    Returns
+    -------
+    dict
+        ``times`` (s) and ``peaks`` (bytes over the baseline) per phase, the
+        ``baseline`` and ``whole`` process peak (bytes), ``n`` and ``m``.
+    """
+    atoms, pairs = liggghts_dumps(n_particles)
+    warm_atoms, warm_pairs = liggghts_dumps(WARM_UP)
+    out = CACHE / f"analysis-{os.getpid()}.json"
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    command = [sys.executable, "-c", PROBE, str(root), str(atoms), str(pairs), str(warm_atoms), str(warm_pairs),
+               str(out), mode]
+    done = subprocess.run(command, cwd=root, env=env, capture_output=True, text=True)
+    out.unlink(missing_ok=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{root}: probe failed:\n{done.stderr[-3000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def table(results: dict[tuple[str, int], list[dict]]) -> list[str]:
+    """Markdown rows: per checkout and size the medians of the runs (s, MB over the baseline, whole MB)."""
+    mb = 1e-6
+    lines = ["| checkout | particles | contacts | read s | find s | JSON s | read MB | find MB | JSON MB "
+             "| pipeline MB over baseline | baseline MB | whole-process peak MB |", "|" + " --- |" * 12]
+    for (root, n), runs in results.items():
+        times = {k: median(r["times"][k] for r in runs) for k in ("read", "find", "json")}
+        peaks = {k: median(r["peaks"][k] for r in runs) * mb for k in ("read", "find", "json")}
+        pipeline = median(max(r["peaks"].values()) for r in runs) * mb
+        lines.append(f"| {root} | {runs[0]['n']:,} | {runs[0]['m']:,} | {times['read']:.2f} | {times['find']:.2f} "
+                     f"| {times['json']:.2f} | {peaks['read']:.0f} | {peaks['find']:.0f} | {peaks['json']:.0f} "
+                     f"| {pipeline:.0f} | {median(r['baseline'] for r in runs) * mb:.0f} "
+                     f"| {median(r['whole'] for r in runs) * mb:.0f} |")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--root", type=Path, nargs="+", default=[ROOT], help="checkouts to measure, alternating")
+    parser.add_argument("--json", choices=("result", "dict"), nargs="+", default=["result"],
+                        help="per --root: write_analysis(path, result) or (path, result.to_json())")
+    args = parser.parse_args()
+    modes = args.json * len(args.root) if len(args.json) == 1 else args.json
+    results: dict[tuple[str, int], list[dict]] = {}
+    for n in args.sizes:
+        for _ in range(args.runs):
+            for root, mode in zip(args.root, modes):
+                results.setdefault((f"{root} ({mode})", n), []).append(probe(root, n, mode))
+    print("\n".join(table(results)))
+
+
+if __name__ == "__main__":
+    main()
