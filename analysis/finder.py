@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -13,6 +15,8 @@ from .stats import chain_statistics
 from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
 
 BRANCHING = ("paper", "all")
+JSON_ITEMS = 1 << 14
+"""Array items per piece of `ForceChains.iter_json`."""
 
 
 @dataclass(frozen=True)
@@ -84,6 +88,64 @@ class ForceChains:
                 "chain": self.chain_id.tolist(),
             },
         }
+
+    def iter_json(self, labels: Mapping[str, object] | None = None) -> Iterator[str]:
+        """The text of ``json.dumps({**labels, **self.to_json()})``, piece by piece, without building the document.
+
+        The arrays are encoded `JSON_ITEMS` at a time by `json.dumps` itself
+        (so floats are written by ``repr``, NaN as ``NaN``, exactly as the
+        whole document would be); only one piece is in memory at once.
+
+        Parameters
+        ----------
+        labels : mapping, optional
+            Keys put before the analysis (``{"depth": 0.03}``); a key of the
+            analysis itself keeps the analysis' value, at the label's place.
+
+        Yields
+        ------
+        str
+            Consecutive pieces of the JSON text.
+        """
+        particles = {"id": self.ids, "sigma3": self.sigma3, "high_stress": self.high_stress, "chain": self.chain_id}
+        document = {**(labels or {}), "alpha": self.alpha, "stats": self.stats, "chains": None, "particles": None}
+        yield "{"
+        for k, (key, value) in enumerate(document.items()):
+            if key == "chains":
+                yield (", " if k else "") + json.dumps({key: None})[1:-5]
+                yield from self._iter_chains()
+            elif key == "particles":
+                yield (", " if k else "") + json.dumps({key: None})[1:-5] + "{"
+                for j, (name, values) in enumerate(particles.items()):
+                    yield (", " if j else "") + json.dumps(name) + ": "
+                    yield from _iter_array(values)
+                yield "}"
+            else:
+                yield (", " if k else "") + json.dumps({key: value})[1:-1]
+        yield "}"
+
+    def _iter_chains(self) -> Iterator[str]:
+        """``json.dumps([chain.tolist() for chain in self.chains])`` in pieces of about `JSON_ITEMS` ids."""
+        offsets, n_chains = self.chain_offsets, self.chain_offsets.size - 1
+        yield "["
+        first = 0
+        while first < n_chains:
+            last = max(first + 1, int(np.searchsorted(offsets, offsets[first] + JSON_ITEMS, side="right")) - 1)
+            last = min(last, n_chains)
+            ids = self.chain_members[offsets[first] : offsets[last]].tolist()
+            bounds = (offsets[first : last + 1] - offsets[first]).tolist()
+            chains = [ids[start:stop] for start, stop in zip(bounds, bounds[1:])]
+            yield (", " if first else "") + json.dumps(chains)[1:-1]
+            first = last
+        yield "]"
+
+
+def _iter_array(values: np.ndarray) -> Iterator[str]:
+    """``json.dumps(values.tolist())`` of a 1-D array in pieces of `JSON_ITEMS` items."""
+    yield "["
+    for start in range(0, values.shape[0], JSON_ITEMS):
+        yield (", " if start else "") + json.dumps(values[start : start + JSON_ITEMS].tolist())[1:-1]
+    yield "]"
 
 
 def find_force_chains(

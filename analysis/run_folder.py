@@ -29,13 +29,17 @@ import dataclasses
 import json
 import os
 import tomllib
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterator
+from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 
 from .errors import InputError
 from .snapshot import Snapshot
+
+if TYPE_CHECKING:
+    from .finder import ForceChains
 
 SCENE_FILE = "scene.toml"
 POSITIONS_FILE = "positions.csv"
@@ -50,6 +54,8 @@ SUMMARY_FILE = "summary.csv"
 REPORT_DIR = "report"
 TEMPORARY = ".tmp"
 """Suffix of a file being written, before its rename into place."""
+WRITE_CHARS = 1 << 20
+"""Characters per write of `write_atomically`."""
 SNAPSHOT_GLOB = f"{SNAPSHOT_DIR}/depth-*.npz"
 WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
 """Wall name -> its (negative) id in snapshots."""
@@ -80,15 +86,24 @@ def analysis_path(folder: Path, depth: float) -> Path:
     return folder / ANALYSIS_DIR / f"{depth_name(depth)}.json"
 
 
-def write_atomically(path: Path, text: str) -> None:
-    """Write `text` to `path` through a temporary file of this process and a rename.
+def write_atomically(path: Path, text: str | Iterable[str]) -> None:
+    """Write `text` (a string, or its pieces in order) to `path` through a temporary file of this process and a rename.
 
     The temporary name carries the process id, so that several MPI ranks
     writing the same file never read or rename another's half-written one.
+    A long string is written in slices of `WRITE_CHARS`, so that its
+    encoded bytes are never all in memory at once.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_name(f"{path.name}.{os.getpid()}{TEMPORARY}")
-    temporary.write_text(text)
+    pieces = (text[k : k + WRITE_CHARS] for k in range(0, len(text), WRITE_CHARS)) if isinstance(text, str) else text
+    try:
+        with open(temporary, "w") as stream:
+            for piece in pieces:
+                stream.write(piece)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
     os.replace(temporary, path)
 
 
@@ -213,9 +228,26 @@ def read_forces(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 # -- analyses ---------------------------------------------------------------------------------
 
 
-def write_analysis(path: Path, document: dict[str, Any]) -> None:
-    """Write an analysis document (``ForceChains.to_json()``, plus labels such as ``depth``) as JSON, atomically."""
-    write_atomically(path, json.dumps(document))
+def write_analysis(
+    path: Path, document: Mapping[str, Any] | ForceChains, labels: Mapping[str, Any] | None = None
+) -> None:
+    """Write an analysis as JSON, atomically: the text of ``json.dumps({**labels, **document})``.
+
+    Parameters
+    ----------
+    path : Path
+    document : dict or ForceChains
+        ``ForceChains.to_json()`` (plus labels such as ``depth``), or the
+        `ForceChains` itself, which is streamed (`ForceChains.iter_json`):
+        the same bytes without the document in memory, what a large
+        snapshot needs.
+    labels : mapping, optional
+        Keys put before the analysis' (``{"depth": 0.03}``).
+    """
+    if hasattr(document, "iter_json"):
+        write_atomically(path, document.iter_json(labels))
+    else:
+        write_atomically(path, json.dumps({**labels, **document} if labels else document))
 
 
 def read_analysis(file: Path) -> dict[str, Any]:

@@ -16,8 +16,9 @@ the finder and the JSON writer, runs the whole pipeline once on a small dump
 takes its resident size as the baseline, then times the three phases:
 ``read_liggghts``, ``find_force_chains`` (alpha 45 degrees) and
 ``write_analysis``, resetting the peak resident size (``VmHWM``, through
-``/proc/self/clear_refs``) before each. Reported per phase: wall seconds and
-the peak over the baseline; and the whole process' peak (``VmHWM`` of the
+``/proc/self/clear_refs``) before each. Reported per phase: wall and CPU
+seconds (``time.process_time``, steadier than the wall time on a busy
+machine) and the peak over the baseline; and the whole process' peak (``VmHWM`` of the
 entire run, imports included). Medians over ``--runs`` processes; with
 several ``--root`` checkouts the runs alternate between them, so that the
 load of the machine hits each alike.
@@ -116,24 +117,25 @@ from analysis.io.liggghts import read_liggghts
 from analysis.run_folder import write_analysis
 assert analysis.__file__.startswith(sys.argv[1]), analysis.__file__
 def phases(atoms, pairs):
-    times, peaks = {}, {}
+    times, cpu, peaks = {}, {}, {}
     def phase(name, work):
         open('/proc/self/clear_refs', 'w').write('5')
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         value = work()
-        times[name], peaks[name] = time.perf_counter() - start, status('VmHWM:')
+        times[name], cpu[name] = time.perf_counter() - start, time.process_time() - start_cpu
+        peaks[name] = status('VmHWM:')
         return value
     snapshot = phase('read', lambda: read_liggghts(atoms, pairs))
     result = phase('find', lambda: find_force_chains(snapshot, alpha=45.0))
     document = result if mode == 'result' else None
     phase('json', lambda: write_analysis(out, document or result.to_json()))
-    return times, peaks, snapshot.n_particles, snapshot.pairs.shape[0]
+    return times, cpu, peaks, snapshot.n_particles, snapshot.pairs.shape[0]
 phases(warm_atoms, warm_pairs)
 whole_before = status('VmHWM:')
 baseline = status('VmRSS:')
-times, peaks, n, m = phases(atoms, pairs)
-print(json.dumps({"times": times, "peaks": {k: v - baseline for k, v in peaks.items()}, "baseline": baseline,
-                  "whole": max(whole_before, *peaks.values()), "n": n, "m": m}))
+times, cpu, peaks, n, m = phases(atoms, pairs)
+print(json.dumps({"times": times, "cpu": cpu, "peaks": {k: v - baseline for k, v in peaks.items()},
+                  "baseline": baseline, "whole": max(whole_before, *peaks.values()), "n": n, "m": m}))
 """
 
 
@@ -167,17 +169,19 @@ def probe(root: Path, n_particles: int, mode: str = "result") -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+PHASES = ("read", "find", "json")
+
+
 def table(results: dict[tuple[str, int], list[dict]]) -> list[str]:
-    """Markdown rows: per checkout and size the medians of the runs (s, MB over the baseline, whole MB)."""
+    """Markdown rows: per checkout and size the medians of the runs (wall / CPU s, MB over the baseline, whole MB)."""
     mb = 1e-6
     lines = ["| checkout | particles | contacts | read s | find s | JSON s | read MB | find MB | JSON MB "
              "| pipeline MB over baseline | baseline MB | whole-process peak MB |", "|" + " --- |" * 12]
     for (root, n), runs in results.items():
-        times = {k: median(r["times"][k] for r in runs) for k in ("read", "find", "json")}
-        peaks = {k: median(r["peaks"][k] for r in runs) * mb for k in ("read", "find", "json")}
+        times = [f"{median(r['times'][k] for r in runs):.2f} / {median(r['cpu'][k] for r in runs):.2f}" for k in PHASES]
+        peaks = [f"{median(r['peaks'][k] for r in runs) * mb:.0f}" for k in PHASES]
         pipeline = median(max(r["peaks"].values()) for r in runs) * mb
-        lines.append(f"| {root} | {runs[0]['n']:,} | {runs[0]['m']:,} | {times['read']:.2f} | {times['find']:.2f} "
-                     f"| {times['json']:.2f} | {peaks['read']:.0f} | {peaks['find']:.0f} | {peaks['json']:.0f} "
+        lines.append(f"| {root} | {runs[0]['n']:,} | {runs[0]['m']:,} | {' | '.join(times)} | {' | '.join(peaks)} "
                      f"| {pipeline:.0f} | {median(r['baseline'] for r in runs) * mb:.0f} "
                      f"| {median(r['whole'] for r in runs) * mb:.0f} |")
     return lines

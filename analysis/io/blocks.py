@@ -36,9 +36,9 @@ if TYPE_CHECKING:
 
 TRAILING_COLUMN = "\x00trailing"
 """Name of the empty field after a row's trailing space (LAMMPS ends each row with one)."""
-BLOCK_SIZE = 1 << 22
+BLOCK_SIZE = 1 << 20
 """Bytes per pyarrow parsing batch."""
-CHUNK_BYTES = 1 << 25
+CHUNK_BYTES = 1 << 23
 """Bytes of text per pyarrow call: the parse buffers a reading holds at once."""
 _RELEASE = getattr(mmap, "MADV_DONTNEED", None)
 
