@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Labeller, Snapshot, Where
+from .blocks import allocate
 from .checks import check_periodic_flags, contact_indices
 from .columns import (
     ColumnMap, ColumnSource, ColumnSpec, DefaultPairColumns, Source, column_source, evaluate, project_wall_columns,
@@ -299,8 +300,8 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
     velocity = [f"v{a}" for a in AXES[:d]]
     has_velocity = all(v in columns for v in velocity)
     coordinates = [f"{a}{suffix}" for a in AXES[:d]]
-    positions, radii = np.empty((header.count, d)), np.empty(header.count)
-    velocities = np.empty((header.count, d)) if has_velocity else None
+    positions, radii = allocate((header.count, d)), allocate(header.count)
+    velocities = allocate((header.count, d)) if has_velocity else None
     out = {name: positions[:, k] for k, name in enumerate(coordinates)} | {size: radii}
     out |= {name: velocities[:, k] for k, name in enumerate(velocity)} if has_velocity else {}
     table = dump.read(header, ["id", *coordinates, size, *(velocity if has_velocity else [])], out, integers=["id"])
@@ -359,7 +360,7 @@ def _contacts_in_place(
 ) -> _Contacts:
     """`_contacts` of a frame whose every row is a contact: stacked fields read into their arrays, ids as integers."""
     count = frame.header.count
-    blocks = {tuple(group): np.empty((count, len(group))) for group in stacked if all(f in sources for f in group)}
+    blocks = {tuple(group): allocate((count, len(group))) for group in stacked if all(f in sources for f in group)}
     into = {name: block[:, k] for group, block in blocks.items() for k, name in enumerate(group)}
     uses = Counter(column for source in sources.values() for column in source.columns)
     direct = {name: source.columns[0] for name, source in sources.items() if len(source.columns) == 1

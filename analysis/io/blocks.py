@@ -43,6 +43,13 @@ CHUNK_BYTES = 1 << 23
 _RELEASE = getattr(mmap, "MADV_DONTNEED", None)
 
 
+def allocate(shape: int | tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
+    """`numpy.empty` with its pages touched at once: faulting them in row by row while parsing costs more CPU."""
+    array = np.empty(shape, dtype)
+    array.fill(0)
+    return array
+
+
 def read_block(
     data: mmap.mmap, buffer: pa.Buffer, header: FrameHeader, names: list[str], out: dict[str, np.ndarray] | None = None,
     integers: Collection[str] = (),
@@ -81,7 +88,7 @@ def read_block(
     """
     out = dict(out or {})
     for attempt in (tuple(integers), ()):
-        columns = {name: out.get(name, np.empty(header.count, np.int64 if name in attempt else np.float64))
+        columns = {name: out.get(name, allocate(header.count, np.int64 if name in attempt else np.float64))
                    for name in names}
         try:
             return columns, _read_arrow(data, buffer, header, names, columns, set(attempt))
