@@ -188,6 +188,7 @@ def table(results: dict[tuple[str, int], list[dict]]) -> list[str]:
 
 
 def main() -> None:
+    """Measure every size with every checkout (alternating) and print the Markdown table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--runs", type=int, default=3)
