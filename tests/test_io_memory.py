@@ -92,7 +92,8 @@ def test_a_read_keeps_no_parse_buffer_and_copies_little(dumps):
     assert pool.bytes_allocated() <= before  # the arrays are NumPy's own, not views of pyarrow tables
     assert current < 1.1 * nbytes(snapshot)
     assert peak < 2.5 * nbytes(snapshot), (peak, nbytes(snapshot))  # the validation's temporaries
-    assert snapshot.ids.dtype == np.int64 and snapshot.positions.flags.c_contiguous and snapshot.forces.flags.c_contiguous
+    assert snapshot.ids.dtype == np.int64
+    assert snapshot.positions.flags.c_contiguous and snapshot.forces.flags.c_contiguous
 
 
 def test_many_small_pieces_read_as_one(dumps, small, monkeypatch):
