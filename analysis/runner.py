@@ -148,7 +148,7 @@ def analyse_frame(job: tuple[Frame, AnalysisOptions, float, Path]) -> dict:
     else:
         snapshot, stem, label, shift, row_label = frame.snapshot, frame.stem, {frame.key: frame.label}, 0.0, frame.label
     result = options.analyse(snapshot, thickness, shift=shift)
-    write_analysis(out / f"{stem}.json", {**label, **result.to_json()})
+    write_analysis(out / f"{stem}.json", result, label)
     if options.viewers:
         write_ovito_dump(out / f"{stem}.dump", snapshot, result)
         write_chains_vtp(out / f"{stem}.vtp", snapshot, result)

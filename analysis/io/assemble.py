@@ -25,7 +25,14 @@ from ..snapshot import Labeller, Snapshot, Where
 from .blocks import allocate
 from .checks import check_periodic_flags, contact_indices
 from .columns import (
-    ColumnMap, ColumnSource, ColumnSpec, DefaultPairColumns, Source, column_source, evaluate, project_wall_columns,
+    ColumnMap,
+    ColumnSource,
+    ColumnSpec,
+    DefaultPairColumns,
+    Source,
+    column_source,
+    evaluate,
+    project_wall_columns,
     resolve_fields,
 )
 from .dump import AXES, DumpFile, FrameHeader, place

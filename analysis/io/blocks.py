@@ -26,12 +26,12 @@ from collections.abc import Collection, Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.csv as pa_csv
 
 from ..errors import InputError
 
 if TYPE_CHECKING:
+    import pyarrow as pa
+
     from .dump import FrameHeader
 
 TRAILING_COLUMN = "\x00trailing"
@@ -86,6 +86,7 @@ def read_block(
     InputError
         For a row of another width than the header, or a value that is not a number.
     """
+    import pyarrow as pa  # on first use: a command that reads no text does not load it
     out = dict(out or {})
     for attempt in (tuple(integers), ()):
         columns = {name: out.get(name, allocate(header.count, np.int64 if name in attempt else np.float64))
@@ -109,6 +110,8 @@ def _read_arrow(data: mmap.mmap, buffer: pa.Buffer, header: FrameHeader, names: 
     Single-threaded: on 2 cores with one busy it is as fast, and pyarrow has
     let go of the piece when it returns (its threads hold it a little longer).
     """
+    import pyarrow as pa  # on first use: a command that reads no text does not load it
+    import pyarrow.csv as pa_csv
     first = data[header.start : min(header.start + 4096, header.end)].partition(b"\n")[0]
     read_options = pa_csv.ReadOptions(
         column_names=list(header.columns) + ([TRAILING_COLUMN] if first.endswith(b" ") else []), block_size=BLOCK_SIZE,

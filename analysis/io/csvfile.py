@@ -21,7 +21,13 @@ import numpy as np
 from ..errors import InputError
 from ..snapshot import Snapshot, Where
 from .table import (
-    file_lines, ids_to_indices, integer_column, line_of_row, read_columns, read_columns_with_empty, read_header,
+    file_lines,
+    ids_to_indices,
+    integer_column,
+    line_of_row,
+    read_columns,
+    read_columns_with_empty,
+    read_header,
 )
 
 AXES = ("x", "y", "z")

@@ -29,14 +29,17 @@ import mmap
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pyarrow as pa
 
 from ..errors import InputError
 from ..snapshot import Labeller
 from .blocks import read_block, release_pages
 from .table import line_of_row, require_columns
+
+if TYPE_CHECKING:
+    pass
 
 AXES = ("x", "y", "z")
 
@@ -107,6 +110,7 @@ class DumpFile:
     """
 
     def __init__(self, path: str | Path) -> None:
+        import pyarrow as pa  # on first use: a command that reads no text does not load it
         self.path = Path(path)
         try:
             with open(self.path, "rb") as handle:

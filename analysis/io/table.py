@@ -5,13 +5,15 @@ from __future__ import annotations
 import re
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.csv as pa_csv
 
 from ..errors import InputError
 from ..snapshot import Labeller
+
+if TYPE_CHECKING:
+    import pyarrow as pa
 
 
 def line_of_row(path: Path, row: int, header_lines: int = 1) -> int:
@@ -69,6 +71,7 @@ def read_columns(path: Path, header: list[str], names: list[str], delimiter: str
     InputError
         Naming the missing columns, or the line and the problem.
     """
+    import pyarrow as pa  # on first use: a command that reads no text does not load it
     positions = require_columns(path, header, names)
     try:
         table = _arrow_table(path, header, names, delimiter, null_values=[])
@@ -85,6 +88,8 @@ def _arrow_table(path: Path, header: list[str], names: list[str], delimiter: str
     pyarrow.ArrowInvalid, pyarrow.ArrowTypeError
         What pyarrow refuses (the callers fall back to NumPy, which words the error).
     """
+    import pyarrow as pa  # on first use: a command that reads no text does not load it
+    import pyarrow.csv as pa_csv
     return pa_csv.read_csv(
         path,
         read_options=pa_csv.ReadOptions(column_names=header, skip_rows=1),
@@ -116,6 +121,7 @@ def read_columns_with_empty(
         As `read_columns` for the other columns; naming the line of a cell of
         `may_be_empty` that is neither empty nor a number.
     """
+    import pyarrow as pa  # on first use: a command that reads no text does not load it
     require_columns(path, header, names)
     others = [name for name in names if name not in may_be_empty]
     try:

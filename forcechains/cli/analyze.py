@@ -179,7 +179,7 @@ def _analyze_one(args: argparse.Namespace, options) -> int:
     snapshot = snapshot_from_arguments(args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
-        write_analysis(args.json, result.to_json())
+        write_analysis(args.json, result)  # streamed: the document is never built in memory
     if args.dump:
         write_ovito_dump(args.dump, snapshot, result)
     if args.vtp:
