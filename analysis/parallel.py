@@ -6,10 +6,7 @@ results come back in input order, identical to a serial run.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Callable, Sequence, TypeVar
-
-from tqdm import tqdm
 
 Item = TypeVar("Item")
 Result = TypeVar("Result")
@@ -43,6 +40,9 @@ def map_frames(
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    from concurrent.futures import ProcessPoolExecutor, as_completed  # a single snapshot's analysis needs neither
+
+    from tqdm import tqdm
     progress = tqdm(total=len(items), desc=description, unit="frame")
     results: list = [None] * len(items)
     if scheduler is not None:

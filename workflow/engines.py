@@ -1,29 +1,50 @@
-"""The engines by name, and the engine a run folder was made by."""
+"""The engines by name, and the engine a run folder was made by; imports no engine until one is asked for.
+
+Each engine is a package with an ``ENGINE`` (`workflow.engine.Engine`) and the
+input script it writes into a run folder, whose presence marks the folder
+as that engine's.
+"""
 
 from __future__ import annotations
 
+import importlib
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from analysis.errors import InputError
 
-from . import lammps, liggghts
-from .engine import Engine
+if TYPE_CHECKING:
+    from .engine import Engine
 
-ENGINES: dict[str, Engine] = {engine.name: engine for engine in (lammps.ENGINE, liggghts.ENGINE)}
+
+@dataclass(frozen=True)
+class EngineEntry:
+    """Where an engine is: its package, and the input script its run folders hold."""
+
+    package: str
+    input_file: str
+
+
+ENGINES = {
+    "lammps": EngineEntry("workflow.lammps", "in.lammps"),
+    "liggghts": EngineEntry("workflow.liggghts", "in.liggghts"),
+}
 """Every engine, by the name ``forcechains simulate --engine`` takes."""
 
 
 def engine_named(name: str) -> Engine:
-    """The engine called `name` (a key of `ENGINES`)."""
+    """The engine called `name` (a key of `ENGINES`), its package imported now."""
     try:
-        return ENGINES[name]
+        entry = ENGINES[name]
     except KeyError:
         raise InputError(f"unknown engine {name!r}: choose one of {', '.join(ENGINES)}") from None
+    return importlib.import_module(entry.package).ENGINE
 
 
 def engine_of_run(folder: Path, default: str = "lammps") -> Engine:
     """The engine whose input script is in run `folder` (`default` when none is)."""
-    for engine in ENGINES.values():
-        if (folder / engine.input_file).exists():
-            return engine
-    return ENGINES[default]
+    for name, entry in ENGINES.items():
+        if (folder / entry.input_file).exists():
+            return engine_named(name)
+    return engine_named(default)

@@ -29,7 +29,6 @@ from analysis.run_folder import (
     snapshot_files,
     snapshot_path,
 )
-
 from workflow.runstate import RunState
 
 from ..pipeline import Outcome

@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from analysis.errors import InputError
-
 from workflow.scene_file import parse_scene
 from workflow.stability import stability
 

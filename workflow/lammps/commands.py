@@ -31,11 +31,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.errors import InputError
 from analysis.run_folder import snapshot_stem
 
 from .. import script
-from analysis.errors import InputError
-
 from ..contact import DISK_INERTIA, HookeRestitution, Matched, WaltonBraun, law_of
 from ..engine import depth_steps
 from ..fill import fill_positions

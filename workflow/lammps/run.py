@@ -19,6 +19,7 @@ from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR
 
 from ..contact import ContactLaw
 from ..engine import Engine, Options
+from ..engines import ENGINES
 from ..runstate import RunState
 from ..scene import Scene
 from ..scene_file import copy_scene
@@ -27,7 +28,7 @@ from . import commands
 from .driver import Driver
 from .mpi import world
 
-INPUT_FILE = "in.lammps"
+INPUT_FILE = ENGINES["lammps"].input_file
 
 
 def prepare_folder(scene: Scene, folder: Path) -> None:

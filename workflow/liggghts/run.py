@@ -26,6 +26,7 @@ from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FIL
 
 from ..contact import WaltonBraun
 from ..engine import Engine, ForcesLog, Options, SimulationError, close_logger, run_logger
+from ..engines import ENGINES
 from ..fill import fill_positions, overlap_energy
 from ..runstate import RunState
 from ..scene import Scene
@@ -36,7 +37,7 @@ from .follower import Follower
 from .models import LiggghtsLaw, liggghts_law
 from .process import command_line, error_message, run_following
 
-INPUT_FILE = "in.liggghts"
+INPUT_FILE = ENGINES["liggghts"].input_file
 RESUME_FILE = "in.resume.liggghts"
 LIGGGHTS_LOG = "log.liggghts"
 RESUME_LOG_FILE = "log.resume.liggghts"
