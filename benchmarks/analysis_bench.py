@@ -33,13 +33,10 @@ from analysis import find_force_chains
 from analysis.io.liggghts import read_liggghts
 from analysis.reference import reference_force_chains
 
-def status(key):
-    for line in open('/proc/self/status'):
-        if line.startswith(key):
-            return int(line.split()[1]) * 1024
+from benchmarks.procfs import reset_peak, status
 
 def timed(work):
-    open('/proc/self/clear_refs', 'w').write('5')  # the peak (VmHWM) back to the current size
+    reset_peak()
     start = time.perf_counter()
     value = work()
     return value, time.perf_counter() - start, status('VmHWM:')

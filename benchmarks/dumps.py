@@ -11,11 +11,6 @@ z = 2.54 mm; velocities, net forces and spins are random (read, not used by the 
 Files are named by the particle count and a hash of this module and `benchmarks.packing`, so a
 change to either writes new inputs; a file is written under a temporary name and renamed, so an
 interrupted run leaves no half file behind.
-
-Note for the merge: ``benchmarks/reading_bench.py`` (the lean-reading branch's, not merged into
-this one when this was written) has a ``liggghts_dumps`` that writes the same bytes (checked with
-``cmp``) under other names into the same cache folder. Once both are on one branch, this module
-should go and its users import ``reading_bench.liggghts_dumps``: the numbers stay comparable.
 """
 
 from __future__ import annotations

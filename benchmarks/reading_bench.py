@@ -34,72 +34,11 @@ import sys
 from pathlib import Path
 from statistics import median
 
-import numpy as np
+from benchmarks.dumps import CACHE, liggghts_dumps
 
 ROOT = Path(__file__).resolve().parents[1]
-CACHE = Path(os.environ.get("FORCECHAINS_BENCH_CACHE", "/tmp/forcechains-bench"))
 SIZES = (38_849, 400_000, 2_000_000)
 WARM_UP = 1_000
-ATOM_COLUMNS = "id type x y z ix iy iz vx vy vz fx fy fz omegax omegay omegaz radius"
-PAIR_COLUMNS = " ".join(f"c_3[{k}]" for k in range(1, 14))
-ATOM_FORMAT = "%d 1 %.6g %.6g %.6g 0 0 0" + " %.6g" * 10 + " \n"
-PAIR_FORMAT = "%.6g %.6g %.6g %.6g %.6g %.6g %d %d 0 %.6g %.6g %.6g %.6g \n"
-ROWS_PER_WRITE = 50_000
-
-
-def liggghts_dumps(n_particles: int, folder: Path = CACHE, seed: int = 0) -> tuple[Path, Path]:
-    """The per-atom and pair dumps of a synthetic packing of `n_particles`, written once into `folder`.
-
-    Parameters
-    ----------
-    n_particles : int
-        Particles of `benchmarks.packing.synthetic_packing` (2D, written as a
-        slab at constant z = 2.54 mm).
-    folder : Path
-        Cache folder; existing files are reused.
-    seed : int
-        Seed of the packing and of the velocities, forces and spins.
-
-    Returns
-    -------
-    atoms, pairs : Path
-        ``atoms-N.liggghts`` and ``pairs-N.txt`` in `folder`.
-    """
-    atoms, pairs = folder / f"atoms-{n_particles}.liggghts", folder / f"pairs-{n_particles}.txt"
-    if atoms.exists() and pairs.exists():
-        return atoms, pairs
-    from benchmarks.packing import R_MAX, synthetic_packing
-
-    folder.mkdir(parents=True, exist_ok=True)
-    snapshot = synthetic_packing(n_particles, seed)
-    n, m = snapshot.n_particles, snapshot.pairs.shape[0]
-    rng = np.random.default_rng(seed + 1)
-    positions = np.column_stack([snapshot.positions, np.full(n, R_MAX)])
-    low, high = positions.min(axis=0) - 2 * R_MAX, positions.max(axis=0) + 2 * R_MAX
-    box = "".join(f"{lo:.6g} {hi:.6g}\n" for lo, hi in zip(low, high))
-    per_atom = np.column_stack([snapshot.ids, positions, 0.1 * rng.normal(size=(n, 3)), rng.normal(size=(n, 3)),
-                                10 * rng.normal(size=(n, 3)), snapshot.radii])
-    first, second = snapshot.pairs[:, 0], snapshot.pairs[:, 1]
-    overlap = snapshot.radii[first] + snapshot.radii[second] - np.linalg.norm(
-        snapshot.positions[second] - snapshot.positions[first], axis=1)
-    per_pair = np.column_stack([positions[first], positions[second], snapshot.ids[first], snapshot.ids[second],
-                                snapshot.forces, np.zeros(m), overlap])
-    _write_dump(atoms, "ATOMS", ATOM_COLUMNS, box, per_atom, ATOM_FORMAT)
-    _write_dump(pairs, "ENTRIES", PAIR_COLUMNS, box, per_pair, PAIR_FORMAT)
-    return atoms, pairs
-
-
-def _write_dump(path: Path, kind: str, columns: str, box: str, rows: np.ndarray, row_format: str) -> None:
-    """One LIGGGHTS frame (timestep 0, box periodic in x and y) of `rows` formatted by `row_format`, atomically."""
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "w") as stream:
-        stream.write(f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF {kind}\n{rows.shape[0]}\nITEM: BOX BOUNDS pp pp ff\n{box}"
-                     f"ITEM: {kind} {columns} \n")
-        for start in range(0, rows.shape[0], ROWS_PER_WRITE):
-            chunk = rows[start:start + ROWS_PER_WRITE]
-            stream.write(row_format * chunk.shape[0] % tuple(chunk.ravel().tolist()))
-    os.replace(temporary, path)
-
 
 PROBE = r"""
 import json, sys, time
@@ -107,10 +46,7 @@ sys.path.insert(0, sys.argv[1])
 from pathlib import Path
 atoms, pairs, warm_atoms, warm_pairs, out, mode = sys.argv[2:8]
 out = Path(out)
-def status(key):
-    for line in open('/proc/self/status'):
-        if line.startswith(key):
-            return int(line.split()[1]) * 1024
+from benchmarks.procfs import reset_peak, status
 import analysis
 from analysis import find_force_chains
 from analysis.io.liggghts import read_liggghts
@@ -119,7 +55,7 @@ assert analysis.__file__.startswith(sys.argv[1]), analysis.__file__
 def phases(atoms, pairs):
     times, cpu, peaks = {}, {}, {}
     def phase(name, work):
-        open('/proc/self/clear_refs', 'w').write('5')
+        reset_peak()
         start, start_cpu = time.perf_counter(), time.process_time()
         value = work()
         times[name], cpu[name] = time.perf_counter() - start, time.process_time() - start_cpu

@@ -1,7 +1,7 @@
 """What reading a dump costs in memory: the final arrays and one piece of text, no parse buffer kept.
 
 The dumps are LIGGGHTS-format files of a synthetic packing
-(`benchmarks.reading_bench.liggghts_dumps`). A read is checked in a fresh
+(`benchmarks.dumps.liggghts_dumps`). A read is checked in a fresh
 process (peak resident size, pyarrow's peak) and in this one (what NumPy
 allocates, what pyarrow keeps), and reading in many small pieces gives the
 same snapshot as in one, multi-frame files and row-count errors included.
@@ -22,7 +22,7 @@ import pytest
 import analysis.io.blocks as blocks
 from analysis import InputError, Snapshot
 from analysis.io.liggghts import iter_liggghts_frames, read_liggghts
-from benchmarks.reading_bench import liggghts_dumps
+from benchmarks.dumps import liggghts_dumps
 
 ROOT = Path(__file__).resolve().parents[1]
 N_PARTICLES = 50_000
@@ -32,14 +32,11 @@ import json, sys
 import numpy as np, pyarrow as pa
 import analysis.io.blocks as blocks
 from analysis.io.liggghts import read_liggghts
-def status(key):
-    for line in open('/proc/self/status'):
-        if line.startswith(key):
-            return int(line.split()[1]) * 1024
+from benchmarks.procfs import reset_peak, status
 blocks.CHUNK_BYTES = int(sys.argv[5])
 read_liggghts(sys.argv[3], sys.argv[4])  # warm: imports, allocators
 baseline = status('VmRSS:')
-open('/proc/self/clear_refs', 'w').write('5')
+reset_peak()
 snapshot = read_liggghts(sys.argv[1], sys.argv[2])
 print(json.dumps({"peak": status('VmHWM:') - baseline, "arrow": pa.default_memory_pool().max_memory(),
                   "nbytes": sum(v.nbytes for v in vars(snapshot).values() if isinstance(v, np.ndarray))}))
