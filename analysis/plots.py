@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from .finder import ForceChains  # noqa: E402
 from .snapshot import Snapshot  # noqa: E402
@@ -134,14 +135,90 @@ def chain_particles(path: Path, snapshot: Snapshot, result: ForceChains, window:
     in_chain = result.chain_id >= 0
     _disks(axis, snapshot, mask & ~in_chain, facecolors="#9bb7d4", edgecolors="none")
     _disks(axis, snapshot, mask & in_chain, facecolors="#d62728", edgecolors="none")
-    index = np.empty(result.ids.max() + 1 if result.ids.size else 0, dtype=np.int64)
-    index[result.ids] = np.arange(result.ids.size)
     if result.branching == "paper":
-        polylines = [snapshot.positions[index[chain]] * MM for chain in result.chains]
-        axis.add_collection(LineCollection(polylines, colors="k", linewidths=0.6))
+        _chain_lines(axis, snapshot, result.chains)
     axis.plot([], [], "o", color="#d62728", label="in a chain")
     axis.plot([], [], "o", color="#9bb7d4", label="not in a chain")
     axis.legend(loc="lower right", fontsize=8, framealpha=0.8)
+    _save(figure, path)
+
+
+def _chain_lines(axis, snapshot: Snapshot, chains: list[np.ndarray]) -> None:
+    """Each chain (particle ids, in order along it) as a thin black polyline through its centres."""
+    index = np.empty(snapshot.ids.max() + 1 if snapshot.ids.size else 0, dtype=np.int64)
+    index[snapshot.ids] = np.arange(snapshot.ids.size)
+    polylines = [snapshot.positions[index[chain]] * MM for chain in chains]
+    axis.add_collection(LineCollection(polylines, colors="k", linewidths=0.6))
+
+
+def chain_ages(path: Path, snapshot: Snapshot, chains: list[np.ndarray], age_percent: np.ndarray, window: Window,
+               title: str, outline: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """A chain map coloured by track age: the particles of each chain by how long its track has lasted.
+
+    Parameters
+    ----------
+    chains : list of (L,) int
+        Particle ids of each chain drawn.
+    age_percent : (C,) float
+        Each chain's track age as indentation since the track began, % of the bed height.
+    outline : (lower, upper) corners, m, optional
+        A box drawn dashed (the window under the punch).
+    """
+    figure, axis = _axes(window, title)
+    mask = window.contains(snapshot.positions, 0.005)
+    age = np.full(snapshot.n_particles, np.nan)
+    if chains:
+        order = np.argsort(snapshot.ids)
+        members = order[np.searchsorted(snapshot.ids[order], np.concatenate(chains))]
+        age[members] = np.repeat(age_percent, [len(chain) for chain in chains])
+    in_chain = ~np.isnan(age)
+    _disks(axis, snapshot, mask & ~in_chain, facecolors="0.88", edgecolors="none")
+    top = float(np.max(age_percent)) if len(age_percent) and np.max(age_percent) > 0 else 1.0
+    disks = _disks(axis, snapshot, mask & in_chain, array=age[mask & in_chain], cmap="viridis", norm=Normalize(0, top))
+    _chain_lines(axis, snapshot, chains)
+    if outline is not None:
+        (x0, y0), (x1, y1) = (corner[:2] * MM for corner in outline)
+        axis.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, linestyle="--", edgecolor="k", linewidth=0.8))
+    _save_with_colorbar(figure, axis, disks, "track age (% of bed height)", path)
+
+
+EVENT_LINES = (("ends", "ends"), ("begins", "begins"), ("splits", "splits"), ("merges", "merges"),
+               ("rearranges", "rearranges"))
+"""Event classes drawn one line each by `chain_events`; persists, grows and shrinks are drawn summed."""
+
+
+def chain_events(path: Path, events: dict[str, np.ndarray], title: str) -> None:
+    """Event counts per transition, and the five contributions to the change in the number of chains, over depth.
+
+    `events` is `ChainTracks.events` (labels are depths, fractions of the
+    bed height). Left: events of each class against the depth at the end of
+    the transition; right: the contributions ``from_<class>`` as bars
+    stacked above and below zero over each transition, and their sum, the
+    net change.
+    """
+    figure, (counts, change) = plt.subplots(1, 2, figsize=(13, 4.3), constrained_layout=True)
+    start, end = 100 * np.asarray(events["label_from"]), 100 * np.asarray(events["label_to"])
+    continued = events["persists"] + events["grows"] + events["shrinks"]
+    counts.plot(end, continued, "o-", markersize=3, label="continue (persist, grow, shrink)")
+    for key, name in EVENT_LINES:
+        counts.plot(end, events[key], "o-", markersize=3, label=name)
+    counts.set_ylabel("events in the transition")
+    counts.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    middle, width = (start + end) / 2, 0.8 * (end - start)
+    above, below = np.zeros(middle.shape), np.zeros(middle.shape)
+    for key, name in EVENT_LINES:
+        value = np.asarray(events[f"from_{key}"], dtype=float)
+        base = np.where(value >= 0, above, below)
+        change.bar(middle, value, width, bottom=base, label=f"from {name}")
+        above, below = np.where(value >= 0, above + value, above), np.where(value < 0, below + value, below)
+    change.plot(middle, events["change"], "ko-", markersize=3, label="net change")
+    change.axhline(0.0, color="0.5", linewidth=0.6)
+    change.set_ylabel("change in the number of chains")
+    change.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    for axis in (counts, change):
+        axis.set_xlabel("indentation depth (% of bed height)")
+        axis.grid(alpha=0.3)
+    figure.suptitle(title, fontsize=10)
     _save(figure, path)
 
 

@@ -13,6 +13,9 @@ file the analysis reads back is written by a function beside its reader::
                  depth-0.0300.*.dump   the engine's own dumps of the same step
       analysis/depth-0.0300.json the analysis of that snapshot (ANALYSIS_DIR; write_analysis, read_analysis)
                summary.csv       one row per depth
+      tracks/                    chains through time (TRACKS_DIR; analysis.run_tracks): tracks.csv, events.csv,
+                                 lifetimes.csv, survival.csv, particles.csv, tracking.json, age-map.png,
+                                 events.png; the same for the chains under the punch in tracks/under-punch/
       report/                    figures and report.md (REPORT_DIR)
 
 Depths are fractions of the bed height (0.03 is 3% of it), measured from the
@@ -48,6 +51,14 @@ SNAPSHOT_DIR = "snapshots"
 ANALYSIS_DIR = "analysis"
 SUMMARY_FILE = "summary.csv"
 REPORT_DIR = "report"
+TRACKS_DIR = "tracks"
+UNDER_PUNCH_DIR = "under-punch"
+"""Inside TRACKS_DIR: the tracks of the chains under the punch."""
+TRACK_TABLES = ("tracks.csv", "events.csv", "lifetimes.csv", "survival.csv", "particles.csv")
+"""The tables of a tracks folder: per chain per snapshot, per transition, per track, per snapshot, per particle."""
+TRACKING_FILE = "tracking.json"
+"""How the tracks were made (threshold, depths, the window under the punch)."""
+TRACK_FIGURES = ("age-map.png", "events.png")
 TEMPORARY = ".tmp"
 """Suffix of a file being written, before its rename into place."""
 SNAPSHOT_GLOB = f"{SNAPSHOT_DIR}/depth-*.npz"

@@ -26,11 +26,9 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from .finder import ForceChains, find_force_chains
 from .parallel import map_frames
-from .region import box_region
+from .region import box_region, lowered
 from .run_folder import (
     ANALYSIS_DIR,
     SUMMARY_FILE,
@@ -80,14 +78,22 @@ class AnalysisOptions:
     viewers: bool = False
     mean_filter: bool = True
 
+    def region_label(self) -> dict:
+        """``{"region": {"lower": [...], "upper": [...], "follow_punch": bool}}`` (m, at depth 0), or {} without one.
+
+        Run folders' analysis documents carry it, so that what reads them
+        back (``forcechains track``, the report) knows the chains are a region's.
+        """
+        if self.region is None:
+            return {}
+        lower, upper = self.region
+        return {"region": {"lower": list(lower), "upper": list(upper), "follow_punch": self.follow_punch}}
+
     def analyse(self, snapshot: Snapshot, thickness: float, shift: float = 0.0) -> ForceChains:
         """`find_force_chains` with these options; `shift` moves the region down by that many m."""
         mask = None
         if self.region is not None:
-            lower, upper = (np.array(corner, dtype=float) for corner in self.region)
-            lower[1] -= shift
-            upper[1] -= shift
-            mask = box_region(snapshot, lower, upper)
+            mask = box_region(snapshot, *lowered(self.region, shift))
         return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask,
                                  mean_filter=self.mean_filter)
 
@@ -143,7 +149,7 @@ def analyse_frame(job: tuple[Frame, AnalysisOptions, float, Path]) -> dict:
     frame, options, thickness, out = job
     if frame.file is not None:
         depth, snapshot = read_snapshot_file(frame.file)
-        stem, label, shift = depth_name(depth), {"depth": depth}, depth * frame.bed_height
+        stem, label, shift = depth_name(depth), {"depth": depth, **options.region_label()}, depth * frame.bed_height
         row_label = round(100 * depth, 6)
     else:
         snapshot, stem, label, shift, row_label = frame.snapshot, frame.stem, {frame.key: frame.label}, 0.0, frame.label

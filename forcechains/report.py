@@ -19,6 +19,7 @@ import numpy as np
 
 from analysis import plots
 from analysis.finder import find_force_chains
+from analysis.region import under_punch_box
 from analysis.run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
 
 from .environment import SOFTWARE, installed_versions, python_and_machine
@@ -53,10 +54,8 @@ def _run_statistics(folder: Path) -> dict[float, dict]:
 
 
 def _window_under_punch(scene: dict) -> plots.Window:
-    width, bed = scene["box"]["width"], scene["box"]["bed_height"]
-    punch = scene.get("punch", {}).get("width", 0.2 * width)
-    half = min(1.5 * punch, width / 2)
-    return plots.Window(width / 2 - half, width / 2 + half, max(0.0, bed - 2 * half), bed + 0.05 * bed, "under the punch")
+    (x0, y0), (x1, y1) = under_punch_box(scene)
+    return plots.Window(x0, x1, y0, y1, "under the punch")
 
 
 def _expected_depths(scene: dict) -> list[float]:

@@ -56,7 +56,7 @@ from .events import (
            Continuation,
 )
 from .steps import ChainStep
-from .tracks import ChainTracks, track_chains
+from .tracks import ChainTracks, csv_text, track_chains
 
 __all__ = ["CLASSES", "CONTRIBUTIONS", "EVENT_COUNT_COLUMNS", "FINAL", "INITIAL", "MIN_OVERLAP", "ChainStep",
-           "ChainTracks", "Continuation", "track_chains"]
+           "ChainTracks", "Continuation", "csv_text", "track_chains"]

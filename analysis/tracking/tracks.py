@@ -83,11 +83,11 @@ class ChainTracks:
 
     def tracks_csv(self) -> str:
         """tracks.csv: a header line and one line per row of `rows`."""
-        return _csv(self.rows)
+        return csv_text(self.rows)
 
     def events_csv(self) -> str:
         """events.csv: a header line and one line per transition of `events`."""
-        return _csv(self.events)
+        return csv_text(self.events)
 
 def track_chains(steps: Sequence[ChainStep | ForceChains], min_overlap: float = MIN_OVERLAP) -> ChainTracks:
     """Follow the chains of a run through its steps.
@@ -246,7 +246,7 @@ def _read_only(value):
         array.flags.writeable = False
     return value
 
-def _csv(table: dict[str, np.ndarray]) -> str:
+def csv_text(table: dict[str, np.ndarray]) -> str:
     """CSV text of a dict of equal-length columns: a header, floats at full precision (repr)."""
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
