@@ -5,7 +5,8 @@ on an error and LAMMPS on several ranks runs under ``mpiexec``: the
 simulation is ``forcechains simulate`` (``mpiexec -n K`` for LAMMPS on K
 ranks, ``--ranks K`` for LIGGGHTS), skipped when the run is done and
 resumed when it has begun (``state.json``); then ``forcechains analyze RUN``
-and, if asked, ``forcechains report RUN``. `forcechains run`, `make run`,
+and, if asked, ``forcechains track RUN`` (when the run has two snapshots or
+more) and ``forcechains report RUN``. `forcechains run`, `make run`,
 `forcechains.crosscheck` and `forcechains.study` all go through
 `run_pipeline`.
 """
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from analysis.run_folder import read_state
+from analysis.run_folder import SNAPSHOT_GLOB, read_state
 
 DONE, REFUSED, FAILED = "done", "refused", "failed"
 
@@ -71,6 +72,7 @@ def run_pipeline(
     ranks: int = 1,
     simulate_extra: tuple[str, ...] = (),
     analyse: bool = True,
+    track: bool = False,
     report: bool = False,
     log: TextIO | None = None,
     environment: dict[str, str] | None = None,
@@ -89,22 +91,28 @@ def run_pipeline(
         MPI ranks of the simulation.
     simulate_extra : tuple of str
         More ``forcechains simulate`` arguments (``--max-dt-ratio``, ``--no-snapshots``).
-    analyse, report : bool
-        Run ``forcechains analyze`` and ``forcechains report`` after the simulation.
+    analyse, track, report : bool
+        Run ``forcechains analyze``, ``forcechains track`` (with `analyse`,
+        skipped when the run has fewer than two snapshots: nothing to
+        track) and ``forcechains report`` after the simulation.
     log : text stream, optional
         Where each command and its output go (default: this process's stdout and stderr).
     environment : dict, optional
         The subprocesses' environment (default: this process's).
     """
-    steps = []
+    steps = []  # (command, whether to run it, asked when its turn comes)
     simulate = simulate_arguments(folder, scene, engine, ranks, simulate_extra)
     if simulate is not None:
-        steps.append(forcechains_command(*simulate, ranks=ranks if engine == "lammps" else 1))
+        steps.append((forcechains_command(*simulate, ranks=ranks if engine == "lammps" else 1), None))
     if analyse:
-        steps.append(forcechains_command("analyze", str(folder)))
+        steps.append((forcechains_command("analyze", str(folder)), None))
+    if analyse and track:
+        steps.append((forcechains_command("track", str(folder)), lambda: len(list(folder.glob(SNAPSHOT_GLOB))) >= 2))
     if report:
-        steps.append(forcechains_command("report", str(folder)))
-    for command in steps:
+        steps.append((forcechains_command("report", str(folder)), None))
+    for command, wanted in steps:
+        if wanted is not None and not wanted():
+            continue
         if log is not None:
             log.write(f"$ forcechains {' '.join(command[command.index('forcechains') + 1:])}\n")
             log.flush()

@@ -2,7 +2,8 @@
 
 One run folder gives the figures and a table per depth; several (seeds of
 one scene) add mean +- standard deviation of every statistic and error bars
-on the evolution figures. Writes ``report.md`` and ``report.html`` (PNGs
+on the evolution figures. Run folders tracked by ``forcechains track`` add
+the section "Chains through time" (`forcechains.report_tracks`). Writes ``report.md`` and ``report.html`` (PNGs
 embedded) with the figures, into ``RUN/report/`` unless ``--out`` says
 otherwise.
 """
@@ -23,6 +24,7 @@ from analysis.region import under_punch_box
 from analysis.run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
 
 from .environment import SOFTWARE, installed_versions, python_and_machine
+from .report_tracks import tracks_section
 
 PAPER = {
     "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
@@ -145,13 +147,15 @@ def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
         plots.punch_force(out / "punch-force.png", curve_depth * bed, curve_force, np.array(depths) * bed)
         figures.append(out / "punch-force.png")
 
-    markdown = _markdown(folders, scene, runs, depths, figures, notes, alpha, time.perf_counter() - started)
+    section, section_figures = tracks_section(folders, out)
+    markdown = _markdown(folders, scene, runs, depths, figures, notes, alpha, time.perf_counter() - started, section)
     (out / "report.md").write_text(markdown)
-    (out / "report.html").write_text(_html(markdown, figures))
+    (out / "report.html").write_text(_html(markdown, figures + section_figures))
     return out / "report.md"
 
 
-def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_seconds) -> str:
+def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_seconds, sections=()) -> str:
+    """The report's Markdown; `sections` (lines, e.g. "Chains through time") come before the figures."""
     seeds = len(runs)
     lines = [f"# Force chains under a flat punch: {scene.get('scene', {}).get('name', folders[0].name)}", ""]
     lines += [f"Run folder{'s' if seeds > 1 else ''}: " + ", ".join(f"`{f}`" for f in folders)
@@ -201,6 +205,7 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
               "(10% by default) at the Table I speed.",
               "* The paper leaves the walk order and branch choice open; this project's exact rules are in the "
               "README ('How chains are found').", ""]
+    lines += list(sections)
     lines += ["## Figures", ""]
     lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
     lines += ["", "## Scene", "", "```toml", (folders[0] / SCENE_FILE).read_text().strip(), "```", ""]
