@@ -283,3 +283,21 @@ def punch_force(path: Path, displacement: np.ndarray, force: np.ndarray, snapsho
     axis.set_title("Punch reaction force against displacement (grey: snapshots)")
     axis.grid(alpha=0.3)
     _save(figure, path)
+
+
+def matching_rates(path: Path, spacing_percent: list[float], series: dict[str, tuple[list, list]], title: str) -> None:
+    """Matching rate against snapshot spacing (% of bed height, log axis); `series` name -> (means, spreads or None)."""
+    figure, axis = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    for name, (means, spreads) in series.items():
+        errors = [np.nan if spread is None else spread for spread in spreads]
+        values = [np.nan if mean is None else mean for mean in means]
+        axis.errorbar(spacing_percent, values, yerr=errors, marker="o", capsize=3, label=name)
+    axis.set_xscale("log")
+    axis.set_xticks(spacing_percent, [f"{value:g}" for value in spacing_percent])
+    axis.set_xlabel("snapshot spacing (% of bed height)")
+    axis.set_ylabel("matching rate (chains continued)")
+    axis.set_ylim(0.0, 1.0)
+    axis.set_title(title, fontsize=10)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    _save(figure, path)

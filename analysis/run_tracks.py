@@ -202,15 +202,39 @@ def track_run(folder: Path, min_overlap: float = MIN_OVERLAP, window: Box | None
     except InputError as error:
         raise InputError(f"{folder}: {error}") from None
     bed_height = float(scene["box"]["bed_height"])
-    under_steps, under_chains = [], []
-    for step in steps:
-        inside = box_mask(step.positions, *window_at(window, step.label, bed_height, follow_punch))
-        kept = np.flatnonzero(chains_mostly_inside(step.chains, step.ids, inside))
-        under_chains.append(kept)
-        under_steps.append(ChainStep(step.label, step.ids, [step.chains[k] for k in kept], step.sigma3, step.positions))
+    under_steps, under_chains = steps_in_window(steps, window, bed_height, follow_punch)
     under = track_chains(under_steps, min_overlap)
     return RunTracks(folder, whole, under, tuple(under_chains), tuple(steps), window, follow_punch, bed_height, default,
                      analysis_region)
+
+
+def steps_in_window(steps: list[ChainStep], window: Box, bed_height: float,
+                    follow_punch: bool) -> tuple[list[ChainStep], list[np.ndarray]]:
+    """The steps restricted to their chains under the punch (`MAJORITY_RULE`), and which chains those are.
+
+    Parameters
+    ----------
+    steps : list of ChainStep
+        With positions (m), labelled by depth (fraction of `bed_height`).
+    window : Box
+        At depth 0, m.
+    bed_height : float, m
+    follow_punch : bool
+        Move the window down by depth x `bed_height`.
+
+    Returns
+    -------
+    steps : list of ChainStep
+    chains : list of (C_t,) int64
+        Per step, the indices of the kept chains among the step's chains.
+    """
+    kept_steps, kept_chains = [], []
+    for step in steps:
+        inside = box_mask(step.positions, *window_at(window, step.label, bed_height, follow_punch))
+        kept = np.flatnonzero(chains_mostly_inside(step.chains, step.ids, inside))
+        kept_chains.append(kept)
+        kept_steps.append(ChainStep(step.label, step.ids, [step.chains[k] for k in kept], step.sigma3, step.positions))
+    return kept_steps, kept_chains
 
 
 def track_tables(tracks: ChainTracks) -> dict[str, dict[str, np.ndarray]]:
