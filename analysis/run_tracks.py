@@ -193,19 +193,41 @@ def track_run(folder: Path, min_overlap: float = MIN_OVERLAP, window: Box | None
     scene = read_run_scene(folder)
     steps, analysis_region = run_steps(folder)
     default = window is None
-    window = under_punch_box(scene) if default else window
-    dimension = steps[0].positions.shape[1]
-    if any(len(corner) != dimension for corner in window):
-        raise InputError(f"{folder}: the window {window} has not the run's {dimension} dimensions")
     try:
-        whole = track_chains(steps, min_overlap)
+        return track_steps(folder, steps, under_punch_box(scene) if default else window, float(scene["box"]["bed_height"]),
+                           follow_punch, min_overlap, default, analysis_region)
     except InputError as error:
         raise InputError(f"{folder}: {error}") from None
-    bed_height = float(scene["box"]["bed_height"])
+
+
+def track_steps(folder: Path, steps: list[ChainStep], window: Box, bed_height: float, follow_punch: bool = True,
+                min_overlap: float = MIN_OVERLAP, default_window: bool = False,
+                analysis_region: dict | None = None) -> RunTracks:
+    """Track `steps` (labelled by depth, with positions), whole bed and under the punch; see `track_run`.
+
+    Parameters
+    ----------
+    folder : Path
+        The run folder the tracks belong to (where `write_run_tracks` writes them).
+    steps : list of ChainStep
+    window : Box
+        At depth 0, m.
+    bed_height : float, m
+    follow_punch, min_overlap
+        As `track_run`.
+    default_window : bool
+        `window` is the report's.
+    analysis_region : dict, optional
+        The analysis documents' ``region``.
+    """
+    dimension = steps[0].positions.shape[1] if steps and steps[0].positions is not None else None
+    if dimension is not None and any(len(corner) != dimension for corner in window):
+        raise InputError(f"the window {window} has not the run's {dimension} dimensions")
+    whole = track_chains(steps, min_overlap)
     under_steps, under_chains = steps_in_window(steps, window, bed_height, follow_punch)
     under = track_chains(under_steps, min_overlap)
-    return RunTracks(folder, whole, under, tuple(under_chains), tuple(steps), window, follow_punch, bed_height, default,
-                     analysis_region)
+    return RunTracks(folder, whole, under, tuple(under_chains), tuple(steps), window, follow_punch, bed_height,
+                     default_window, analysis_region)
 
 
 def steps_in_window(steps: list[ChainStep], window: Box, bed_height: float,

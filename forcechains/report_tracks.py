@@ -104,11 +104,12 @@ def _answer(where: str, sums: list[dict[str, float]]) -> str:
             f"rearrangements by {_signed([s['from_rearranges'] for s in sums])}; from one depth to the next, "
             f"{_cell([100 * s['ends_share'] for s in sums], *PERCENT)}% of the chains end and new ones amounting to "
             f"{_cell([100 * s['begins_share'] for s in sums], *PERCENT)}% of them begin. ")
-    if falls and -np.mean(breakdown) > np.mean(formation):
+    if falls and np.mean(breakdown) < 0 and np.mean(breakdown) <= mean:
         text += ("So the fall comes from existing chains breaking down faster than new ones form, as the paper "
                  "suggests.")
     elif falls:
-        text += "So the fall is not carried by chains breaking down: formation does not keep up with it."
+        text += ("So the fall is not carried by chains breaking down alone: beginning, merging and rearranging "
+                 "lower the count too.")
     else:
         text += ("So there is no fall to explain: chains break down all along, but at least as many form, and "
                  "these numbers do not support the paper's conjecture here.")
