@@ -118,10 +118,9 @@ class RunTracks:
         transitions = self.whole.labels.shape[0] - 1
         leaving = (under["departure"] == "ends") & (whole["departure"][whole_row] != "ends")
         entering = (under["arrival"] == "begins") & (whole["arrival"][whole_row] != "begins")
-        return {
-            "ends_leaving": np.bincount(under["step"][leaving], minlength=transitions)[:transitions],
-            "begins_entering": np.bincount(under["step"][entering] - 1, minlength=transitions),
-        }
+        counts = (np.bincount(under["step"][leaving], minlength=transitions)[:transitions],
+                  np.bincount(under["step"][entering] - 1, minlength=transitions))
+        return dict(zip(CROSSING_COLUMNS, counts))
 
     def settings(self) -> dict:
         """The content of ``tracking.json``: how these tracks were made."""

@@ -19,6 +19,7 @@ from pathlib import Path
 from analysis.finder import BRANCHING, ForceChains
 from analysis.io.liggghts import DEFAULT_KEYWORDS
 from analysis.projection import PLANES
+from forcechains.cli.arguments import number_between
 
 FORMATS = ("csv", "lammps", "liggghts")
 
@@ -106,13 +107,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def alpha_degrees(text: str) -> float:
     """Parse --alpha: a number of degrees in [0, 90]."""
-    try:
-        alpha = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 <= alpha <= 90.0:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 90 degrees, got {text}")
-    return alpha
+    return number_between(text, 0.0, 90.0, " degrees")
 
 
 def keyword_list(text: str) -> tuple[str, ...]:

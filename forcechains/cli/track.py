@@ -20,6 +20,7 @@ import argparse
 from pathlib import Path
 
 from forcechains.cli.analyze import region_bounds
+from forcechains.cli.arguments import number_between
 
 NAME = "track"
 
@@ -41,13 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def overlap_fraction(text: str) -> float:
     """Parse --min-overlap: a number in [0, 1]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {text}")
-    return value
+    return number_between(text, 0.0, 1.0)
 
 
 def run(args: argparse.Namespace) -> int:
