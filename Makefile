@@ -32,7 +32,7 @@ test-slow: setup
 bench: setup
 	$(BIN)/python -m benchmarks.run
 
-# simulate (resuming if the run folder holds a run), analyse and report one scene (forcechains.pipeline).
+# simulate (resuming if the run folder holds a run), analyse, track and report one scene (forcechains.pipeline).
 # make run SCENE=inputs/punch-tiny.toml runs another scene the same way.
 run: setup
 	$(BIN)/forcechains run $(SCENE) --out $(RUN_DIR) --ranks $(RANKS)

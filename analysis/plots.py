@@ -213,6 +213,8 @@ def chain_events(path: Path, events: dict[str, np.ndarray], title: str) -> None:
         above, below = np.where(value >= 0, above + value, above), np.where(value < 0, below + value, below)
     change.plot(middle, events["change"], "ko-", markersize=3, label="net change")
     change.axhline(0.0, color="0.5", linewidth=0.6)
+    top, bottom = max(float(above.max(initial=0.0)), 1.0), min(float(below.min(initial=0.0)), -1.0)
+    change.set_ylim(1.08 * bottom, 1.08 * top)  # the stacked bars' full height (autoscale stops at the last bar's base)
     change.set_ylabel("change in the number of chains")
     change.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     for axis in (counts, change):

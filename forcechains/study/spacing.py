@@ -11,7 +11,7 @@ For each seed s (the scene's seed, then the next ones) three runs, in ``WORK/see
 * ``coarse``: a branch of it from its ``settle_level`` restart (the same bed), snapshots every
   ``--coarse-step`` (1%) of the bed height to ``--final-depth`` (10%);
 * ``fine``: the same branch with snapshots every ``--fine`` step (0.1%) between its two bounds
-  (4% and 6%) added: 20 more LAMMPS set-ups (each depth gets one, README "Simulating the punch").
+  (4% and 6%) added: 18 more LAMMPS set-ups (each depth gets one, README "Simulating the punch").
 
 Both branches are analysed and tracked (``RUN/tracks/``). Then (`forcechains.study.spacing_measure`):
 

@@ -22,11 +22,12 @@ import numpy as np
 
 from analysis.compare import compare_pair
 from analysis.region import under_punch_box
-from analysis.run_folder import read_run_analyses, read_run_scene, write_atomically
+from analysis.run_folder import read_run_analyses, read_run_scene, read_state, write_atomically
 from analysis.run_tracks import pooled_matching_rate, run_steps, steps_in_window
 from analysis.tracking import track_chains
 
 from ..environment import installed_versions, python_and_machine
+from .plan import BASE
 from .spacing import COARSE, FINE, SpacingOptions
 
 STATISTICS = ("n_chains", "fraction_high_stress", "fraction_in_chains", "mean_length", "decay_length")
@@ -130,9 +131,25 @@ def measure(work: Path, seeds: list[int], options: SpacingOptions) -> dict[str, 
     summary = summarise(matching, setups)
     coarse = options.coarse_depths()
     focus = [d for d in coarse if options.fine_from <= d <= options.fine_to] + [options.final_depth]
+    run_seconds = sum(sum((read_state(work / f"seed-{seed}" / run) or {}).get("wall_seconds", {}).values())
+                      for seed in seeds for run in (BASE, COARSE, FINE))
     return {"matching_rows": matching, "setup_rows": setups, "matching": summary["matching"],
             "setups": summary["setups"], "focus": focus, "added_setups": len(options.fine_depths()) - len(coarse),
-            "fine_range": f"{100 * options.fine_from:g}-{100 * options.fine_to:g}%"}
+            "fine_range": f"{100 * options.fine_from:g}-{100 * options.fine_to:g}%", "fine_from": options.fine_from,
+            "run_seconds": run_seconds,
+            "chance_beyond": chance_beyond(len(seeds))}
+
+
+def chance_beyond(seeds: int, samples: int = 100_000) -> float | None:
+    """Share of cells beyond the spread when nothing changes: two groups of `seeds` normal values, the criterion above.
+
+    A seeded Monte Carlo estimate (about 0.21 for three seeds a side); None for one seed (no spread).
+    """
+    if seeds < 2:
+        return None
+    draws = np.random.default_rng(0).normal(size=(2, samples, seeds))
+    difference = np.abs(draws[0].mean(axis=1) - draws[1].mean(axis=1))
+    return float(np.mean(difference > np.maximum(draws[0].std(axis=1, ddof=1), draws[1].std(axis=1, ddof=1))))
 
 
 def _csv(rows: list[dict]) -> str:
@@ -153,8 +170,10 @@ def _value(mean: float | None, spread: float | None, digits: int = 3) -> str:
 def markdown(results: dict[str, list[dict]], scene: Path, command: str, elapsed: float, workers: int) -> str:
     """spacing.md: the matching rate by spacing, the set-ups' effect, and what they say."""
     lines = ["# Snapshot spacing and chain tracking", "",
-             f"Scene `{scene}`; made with `{command}` in {elapsed / 60:.1f} minutes ({workers} run(s) at a time, one "
-             f"core each); {python_and_machine()}, " + ", ".join(installed_versions()) + ".", "",
+             f"Scene `{scene}`; made with `{command}` ({workers} run(s) at a time, one core each): the runs took "
+             f"{results['run_seconds'] / 60:.1f} minutes of wall time in all (their phases, from state.json), this "
+             f"measurement {elapsed / 60:.1f} minutes; {python_and_machine()}, " + ", ".join(installed_versions()) + ".",
+             "",
              "## Matching rate against snapshot spacing", "",
              "Share of the chains at one snapshot that are continued at the next (whole bed, and under the punch), "
              "survival of the first snapshot's tracks to the range's last, and ends and begins per chain per "
@@ -191,16 +210,20 @@ def conclusions(results: dict[str, list[dict]]) -> list[str]:
         rates = ", ".join(f"{_value(row['matching_rate'], row['matching_rate_sd'], 2)} at {100 * row['spacing']:g}%"
                           for row in fine)
         lines.append(f"* Matching rate (whole bed) by spacing over {fine[0]['range']}: {rates}.")
-    after = [row for row in results["setups"] if row["depth"] > 0 and any(abs(row["depth"] - d) < 5e-7
-                                                                          for d in results["focus"])]
+    after = [row for row in results["setups"]  # the focus depths after the first added set-up (before: the same run)
+             if row["depth"] > results["fine_from"] + 5e-7 and any(abs(row["depth"] - d) < 5e-7 for d in results["focus"])]
     judged = [row for row in after if row["beyond_spread"] is not None]
     if not judged:
         lines.append("* One seed: no seed spread to judge the set-ups' effect by; the differences are in the table.")
     else:
         beyond = [f"{row['statistic']} at {100 * row['depth']:g}%" for row in judged if row["beyond_spread"]]
+        chance = results.get("chance_beyond")
         lines.append(f"* The added set-ups change {len(beyond)} of {len(judged)} statistic x depth cells beyond the "
-                     "seed spread" + (f" ({', '.join(beyond)})." if beyond else "."))
-    jaccard = [row for row in after if row["statistic"] == STATISTICS[0] and row["jaccard_in_chains"] is not None]
+                     "seed spread" + (f" ({', '.join(beyond)})" if beyond else "")
+                     + ("" if chance is None else f"; with these seeds, chance alone puts {100 * chance:.0f}% of the "
+                        f"cells ({chance * len(judged):.1f} of {len(judged)}) beyond it when nothing changes") + ".")
+    focus = [row for row in results["setups"] if any(abs(row["depth"] - d) < 5e-7 for d in results["focus"])]
+    jaccard = [row for row in focus if row["statistic"] == STATISTICS[0] and row["jaccard_in_chains"] is not None]
     if jaccard:
         lines.append("* Chain membership of the fine against the coarse run (Jaccard, seed mean): "
                      + ", ".join(f"{row['jaccard_in_chains']:.2f} at {100 * row['depth']:g}%" for row in jaccard) + ".")

@@ -1,0 +1,61 @@
+"""The snapshot-spacing study (forcechains.study.spacing): its depths and scenes, and one tiny run of it."""
+
+from __future__ import annotations
+
+import csv
+import tomllib
+
+import pytest
+
+from analysis import InputError
+from conftest import INPUTS
+from forcechains.study.spacing import COARSE, FINE, SpacingOptions, main, seed_runs
+
+DEFAULT = tomllib.loads((INPUTS / "punch-default.toml").read_text())
+
+
+def test_the_fine_snapshots_are_every_tenth_percent_between_4_and_6_on_top_of_every_percent():
+    options = SpacingOptions()
+    depths = options.fine_depths()
+    assert len(depths) == 29 and len({f"{d:.4f}" for d in depths}) == 29  # distinct snapshot names
+    assert depths[:6] == [0.0, 0.01, 0.02, 0.03, 0.04, 0.041] and depths[-5:] == [0.06, 0.07, 0.08, 0.09, 0.1]
+    assert options.window_depths(0.005) == [0.04, 0.045, 0.05, 0.055, 0.06]
+    assert options.window_depths(0.003) is None  # does not divide 2%
+    assert options.whole_depths(0.02) == [0.0, 0.02, 0.04, 0.06, 0.08, 0.1] and options.whole_depths(0.005) is None
+
+
+def test_each_seed_is_a_bed_and_two_branches_of_it():
+    base, coarse, fine = seed_runs(DEFAULT, 2, SpacingOptions())
+    assert (base.branch, coarse.branch, fine.branch) == (None, "settle_level", "settle_level")
+    assert (coarse.folder, fine.folder) == (COARSE, FINE)
+    assert base.data["punch"]["depths"] == [0.0] and base.data["scene"]["seed"] == 2
+    assert len(coarse.data["punch"]["depths"]) == 11 and len(fine.data["punch"]["depths"]) == 29
+    assert {key: value for key, value in fine.data.items() if key != "punch"} == {
+        key: value for key, value in coarse.data.items() if key != "punch"}
+
+
+def test_snapshots_closer_than_the_names_allow_are_refused_before_any_run():
+    with pytest.raises(InputError, match="differ by at least 1e-4"):
+        seed_runs(DEFAULT, 1, SpacingOptions(fine_step=0.00002, fine_from=0.04, fine_to=0.0401))
+    with pytest.raises(InputError, match="not a multiple"):
+        seed_runs(DEFAULT, 1, SpacingOptions(fine_step=0.003))
+
+
+@pytest.mark.engine("lammps")
+def test_a_tiny_study_runs_measures_and_writes_its_files(tmp_path, capsys):
+    out = tmp_path / "out"
+    status = main(["--scene", str(INPUTS / "punch-tiny.toml"), "--seeds", "1", "--final-depth", "0.02",
+                   "--fine", "0.01,0.02,0.005", "--spacings", "0.005,0.01", "--work", str(tmp_path / "work"),
+                   "--out", str(out)])
+    assert status == 0, capsys.readouterr().err
+    with open(out / "matching.csv", newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    spans = {(row["run"], row["range"], float(row["spacing"])) for row in rows}
+    assert {(FINE, "1-2%", 0.005), (FINE, "1-2%", 0.01), (COARSE, "1-2%", 0.01), (FINE, "0-2%", 0.01)} <= spans
+    with open(out / "setups.csv", newline="") as stream:
+        setups = list(csv.DictReader(stream))
+    at_1 = [row for row in setups if float(row["depth"]) == 0.01]
+    assert at_1 and all(row["coarse"] == row["fine"] and float(row["jaccard_in_chains"]) == 1.0 for row in at_1)
+    text = (out / "spacing.md").read_text()
+    assert "One seed: no seed spread" in text and (out / "matching.png").stat().st_size > 10_000
+    assert (tmp_path / "work" / "seed-1" / FINE / "tracks" / "events.csv").exists()
