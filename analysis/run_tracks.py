@@ -377,6 +377,7 @@ def read_tracking(folder: Path) -> dict:
 
 
 def _column(values: tuple[str, ...]) -> np.ndarray:
+    """One CSV column's text as bool (all True/False), float64 (empty: NaN) or str."""
     if values and all(value in ("True", "False") for value in values):
         return np.array([value == "True" for value in values])
     try:

@@ -48,6 +48,7 @@ def _cell(values: list[float], one: str, mean: str = "{:.1f}", spread: str = "{:
 
 
 def _signed(values: list[float]) -> str:
+    """A count or a change with its sign (`_cell`): ``+3``, or ``-2.7 +- 1.5`` over seeds."""
     return _cell(values, "{:+.0f}", "{:+.1f}")
 
 

@@ -136,6 +136,7 @@ def run_seeds(data: dict, work: Path, options: SpacingOptions, workers: int = 1)
 
 
 def _fractions(text: str) -> tuple[float, ...]:
+    """Parse comma-separated fractions of the bed height, each in [0, 1)."""
     try:
         values = tuple(float(value) for value in text.split(",") if value.strip())
     except ValueError:

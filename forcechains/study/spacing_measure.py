@@ -89,11 +89,13 @@ def setup_rows(work: Path, seeds: list[int]) -> list[dict]:
 
 
 def _spread(values: list[float]) -> float | None:
+    """Sample standard deviation of the values that are numbers; None for fewer than two."""
     values = [v for v in values if v is not None and not np.isnan(v)]
     return statistics.stdev(values) if len(values) > 1 else None
 
 
 def _mean(values: list[float]) -> float | None:
+    """Mean of the values that are numbers; None for none."""
     values = [v for v in values if v is not None and not np.isnan(v)]
     return statistics.fmean(values) if values else None
 
@@ -153,6 +155,7 @@ def chance_beyond(seeds: int, samples: int = 100_000) -> float | None:
 
 
 def _csv(rows: list[dict]) -> str:
+    """CSV text of rows with the same keys (a header from the first); empty for no rows."""
     text = io.StringIO()
     if rows:
         writer = csv.DictWriter(text, fieldnames=list(rows[0]), lineterminator="\n")
@@ -162,6 +165,7 @@ def _csv(rows: list[dict]) -> str:
 
 
 def _value(mean: float | None, spread: float | None, digits: int = 3) -> str:
+    """``mean +- spread`` at `digits` decimals (without the spread when None); ``-`` without a mean."""
     if mean is None or np.isnan(mean):
         return "-"
     return f"{mean:.{digits}f}" + ("" if spread is None else f" +- {spread:.{digits}f}")
