@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from .finder import ForceChains  # noqa: E402
 from .snapshot import Snapshot  # noqa: E402
@@ -134,14 +135,92 @@ def chain_particles(path: Path, snapshot: Snapshot, result: ForceChains, window:
     in_chain = result.chain_id >= 0
     _disks(axis, snapshot, mask & ~in_chain, facecolors="#9bb7d4", edgecolors="none")
     _disks(axis, snapshot, mask & in_chain, facecolors="#d62728", edgecolors="none")
-    index = np.empty(result.ids.max() + 1 if result.ids.size else 0, dtype=np.int64)
-    index[result.ids] = np.arange(result.ids.size)
     if result.branching == "paper":
-        polylines = [snapshot.positions[index[chain]] * MM for chain in result.chains]
-        axis.add_collection(LineCollection(polylines, colors="k", linewidths=0.6))
+        _chain_lines(axis, snapshot, result.chains)
     axis.plot([], [], "o", color="#d62728", label="in a chain")
     axis.plot([], [], "o", color="#9bb7d4", label="not in a chain")
     axis.legend(loc="lower right", fontsize=8, framealpha=0.8)
+    _save(figure, path)
+
+
+def _chain_lines(axis, snapshot: Snapshot, chains: list[np.ndarray]) -> None:
+    """Each chain (particle ids, in order along it) as a thin black polyline through its centres."""
+    index = np.empty(snapshot.ids.max() + 1 if snapshot.ids.size else 0, dtype=np.int64)
+    index[snapshot.ids] = np.arange(snapshot.ids.size)
+    polylines = [snapshot.positions[index[chain]] * MM for chain in chains]
+    axis.add_collection(LineCollection(polylines, colors="k", linewidths=0.6))
+
+
+def chain_ages(path: Path, snapshot: Snapshot, chains: list[np.ndarray], age_percent: np.ndarray, window: Window,
+               title: str, outline: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """A chain map coloured by track age: the particles of each chain by how long its track has lasted.
+
+    Parameters
+    ----------
+    chains : list of (L,) int
+        Particle ids of each chain drawn.
+    age_percent : (C,) float
+        Each chain's track age as indentation since the track began, % of the bed height.
+    outline : (lower, upper) corners, m, optional
+        A box drawn dashed (the window under the punch).
+    """
+    figure, axis = _axes(window, title)
+    mask = window.contains(snapshot.positions, 0.005)
+    age = np.full(snapshot.n_particles, np.nan)
+    if chains:
+        order = np.argsort(snapshot.ids)
+        members = order[np.searchsorted(snapshot.ids[order], np.concatenate(chains))]
+        age[members] = np.repeat(age_percent, [len(chain) for chain in chains])
+    in_chain = ~np.isnan(age)
+    _disks(axis, snapshot, mask & ~in_chain, facecolors="0.88", edgecolors="none")
+    top = float(np.max(age_percent)) if len(age_percent) and np.max(age_percent) > 0 else 1.0
+    disks = _disks(axis, snapshot, mask & in_chain, array=age[mask & in_chain], cmap="viridis", norm=Normalize(0, top))
+    _chain_lines(axis, snapshot, chains)
+    if outline is not None:
+        (x0, y0), (x1, y1) = (corner[:2] * MM for corner in outline)
+        axis.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, linestyle="--", edgecolor="k", linewidth=0.8))
+    _save_with_colorbar(figure, axis, disks, "track age (% of bed height)", path)
+
+
+EVENT_LINES = (("ends", "ends"), ("begins", "begins"), ("splits", "splits"), ("merges", "merges"),
+               ("rearranges", "rearranges"))
+"""Event classes drawn one line each by `chain_events`; persists, grows and shrinks are drawn summed."""
+
+
+def chain_events(path: Path, events: dict[str, np.ndarray], title: str) -> None:
+    """Event counts per transition, and the five contributions to the change in the number of chains, over depth.
+
+    `events` is `ChainTracks.events` (labels are depths, fractions of the
+    bed height). Left: events of each class against the depth at the end of
+    the transition; right: the contributions ``from_<class>`` as bars
+    stacked above and below zero over each transition, and their sum, the
+    net change.
+    """
+    figure, (counts, change) = plt.subplots(1, 2, figsize=(13, 4.3), constrained_layout=True)
+    start, end = 100 * np.asarray(events["label_from"]), 100 * np.asarray(events["label_to"])
+    continued = events["persists"] + events["grows"] + events["shrinks"]
+    counts.plot(end, continued, "o-", markersize=3, label="continue (persist, grow, shrink)")
+    for key, name in EVENT_LINES:
+        counts.plot(end, events[key], "o-", markersize=3, label=name)
+    counts.set_ylabel("events in the transition")
+    counts.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    middle, width = (start + end) / 2, 0.8 * (end - start)
+    above, below = np.zeros(middle.shape), np.zeros(middle.shape)
+    for key, name in EVENT_LINES:
+        value = np.asarray(events[f"from_{key}"], dtype=float)
+        base = np.where(value >= 0, above, below)
+        change.bar(middle, value, width, bottom=base, label=f"from {name}")
+        above, below = np.where(value >= 0, above + value, above), np.where(value < 0, below + value, below)
+    change.plot(middle, events["change"], "ko-", markersize=3, label="net change")
+    change.axhline(0.0, color="0.5", linewidth=0.6)
+    top, bottom = max(float(above.max(initial=0.0)), 1.0), min(float(below.min(initial=0.0)), -1.0)
+    change.set_ylim(1.08 * bottom, 1.08 * top)  # the stacked bars' full height (autoscale stops at the last bar's base)
+    change.set_ylabel("change in the number of chains")
+    change.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    for axis in (counts, change):
+        axis.set_xlabel("indentation depth (% of bed height)")
+        axis.grid(alpha=0.3)
+    figure.suptitle(title, fontsize=10)
     _save(figure, path)
 
 
@@ -205,4 +284,22 @@ def punch_force(path: Path, displacement: np.ndarray, force: np.ndarray, snapsho
     axis.set_ylabel("punch reaction force (N)")
     axis.set_title("Punch reaction force against displacement (grey: snapshots)")
     axis.grid(alpha=0.3)
+    _save(figure, path)
+
+
+def matching_rates(path: Path, spacing_percent: list[float], series: dict[str, tuple[list, list]], title: str) -> None:
+    """Matching rate against snapshot spacing (% of bed height, log axis); `series` name -> (means, spreads or None)."""
+    figure, axis = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    for name, (means, spreads) in series.items():
+        errors = [np.nan if spread is None else spread for spread in spreads]
+        values = [np.nan if mean is None else mean for mean in means]
+        axis.errorbar(spacing_percent, values, yerr=errors, marker="o", capsize=3, label=name)
+    axis.set_xscale("log")
+    axis.set_xticks(spacing_percent, [f"{value:g}" for value in spacing_percent])
+    axis.set_xlabel("snapshot spacing (% of bed height)")
+    axis.set_ylabel("matching rate (chains continued)")
+    axis.set_ylim(0.0, 1.0)
+    axis.set_title(title, fontsize=10)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
     _save(figure, path)

@@ -2,7 +2,8 @@
 
 One run folder gives the figures and a table per depth; several (seeds of
 one scene) add mean +- standard deviation of every statistic and error bars
-on the evolution figures. Writes ``report.md`` and ``report.html`` (PNGs
+on the evolution figures. Run folders tracked by ``forcechains track`` add
+the section "Chains through time" (`forcechains.report_tracks`). Writes ``report.md`` and ``report.html`` (PNGs
 embedded) with the figures, into ``RUN/report/`` unless ``--out`` says
 otherwise.
 """
@@ -19,9 +20,11 @@ import numpy as np
 
 from analysis import plots
 from analysis.finder import find_force_chains
+from analysis.region import under_punch_box
 from analysis.run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
 
 from .environment import SOFTWARE, installed_versions, python_and_machine
+from .report_tracks import tracks_section
 
 PAPER = {
     "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
@@ -53,10 +56,8 @@ def _run_statistics(folder: Path) -> dict[float, dict]:
 
 
 def _window_under_punch(scene: dict) -> plots.Window:
-    width, bed = scene["box"]["width"], scene["box"]["bed_height"]
-    punch = scene.get("punch", {}).get("width", 0.2 * width)
-    half = min(1.5 * punch, width / 2)
-    return plots.Window(width / 2 - half, width / 2 + half, max(0.0, bed - 2 * half), bed + 0.05 * bed, "under the punch")
+    (x0, y0), (x1, y1) = under_punch_box(scene)
+    return plots.Window(x0, x1, y0, y1, "under the punch")
 
 
 def _expected_depths(scene: dict) -> list[float]:
@@ -146,13 +147,15 @@ def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
         plots.punch_force(out / "punch-force.png", curve_depth * bed, curve_force, np.array(depths) * bed)
         figures.append(out / "punch-force.png")
 
-    markdown = _markdown(folders, scene, runs, depths, figures, notes, alpha, time.perf_counter() - started)
+    section, section_figures = tracks_section(folders, out)
+    markdown = _markdown(folders, scene, runs, depths, figures, notes, alpha, time.perf_counter() - started, section)
     (out / "report.md").write_text(markdown)
-    (out / "report.html").write_text(_html(markdown, figures))
+    (out / "report.html").write_text(_html(markdown, figures + section_figures))
     return out / "report.md"
 
 
-def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_seconds) -> str:
+def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_seconds, sections=()) -> str:
+    """The report's Markdown; `sections` (lines, e.g. "Chains through time") come before the figures."""
     seeds = len(runs)
     lines = [f"# Force chains under a flat punch: {scene.get('scene', {}).get('name', folders[0].name)}", ""]
     lines += [f"Run folder{'s' if seeds > 1 else ''}: " + ", ".join(f"`{f}`" for f in folders)
@@ -202,6 +205,7 @@ def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_second
               "(10% by default) at the Table I speed.",
               "* The paper leaves the walk order and branch choice open; this project's exact rules are in the "
               "README ('How chains are found').", ""]
+    lines += list(sections)
     lines += ["## Figures", ""]
     lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
     lines += ["", "## Scene", "", "```toml", (folders[0] / SCENE_FILE).read_text().strip(), "```", ""]
