@@ -36,4 +36,4 @@ def test_two_seeds_give_two_different_valid_runs(tmp_path):
     assert first.n_particles != second.n_particles or (first.positions != second.positions).any()
     again = subprocess.run([sys.executable, "-m", "forcechains", "simulate", "--resume", str(out)],
                            capture_output=True, text=True)
-    assert again.returncode == 0 and again.stderr.count("phase done") == 2
+    assert again.returncode == 0 and again.stderr.count(": simulated, ") == 2  # both seeds, each done
