@@ -10,6 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from .chains import cluster_chains, find_links, start_order, strong_network, walk_chains
+from .readings import VERTICAL_AXIS, banded_strong_network, check_readings, reorder_starts, step3_candidates
 from .snapshot import Snapshot
 from .stats import chain_statistics
 from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
@@ -52,7 +53,16 @@ class ForceChains:
     n_links : int
         Links of eqs. (6)-(7).
     stats : dict
-        See `analysis.stats.chain_statistics`.
+        See `analysis.stats.chain_statistics`; with a `step3` other than
+        ``"walk"``, also ``n_step3_dropped``.
+    step3 : {"walk", "literal", "fixed-point", "linked"}
+        Reading of Section V step 3 used (`find_force_chains`).
+    start : {"stress", "id", "random"}
+        Start order of Section V step 4(a) used.
+    start_seed : int
+        Seed of ``start="random"``.
+    strong_bands : int
+        Horizontal bands of the eq. (5) mean (1: the global mean).
     """
 
     alpha: float
@@ -69,16 +79,39 @@ class ForceChains:
     chain_offsets: np.ndarray
     n_links: int
     stats: dict
+    step3: str = "walk"
+    start: str = "stress"
+    start_seed: int = 0
+    strong_bands: int = 1
 
     @cached_property
     def chains(self) -> list[np.ndarray]:
         """Particle ids of each chain, in order along it: a list of (L,) int64 arrays."""
         return np.split(self.chain_members, self.chain_offsets[1:-1]) if self.chain_offsets.size > 1 else []
 
+    def readings(self) -> dict:
+        """The readings of Section V that differ from the defaults, as JSON keys.
+
+        ``step3``, ``start`` (with ``start_seed`` when ``"random"``) and
+        ``strong_bands``, each only when not the default, so that a default
+        analysis' document is unchanged.
+        """
+        keys: dict = {}
+        if self.step3 != "walk":
+            keys["step3"] = self.step3
+        if self.start != "stress":
+            keys["start"] = self.start
+            if self.start == "random":
+                keys["start_seed"] = self.start_seed
+        if self.strong_bands != 1:
+            keys["strong_bands"] = self.strong_bands
+        return keys
+
     def to_json(self) -> dict:
         """The JSON document of `forcechains analyze` (see README, "Output")."""
         return {
             "alpha": self.alpha,
+            **self.readings(),
             "stats": self.stats,
             "chains": [chain.tolist() for chain in self.chains],
             "particles": {
@@ -108,7 +141,8 @@ class ForceChains:
             Consecutive pieces of the JSON text.
         """
         particles = {"id": self.ids, "sigma3": self.sigma3, "high_stress": self.high_stress, "chain": self.chain_id}
-        document = {**(labels or {}), "alpha": self.alpha, "stats": self.stats, "chains": None, "particles": None}
+        document = {**(labels or {}), "alpha": self.alpha, **self.readings(), "stats": self.stats, "chains": None,
+                    "particles": None}
         yield "{"
         for k, (key, value) in enumerate(document.items()):
             if key == "chains":
@@ -158,6 +192,10 @@ def find_force_chains(
     branching: str = "paper",
     region: np.ndarray | None = None,
     mean_filter: bool = True,
+    step3: str = "walk",
+    start: str = "stress",
+    start_seed: int = 0,
+    strong_bands: int = 1,
 ) -> ForceChains:
     """Particle stress, principal stress, strong network, links and chains.
 
@@ -189,20 +227,49 @@ def find_force_chains(
         which is what the Force-Chain Finder of Ejtehadi et al. does in
         practice (README, "Against the Force-Chain Finder"); `high_stress`
         still reports eq. (5).
+    step3 : {"walk", "literal", "fixed-point", "linked"}
+        Section V step 3 (drop highly stressed particles with fewer than two
+        highly stressed contact neighbours). ``"walk"`` (default, the
+        project's reading): not applied, the walk's minimum length does its
+        work. ``"literal"``: applied once before the walk; ``"fixed-point"``:
+        repeated until nothing drops; ``"linked"``: counting only the
+        neighbours linked by eqs. (6)-(7), one pass
+        (`analysis.readings.step3_candidates`). Dropped particles stay
+        `high_stress` but are in no chain; ``stats["n_step3_dropped"]``
+        counts them.
+    start : {"stress", "id", "random"}
+        Section V step 4(a), the start particles' order: |sigma3|
+        descending, ties by id (default); id ascending; or a permutation
+        from ``numpy.random.default_rng(start_seed)``
+        (`analysis.readings.reorder_starts`).
+    start_seed : int
+        Seed of ``start="random"``, >= 0.
+    strong_bands : int
+        Eq. (5) with its mean taken per horizontal band: the (region's)
+        particles split into this many bands of equal height by y between
+        the lowest and highest centre (`analysis.readings.banded_strong_network`).
+        1 (default): the mean over all particles.
 
     Returns
     -------
     ForceChains
     """
+    check_readings(step3, start, start_seed, strong_bands)
     sigma = particle_stress(snapshot, volume, thickness)
     principal = principal_stresses(sigma, isotropic_tol)
     inside = np.ones(snapshot.n_particles, dtype=bool) if region is None else np.asarray(region, dtype=bool)
     if inside.shape != (snapshot.n_particles,) or not inside.any():
         raise ValueError("region must be a non-empty boolean mask over the particles")
-    high = strong_network(principal.sigma3, inside)
+    if strong_bands == 1:
+        high = strong_network(principal.sigma3, inside)
+    else:
+        high = banded_strong_network(principal.sigma3, snapshot.positions[:, VERTICAL_AXIS], strong_bands, inside)
     candidate = (high if mean_filter else inside) & principal.defined
-    links = find_links(snapshot, principal.direction, candidate, alpha)
-    order = start_order(principal.sigma3, snapshot.ids, links)
+    if step3 == "walk":
+        links = find_links(snapshot, principal.direction, candidate, alpha)
+    else:
+        kept, links = step3_candidates(snapshot, principal.direction, candidate, alpha, step3)
+    order = reorder_starts(start_order(principal.sigma3, snapshot.ids, links), snapshot.ids, start, start_seed)
     if branching == "paper":
         walks = walk_chains(links, order, min_length)
     elif branching == "all":
@@ -219,6 +286,8 @@ def find_force_chains(
         n_links=links.count,
         min_length=min_length,
     )
+    if step3 != "walk":
+        stats["n_step3_dropped"] = int(np.count_nonzero(candidate & ~kept))
     return ForceChains(
         alpha=float(alpha),
         branching=branching,
@@ -234,4 +303,8 @@ def find_force_chains(
         chain_offsets=walks.offsets,
         n_links=links.count,
         stats=stats,
+        step3=step3,
+        start=start,
+        start_seed=int(start_seed),
+        strong_bands=int(strong_bands),
     )

@@ -262,6 +262,56 @@ def _high_stress_eq5(sigma3: list[float]) -> tuple[list[bool], float]:
     return [abs(s) > mean for s in sigma3], mean
 
 
+def _high_stress_bands_eq5(sigma3: list[float], y: list[float], bands: int) -> list[bool]:
+    """Eq. (5) per horizontal band: |sigma3_j| > mean |sigma3| over the band of j (strict).
+
+    The band of a particle at height y (m) is
+    ``floor((y - min y) / (max y - min y) * bands)``, the highest particle in
+    the last band (band 0 for all when the heights are equal); each band's
+    mean is ``math.fsum`` over its members divided by their number.
+    """
+    low, high = min(y), max(y)
+    band = []
+    for height in y:
+        k = 0 if high == low else min(bands - 1, math.floor((height - low) / (high - low) * bands))
+        band.append(k)
+    total: dict[int, list[float]] = {}
+    for k, s in zip(band, sigma3):
+        total.setdefault(k, []).append(abs(s))
+    mean = {k: math.fsum(values) / len(values) for k, values in total.items()}
+    return [abs(s) > mean[k] for k, s in zip(band, sigma3)]
+
+
+def _step3_section_v(
+    snapshot: Snapshot, axes: list[Vector | None], high: list[bool], cos_alpha: float, step3: str
+) -> list[bool]:
+    """Section V step 3 before the walk: the highly stressed particles that may still link.
+
+    A candidate (highly stressed, defined axis) with fewer than two
+    candidate neighbours through particle-particle contacts is dropped:
+    once (``"literal"``), pass after pass until none drops
+    (``"fixed-point"``), or, for ``"linked"``, counting only the neighbours
+    linked to it by eqs. (6)-(7), in one pass. ``"walk"`` drops nothing.
+    """
+    kept = [h and a is not None for h, a in zip(high, axes)]
+    if step3 == "walk":
+        return kept
+    if step3 == "linked":
+        neighbours, _ = _links_eq6_7(snapshot, axes, kept, cos_alpha)
+        return [k and len(neighbours[i]) >= 2 for i, k in enumerate(kept)]
+    while True:
+        contacts: list[set[int]] = [set() for _ in kept]
+        for i, j in snapshot.pairs.tolist():
+            if kept[i] and kept[j]:
+                contacts[i].add(j)
+                contacts[j].add(i)
+        dropped = [i for i, k in enumerate(kept) if k and len(contacts[i]) < 2]
+        for i in dropped:
+            kept[i] = False
+        if step3 == "literal" or not dropped:
+            return kept
+
+
 def _axis_cosine_eq6_7(branch: Vector, axis: Vector) -> float | None:
     """|cos| of the angle between a branch vector and an axis, eqs. (6)-(7).
 
@@ -354,19 +404,29 @@ def _walk_section_v(
 
 def _chains_section_v(
     snapshot: Snapshot, sigma3: list[float], axes: list[Vector | None],
-    high: list[bool], neighbours: list[set[int]],
+    high: list[bool], neighbours: list[set[int]], start_rule: str = "stress", seed: int = 0,
 ) -> list[list[int]]:
     """Force chains of Section V step 4, as lists of particle indices.
 
     Starts are the high-stress particles with a defined axis, by |sigma3|
-    descending then id ascending, skipping those already in a chain. A walk
-    backward + start + forward of three or more particles is accepted and
-    its particles are used up; shorter walks are discarded.
+    descending then id ascending (``start_rule="stress"``), skipping those
+    already in a chain. With ``"id"``, the linked ones among them by id
+    ascending; with ``"random"``, that id-ascending list permuted by
+    ``numpy.random.default_rng(seed).permutation`` (the one shared piece:
+    the same pseudo-random numbers). A walk backward + start + forward of
+    three or more particles is accepted and its particles are used up;
+    shorter walks are discarded.
     """
     ids = snapshot.ids.tolist()
     x = snapshot.positions.tolist()
     starts = [i for i in range(len(ids)) if high[i] and axes[i] is not None]
-    starts.sort(key=lambda i: (-abs(sigma3[i]), ids[i]))
+    if start_rule == "stress":
+        starts.sort(key=lambda i: (-abs(sigma3[i]), ids[i]))
+    else:
+        starts = sorted((i for i in starts if neighbours[i]), key=lambda i: ids[i])
+        if start_rule == "random":
+            permutation = np.random.default_rng(seed).permutation(len(starts)).tolist()
+            starts = [starts[k] for k in permutation]
     used: set[int] = set()
     chains: list[list[int]] = []
     for start in starts:
@@ -448,6 +508,10 @@ def reference_force_chains(
     volume: str | np.ndarray = "auto",
     thickness: float = 1.0,
     isotropic_tol: float = 1e-10,
+    step3: str = "walk",
+    start: str = "stress",
+    start_seed: int = 0,
+    strong_bands: int = 1,
 ) -> ReferenceResult:
     """Find force chains by the algorithm of Peters et al. (2005), slowly and plainly.
 
@@ -464,6 +528,14 @@ def reference_force_chains(
         Disk thickness for ``volume="disk"``.
     isotropic_tol : float
         Relative gap below which sigma3 has no defined direction.
+    step3 : {"walk", "literal", "fixed-point", "linked"}
+        Section V step 3 before the walk (`_step3_section_v`); "walk": not applied.
+    start : {"stress", "id", "random"}
+        Order of the start particles (`_chains_section_v`).
+    start_seed : int
+        Seed of ``start="random"``.
+    strong_bands : int
+        Eq. (5) per horizontal band of y (`_high_stress_bands_eq5`); 1: the global mean.
 
     Returns
     -------
@@ -476,6 +548,14 @@ def reference_force_chains(
         no particles, or a pair contact with coincident centres and no contact point.
     """
     cos_alpha = _cos_alpha(alpha)
+    if step3 not in ("walk", "literal", "fixed-point", "linked"):
+        raise ValueError(f"unknown step3 reading {step3!r}")
+    if start not in ("stress", "id", "random"):
+        raise ValueError(f"unknown start order {start!r}")
+    if not (isinstance(start_seed, int) and start_seed >= 0):
+        raise ValueError(f"start_seed must be an integer >= 0, got {start_seed!r}")
+    if not (isinstance(strong_bands, int) and not isinstance(strong_bands, bool) and strong_bands >= 1):
+        raise ValueError(f"strong_bands must be an integer >= 1, got {strong_bands!r}")
     n, d = snapshot.n_particles, snapshot.dimension
     if n == 0:
         raise ValueError("no particles")
@@ -488,13 +568,19 @@ def reference_force_chains(
         sigma3.append(s3)
         axes.append(axis)
     high, mean_abs_sigma3 = _high_stress_eq5(sigma3)
-    neighbours, n_links = _links_eq6_7(snapshot, axes, high, cos_alpha)
-    chains = _chains_section_v(snapshot, sigma3, axes, high, neighbours)
+    if strong_bands > 1:
+        high = _high_stress_bands_eq5(sigma3, [p[1] for p in snapshot.positions.tolist()], strong_bands)
+    linking = _step3_section_v(snapshot, axes, high, cos_alpha, step3)
+    neighbours, n_links = _links_eq6_7(snapshot, axes, linking, cos_alpha)
+    chains = _chains_section_v(snapshot, sigma3, axes, linking, neighbours, start, start_seed)
 
     ids = snapshot.ids.tolist()
     chain_id = np.full(n, -1, dtype=np.int64)
     for index, chain in enumerate(chains):
         chain_id[chain] = index
+    stats = _chain_stats(snapshot, chains, high, axes, n_links, mean_abs_sigma3)
+    if step3 != "walk":
+        stats["n_step3_dropped"] = sum(h and a is not None and not k for h, a, k in zip(high, axes, linking))
     nan_row = [math.nan] * d
     return ReferenceResult(
         sigma=np.array(stress, dtype=np.float64).reshape(n, d, d),
@@ -505,5 +591,5 @@ def reference_force_chains(
         high_stress=np.array(high, dtype=bool),
         chain_id=chain_id,
         chains=[[ids[i] for i in chain] for chain in chains],
-        stats=_chain_stats(snapshot, chains, high, axes, n_links, mean_abs_sigma3),
+        stats=stats,
     )

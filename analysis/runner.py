@@ -68,6 +68,14 @@ class AnalysisOptions:
         Write an OVITO dump and a VTK file beside each JSON.
     mean_filter : bool
         Only highly stressed particles link (eq. 5; False: the Force-Chain Finder's practice).
+    step3 : {"walk", "literal", "fixed-point", "linked"}
+        Reading of Section V step 3 (`find_force_chains`; default "walk").
+    start_order : {"stress", "id", "random"}
+        Start order of Section V step 4(a) (`find_force_chains`'s ``start``; default "stress").
+    start_seed : int
+        Seed of ``start_order="random"``.
+    strong_bands : int
+        Horizontal bands of the eq. (5) mean (1: over all particles).
     """
 
     alpha: float = 45.0
@@ -77,6 +85,10 @@ class AnalysisOptions:
     follow_punch: bool = False
     viewers: bool = False
     mean_filter: bool = True
+    step3: str = "walk"
+    start_order: str = "stress"
+    start_seed: int = 0
+    strong_bands: int = 1
 
     def region_label(self) -> dict:
         """``{"region": {"lower": [...], "upper": [...], "follow_punch": bool}}`` (m, at depth 0), or {} without one.
@@ -95,7 +107,8 @@ class AnalysisOptions:
         if self.region is not None:
             mask = box_region(snapshot, *lowered(self.region, shift))
         return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask,
-                                 mean_filter=self.mean_filter)
+                                 mean_filter=self.mean_filter, step3=self.step3, start=self.start_order,
+                                 start_seed=self.start_seed, strong_bands=self.strong_bands)
 
 
 @dataclass(frozen=True)

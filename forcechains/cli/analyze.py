@@ -19,6 +19,7 @@ from pathlib import Path
 from analysis.finder import BRANCHING, ForceChains
 from analysis.io.liggghts import DEFAULT_KEYWORDS
 from analysis.projection import PLANES
+from analysis.readings import START, STEP3
 from forcechains.cli.arguments import number_between
 
 FORMATS = ("csv", "lammps", "liggghts")
@@ -84,6 +85,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "ones (to reproduce the Force-Chain Finder; not the paper's method)",
     )
     parser.add_argument(
+        "--step3",
+        choices=STEP3,
+        default="walk",
+        help="Section V step 3 (drop highly stressed particles with fewer than two highly stressed contact "
+        "neighbours): walk: left to the walk's minimum length (default); literal: applied once before the walk; "
+        "fixed-point: repeated until nothing drops; linked: counting only neighbours linked by eqs. 6-7 (one pass)",
+    )
+    parser.add_argument(
+        "--start-order",
+        choices=START,
+        default="stress",
+        help="order of the walks' start particles (step 4a): stress: |sigma3| descending, ties by id (default); "
+        "id: id ascending; random: a permutation seeded by --start-seed",
+    )
+    parser.add_argument("--start-seed", type=non_negative_int, default=0, metavar="N",
+                        help="seed of --start-order random, an integer >= 0 (default 0)")
+    parser.add_argument(
+        "--strong-bands",
+        type=positive_int,
+        default=1,
+        metavar="N",
+        help="take the eq. 5 mean per horizontal band: N bands of equal height in y between the lowest and "
+        "highest particle (default 1: the mean over all particles)",
+    )
+    parser.add_argument(
         "--region",
         type=region_bounds,
         metavar="X0,X1,Y0,Y1[,Z0,Z1]",
@@ -108,6 +134,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def alpha_degrees(text: str) -> float:
     """Parse --alpha: a number of degrees in [0, 90]."""
     return number_between(text, 0.0, 90.0, " degrees")
+
+
+def positive_int(text: str) -> int:
+    """Parse an integer >= 1 (--strong-bands)."""
+    return _int_at_least(text, 1)
+
+
+def non_negative_int(text: str) -> int:
+    """Parse an integer >= 0 (--start-seed)."""
+    return _int_at_least(text, 0)
+
+
+def _int_at_least(text: str, low: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text}")
+    return value
 
 
 def keyword_list(text: str) -> tuple[str, ...]:
@@ -150,7 +196,8 @@ def run(args: argparse.Namespace) -> int:
 
     options = AnalysisOptions(alpha=args.alpha, thickness=args.thickness, branching=args.branching,
                               region=args.region, follow_punch=args.follow_punch, viewers=args.viewers,
-                              mean_filter=args.mean_filter)
+                              mean_filter=args.mean_filter, step3=args.step3, start_order=args.start_order,
+                              start_seed=args.start_seed, strong_bands=args.strong_bands)
     if args.follow_punch and (args.run_folder is None or args.region is None):
         args.parser.error("--follow-punch needs a RUN folder and a --region")
     if args.run_folder is not None:
