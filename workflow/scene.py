@@ -158,11 +158,16 @@ class Fill:
     """Initial placement: a jittered grid with no contacts, or the disks of ``positions``.
 
     ``spacing`` and ``jitter`` shape the grid; with ``positions`` there is no grid.
+    ``friction`` is the disk-disk friction coefficient while the bed is
+    poured (the ``settle_fill`` phase; LAMMPS only): None keeps ``[contact]
+    friction``, 0 pours a frictionless, denser bed. The walls keep theirs,
+    and ``[contact] friction`` holds from the levelling on.
     """
 
     spacing: float
     jitter: float
     positions: Packing | None = None
+    friction: float | None = None
 
 
 @dataclass(frozen=True)
@@ -176,11 +181,16 @@ class Settle:
         Steps between checks of the kinetic energy.
     max_time : float, s
         Simulated time after which settling stops anyway (with a warning).
+    damping : float, kg/s
+        Viscous drag -damping x v on every disk during both settle phases
+        only (LAMMPS ``fix viscous``; LAMMPS only): it removes kinetic
+        energy and leaves the forces of a bed at rest unchanged. 0: none.
     """
 
     mean_ke: float
     chunk: int
     max_time: float
+    damping: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -213,6 +213,7 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         mean_ke=settle_t.number("mean_ke"),
         chunk=settle_t.integer("chunk", 2000),
         max_time=settle_t.number("max_time"),
+        damping=settle_t.number("damping", 0.0, positive=False),
     )
     settle_t.done()
 
@@ -297,10 +298,11 @@ def _check_punch_over_disks(scene: Scene, where: str) -> None:
 
 
 def _fill(fill_t: _Table, box: Box, where: str, source: Path | None) -> Fill:
-    """``[fill]``: the grid's spacing and jitter, or ``positions``, a CSV file relative to the scene file."""
+    """``[fill]``: the grid's spacing and jitter, or ``positions``, a CSV file relative to the scene file; ``friction``."""
+    friction = fill_t.number("friction", positive=False) if "friction" in fill_t.data else None
     if "positions" not in fill_t.data:
         jitter = fill_t.number("jitter", GRID_JITTER, positive=False, at_most=1.0)
-        fill = Fill(spacing=fill_t.number("spacing", GRID_SPACING), jitter=jitter)
+        fill = Fill(spacing=fill_t.number("spacing", GRID_SPACING), jitter=jitter, friction=friction)
         fill_t.done()
         if fill.spacing <= 1.0:
             raise InputError(f"{where}: [fill] spacing must be > 1 (grid pitch over the largest diameter)")
@@ -312,7 +314,7 @@ def _fill(fill_t: _Table, box: Box, where: str, source: Path | None) -> Fill:
     fill_t.done()
     if not path.is_absolute() and source is not None:
         path = source.parent / path
-    return Fill(spacing=GRID_SPACING, jitter=GRID_JITTER, positions=read_packing(path, box, where))
+    return Fill(spacing=GRID_SPACING, jitter=GRID_JITTER, positions=read_packing(path, box, where), friction=friction)
 
 
 def _particles(particles_t: _Table, packing: Packing | None, where: str) -> Particles:

@@ -78,6 +78,13 @@ class Run:
     cost : float
         Estimated cost relative to the base run's indentation, to start the
         longest runs first.
+    engine : {"lammps", "liggghts"}
+        The engine of a run not branched.
+    parent : str
+        Folder of the run a branch starts from (the base run by default).
+    rank : int
+        Runs of a lower rank start first (the factor study's first seed of
+        every factor before any second one), then the costliest.
     """
 
     folder: str
@@ -86,6 +93,9 @@ class Run:
     snapshots: bool = True
     max_dt_ratio: float | None = None
     cost: float = 1.0
+    engine: str = "lammps"
+    parent: str = BASE
+    rank: int = 0
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FIL
 from workflow.runstate import PHASES, RunState
 
 from ..pipeline import Outcome, run_pipeline
-from .plan import BASE, Run
+from .plan import Run
 
 OUTCOME_SUFFIX = ".outcome.json"
 
@@ -93,15 +93,15 @@ def execute(run: Run, work: Path) -> Outcome:
     scene = None
     if not (folder / STATE_FILE).exists():
         if run.branch is not None:
-            branch(work / BASE, run.branch, run.data, folder)
+            branch(work / run.parent, run.branch, run.data, folder)
         else:
             scene = write_scene(work / "scenes" / f"{run.folder}.toml", run.data, f"study run {run.folder}")
     extra = (("--max-dt-ratio", repr(run.max_dt_ratio)) if run.max_dt_ratio is not None else ())
     extra += () if run.snapshots else ("--no-snapshots",)
     environment = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
     with open(work / f"{run.folder}.log", "a") as log:
-        outcome = run_pipeline(folder, scene, simulate_extra=extra, analyse=run.snapshots, log=log,
-                               environment=environment)
+        outcome = run_pipeline(folder, scene, engine=run.engine, simulate_extra=extra, analyse=run.snapshots,
+                               log=log, environment=environment)
     return _record(work, run, outcome)
 
 
@@ -111,18 +111,19 @@ def _record(work: Path, run: Run, outcome: Outcome) -> Outcome:
 
 
 def run_all(runs: list[Run], work: Path, workers: int = 2, progress: bool | None = None) -> dict[str, Outcome]:
-    """Run every run of ``runs``, ``workers`` at a time, the costliest ready run first.
+    """Run every run of ``runs``, ``workers`` at a time: of the ready runs, the lowest rank, then the costliest.
 
-    Branched runs wait for the base run (``runs`` must hold it when any run
-    is branched); if it does not finish, they fail with its message.
+    Branched runs wait for the run they start from (their ``parent``, which
+    ``runs`` must hold); if it does not finish, they fail with its message.
 
     Returns
     -------
     dict
         The outcome of each run, by folder name.
     """
-    if any(run.branch for run in runs) and BASE not in {run.folder for run in runs}:
-        raise ValueError("branched runs need the base run among the runs")
+    folders = {run.folder for run in runs}
+    if any(run.branch and run.parent not in folders for run in runs):
+        raise ValueError("branched runs need the run they start from among the runs")
     work.mkdir(parents=True, exist_ok=True)
     pending = list(runs)
     outcomes: dict[str, Outcome] = {}
@@ -131,7 +132,7 @@ def run_all(runs: list[Run], work: Path, workers: int = 2, progress: bool | None
     bar = tqdm(total=len(runs), desc="study", unit="run", disable=None if progress is None else not progress)
 
     def ready(run: Run) -> bool:
-        return run.branch is None or BASE in outcomes
+        return run.branch is None or run.parent in outcomes
 
     def worker() -> None:
         while True:
@@ -140,13 +141,13 @@ def run_all(runs: list[Run], work: Path, workers: int = 2, progress: bool | None
                     condition.wait()
                 if not pending:
                     return
-                run = max((run for run in pending if ready(run)), key=lambda run: run.cost)
+                run = max((run for run in pending if ready(run)), key=lambda run: (-run.rank, run.cost))
                 pending.remove(run)
                 running.add(run.folder)
                 bar.set_postfix_str(", ".join(sorted(running)))
-            base = outcomes.get(BASE)
-            if run.branch is not None and base.status != "done":
-                outcome = Outcome("failed", f"the base run did not finish: {base.message}")
+            parent = outcomes.get(run.parent)
+            if run.branch is not None and parent.status != "done":
+                outcome = Outcome("failed", f"{run.parent} did not finish: {parent.message}")
             else:
                 try:
                     outcome = execute(run, work)

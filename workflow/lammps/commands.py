@@ -250,6 +250,28 @@ def settle_loop(scene: Scene, label: str) -> list[str]:
     return script.settle_loop(scene, label, run_command(scene.settle.chunk, pre=True))
 
 
+def settle_start(scene: Scene, phase: str) -> list[str]:
+    """What holds during a settle phase only: ``[settle] damping`` (``fix viscous``) and, while the bed
+    is poured (``settle_fill``), ``[fill] friction`` between disks."""
+    cmds = [f"fix settle_damping all viscous {float_text(scene.settle.damping)}"] if scene.settle.damping > 0 else []
+    if phase == "settle_fill" and scene.fill.friction is not None:
+        cmds.append(f"pair_coeff * * {granular_model(scene, scene.fill.friction)}")
+    return cmds
+
+
+def settle_end(scene: Scene, phase: str) -> list[str]:
+    """Undo `settle_start`: the scene's own interactions again."""
+    cmds = ["unfix settle_damping"] if scene.settle.damping > 0 else []
+    if phase == "settle_fill" and scene.fill.friction is not None:
+        cmds.append(f"pair_coeff * * {granular_model(scene, scene.contact.friction)}")
+    return cmds
+
+
+def settle_phase(scene: Scene, phase: str) -> list[str]:
+    """One settle phase of the input script, with its settings (`settle_start`, `settle_end`)."""
+    return [*settle_start(scene, phase), *settle_loop(scene, phase), *settle_end(scene, phase)]
+
+
 def input_script(scene: Scene) -> str:
     """The whole run as one LAMMPS input: fill, settle, level, settle, indent."""
     lines = [
@@ -261,11 +283,11 @@ def input_script(scene: Scene) -> str:
         *interactions(scene),
         "",
         "# fill and settle under gravity",
-        *settle_loop(scene, "settle_fill"),
+        *settle_phase(scene, "settle_fill"),
         "",
         "# level the surface, settle again",
         *level(scene),
-        *settle_loop(scene, "settle_level"),
+        *settle_phase(scene, "settle_level"),
         "write_restart settled.restart",
     ]
     if scene.punch is not None:

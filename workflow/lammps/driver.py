@@ -133,6 +133,7 @@ class Driver:
         settle, dt, s = self.scene.settle, self.scene.numerics.timestep, self.state
         chunks = max(1, round(settle.max_time / (settle.chunk * dt)))
         self.clock.start(phase)
+        self.session.commands(commands.settle_start(self.scene, phase))
         with self._bar(phase, total=round(chunks * settle.chunk * dt, 6), unit="s") as bar:
             bar.update(round(s.chunks * settle.chunk * dt, 6))
             mean = math.inf
@@ -145,6 +146,7 @@ class Driver:
                 if mean < settle.mean_ke:
                     break
                 self.restarts.periodic()
+        self.session.commands(commands.settle_end(self.scene, phase))
         log_settled(self.log, self.scene, phase, mean, s.chunks * settle.chunk * dt)
         self.clock.stop()
 

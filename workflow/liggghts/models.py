@@ -50,7 +50,8 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
     Raises
     ------
     InputError
-        For the LAMMPS route's model, and for a Walton-Braun kt other than kn.
+        For the LAMMPS route's model, for a Walton-Braun kt other than kn, and
+        for the LAMMPS-only settings ``[fill] friction`` and ``[settle] damping``.
     """
     where, law = scene.source or "scene", law_of(scene)
     if isinstance(law, HookeRestitution):
@@ -60,6 +61,10 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
             "(restitution then holds for two mean disks), it has no tangential dashpot and its rolling spring is "
             "kt R*^2 (see workflow.contact)"
         )
+    lammps_only = [name for name, given in (("[fill] friction", scene.fill.friction is not None),
+                                            ("[settle] damping", scene.settle.damping > 0)) if given]
+    if lammps_only:
+        raise InputError(f"{where}: {' and '.join(lammps_only)} run in LAMMPS only; use --engine lammps or drop them")
     if isinstance(law, WaltonBraun) and law.kt != law.kn:
         raise InputError(
             f'{where}: [contact] kt must equal kn with model = "walton-braun" in LIGGGHTS: its edinburgh/stiffness '

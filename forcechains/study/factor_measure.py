@@ -1,0 +1,208 @@
+"""What the factor study measures in each run: Section VI's numbers, the bed, the alignment, the readings.
+
+For one finished run folder (`measure_factor_run`), from its snapshots:
+
+* the chain statistics of Section VI (in chains / highly stressed, mean
+  length, number of chains) at depth 0, at the study depth (10%) and, for
+  the base runs, at the deeper depth (20%), over the whole bed and over the
+  column under the punch (`under_punch_column`: three punch widths wide,
+  the whole bed deep; the eq. 5 mean is then the column's);
+* the bed after levelling: packing fraction (disk area over the levelling
+  box, width x bed height) and mean coordination number (2 x disk-disk
+  contacts + wall contacts, over the disks);
+* the alignment of sigma3 with the contacts (`alignment`): |cos(l, v3)| over
+  the contacts between highly stressed particles, both ends, and the
+  axial spread of the sigma3 directions of the highly stressed particles;
+* the search angle at which our statistics equal the paper's
+  (`equivalent_alpha`): in chains / highly stressed = 1/2 ("approximately
+  half", Sec. VI) and mean length = 4.65 (the middle of 4.55-4.75);
+* the analysis readings of Section V (`READINGS`: step 3 literal,
+  to a fixed point, alpha-compatible neighbours; start in id or random
+  order; the eq. 5 threshold per ten height bands) at depth 0 and 10%;
+* the punch force at each depth (N, for the run's thickness, positive
+  upwards; and over the bed's weight) and the preparation's cost (steps, simulated time and wall time
+  of the two settle phases).
+
+Stresses follow the paper's sign convention (tension positive); lengths in m.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from analysis.finder import ForceChains, find_force_chains
+from analysis.region import box_mask
+from analysis.run_folder import read_forces, read_run_scene, read_snapshot_file, snapshot_path
+from analysis.snapshot import Snapshot
+from workflow.runstate import RunState
+
+PAPER_FRACTION = 0.5
+"""In chains / highly stressed, Sec. VI: "only approximately half"."""
+PAPER_MEAN_LENGTH = 4.65
+"""Mean chain length, particles: the middle of Sec. VI's 4.55-4.75."""
+PAPER_LENGTH_RANGE = (4.55, 4.75)
+EQUIVALENT_ALPHAS = tuple(np.arange(20.0, 47.6, 2.5))
+"""Search angles (degrees) at which `equivalent_alpha` evaluates the statistics."""
+READINGS: dict[str, dict] = {
+    "step 3 literal": {"step3": "literal"},
+    "step 3 fixed point": {"step3": "fixed-point"},
+    "step 3 linked": {"step3": "linked"},
+    "start in id order": {"start": "id"},
+    "start in random order": {"start": "random", "start_seed": 1},
+    "threshold per 10 bands": {"strong_bands": 10},
+}
+"""The analysis readings of Section V (`analysis.find_force_chains` keywords), besides the filed rules."""
+SETTLE_PHASES = ("settle_fill", "settle_level")
+
+
+def under_punch_column(snapshot: Snapshot, scene: dict) -> np.ndarray:
+    """(N,) bool: disks whose centres lie within 1.5 punch widths of the box centre, at any height."""
+    centre, half = 0.5 * scene["box"]["width"], 1.5 * scene["punch"]["width"]
+    return box_mask(snapshot.positions, (centre - half, -math.inf), (centre + half, math.inf))
+
+
+def section_vi(result: ForceChains) -> dict:
+    """The three Section VI numbers of one analysis: in chains / highly stressed, mean length, chains."""
+    stats = result.stats
+    return {"in_chains_of_high": stats["chain_fraction_of_high_stress"], "mean_length": stats["mean_length"],
+            "chains": stats["n_chains"]}
+
+
+def bed(snapshot: Snapshot, scene: dict) -> dict:
+    """Packing fraction in the levelling box (width x bed height) and mean coordination number."""
+    box = scene["box"]
+    area = float(np.sum(np.pi * snapshot.radii**2))
+    walls = 0 if snapshot.wall_particles is None else snapshot.wall_particles.shape[0]
+    return {"packing_fraction": area / (box["width"] * box["bed_height"]),
+            "coordination": (2 * snapshot.pairs.shape[0] + walls) / snapshot.n_particles}
+
+
+def alignment(snapshot: Snapshot, result: ForceChains) -> dict:
+    """How sigma3 lines up with the contacts of the strong network.
+
+    Returns
+    -------
+    dict
+        ``mean_abs_cos``: mean |cos(l, v3)| over the contacts whose two ends
+        are highly stressed with a defined direction, at both ends (l the
+        branch vector, v3 the end's sigma3 axis); ``within_45``: the share of
+        those with |cos| > cos 45 deg (what eqs. 6-7 ask at alpha = 45);
+        ``direction_spread_deg``: the axial circular standard deviation of the
+        sigma3 axes of the highly stressed particles, sqrt(-2 ln R) / 2 with R
+        the length of the mean of exp(2 i theta), in degrees; ``tilt_deg``:
+        their mean axis from the vertical.
+    """
+    usable = result.high_stress & result.direction_defined
+    pairs = snapshot.pairs[usable[snapshot.pairs].all(axis=1)]
+    branch = snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]]
+    branch /= np.linalg.norm(branch, axis=1)[:, None]
+    cosines = np.abs(np.concatenate([np.sum(branch * result.direction[pairs[:, k]], axis=1) for k in (0, 1)]))
+    theta = np.arctan2(result.direction[usable, 1], result.direction[usable, 0])
+    mean = np.mean(np.exp(2j * theta)) if theta.size else 0.0
+    length = min(abs(mean), 1.0)
+    return {
+        "mean_abs_cos": float(cosines.mean()) if cosines.size else None,
+        "within_45": float(np.mean(cosines > math.cos(math.radians(45.0)))) if cosines.size else None,
+        "direction_spread_deg": math.degrees(math.sqrt(-2.0 * math.log(length)) / 2.0) if length > 0 else None,
+        "tilt_deg": 90.0 - abs(math.degrees(np.angle(mean) / 2.0)) if theta.size else None,
+    }
+
+
+def _crossing(alphas: np.ndarray, values: np.ndarray, target: float) -> float | None:
+    """The alpha at which the (rising) values pass `target`, by linear interpolation; None outside."""
+    above = np.flatnonzero(values >= target)
+    if values.size == 0 or above.size == 0 or above[0] == 0:
+        return None
+    k = above[0]
+    a0, a1, v0, v1 = alphas[k - 1], alphas[k], values[k - 1], values[k]
+    return float(a0 + (target - v0) * (a1 - a0) / (v1 - v0)) if v1 != v0 else float(a1)
+
+
+def equivalent_alpha(snapshot: Snapshot, alphas=EQUIVALENT_ALPHAS) -> dict:
+    """The search angles (degrees) at which the chain statistics equal the paper's.
+
+    ``alpha_fraction``: in chains / highly stressed = `PAPER_FRACTION`;
+    ``alpha_length``: mean length = `PAPER_MEAN_LENGTH`; None when the
+    statistic does not cross the value within `alphas` (both grow with alpha).
+    """
+    grid = np.asarray(alphas, dtype=float)
+    fractions, lengths = [], []
+    for alpha in grid:
+        stats = find_force_chains(snapshot, alpha=float(alpha)).stats
+        fractions.append(stats["chain_fraction_of_high_stress"] or 0.0)
+        lengths.append(stats["mean_length"] or 0.0)
+    return {"alpha_fraction": _crossing(grid, np.array(fractions), PAPER_FRACTION),
+            "alpha_length": _crossing(grid, np.array(lengths), PAPER_MEAN_LENGTH)}
+
+
+def preparation(folder: Path) -> dict:
+    """Steps, simulated time (s) and wall time (s) of the settle phases, from the run's state."""
+    state = RunState.load(folder)
+    scene = read_run_scene(folder)
+    end = state.phase_ends.get("settle_level", {}).get("step")
+    return {
+        "preparation_steps": end,
+        "preparation_time": None if end is None else end * scene["numerics"]["timestep"],
+        "preparation_wall_seconds": sum(state.wall_seconds.get(phase, 0.0) for phase in SETTLE_PHASES),
+        "wall_seconds": sum(state.wall_seconds.values()),
+        "disks": state.particles,
+    }
+
+
+def punch_force(folder: Path, depth: float) -> float | None:
+    """Force of the bed on the punch at `depth` (fraction of the bed height), N, positive upwards."""
+    depths, force, _ = read_forces(folder)
+    if depths.size == 0 or depths[-1] < depth - 1e-9:
+        return None
+    return float(np.interp(depth, depths, force))
+
+
+def _at_depth(snapshot: Snapshot, scene: dict, tag: str, readings: bool) -> dict:
+    row: dict = {}
+    whole = find_force_chains(snapshot)
+    column = find_force_chains(snapshot, region=under_punch_column(snapshot, scene))
+    for name, result in (("bed", whole), ("punch", column)):
+        row.update({f"{key}_{name}_{tag}": value for key, value in section_vi(result).items()})
+    row.update({f"{key}_{tag}": value for key, value in alignment(snapshot, whole).items()})
+    row.update({f"{key}_{tag}": value for key, value in equivalent_alpha(snapshot).items()})
+    if readings:
+        for name, keywords in READINGS.items():
+            stats = section_vi(find_force_chains(snapshot, **keywords))
+            slug = name.replace(" ", "_")
+            row[f"reading_{slug}_in_chains_of_high_{tag}"] = stats["in_chains_of_high"]
+            row[f"reading_{slug}_mean_length_{tag}"] = stats["mean_length"]
+    return row
+
+
+def depth_tag(depth: float) -> str:
+    """A depth (fraction of the bed height) as a column suffix: ``0``, ``10``, ``20`` (percent)."""
+    return f"{100 * depth:g}"
+
+
+def measure_factor_run(folder: Path, depths: tuple[float, ...]) -> dict:
+    """Every measurement of one finished run folder at the given depths (the first is 0).
+
+    Columns are suffixed with the depth in percent (`depth_tag`); a depth
+    the run has no snapshot of is left out.
+    """
+    scene = read_run_scene(folder)
+    row = preparation(folder)
+    for depth in depths:
+        file = snapshot_path(folder, depth)
+        if not file.exists():
+            continue
+        _, snapshot = read_snapshot_file(file)
+        tag = depth_tag(depth)
+        if depth == 0.0:
+            row.update(bed(snapshot, scene))
+        row.update(_at_depth(snapshot, scene, tag, readings=depth <= 0.10 + 1e-9))
+        if depth > 0.0:
+            force = punch_force(folder, depth)
+            row[f"punch_force_{tag}"] = force
+            weight = float(np.sum(np.pi * snapshot.radii**2)) * scene["particles"]["density"] \
+                * scene["particles"]["thickness"] * scene.get("gravity", {}).get("g", 0.0)
+            row[f"punch_force_per_weight_{tag}"] = force / weight if force is not None and weight > 0 else None
+    return row
