@@ -4,6 +4,9 @@ Errors are relative: (x - x_ref) / x_ref for the statistics, RMS over RMS
 for the punch force curve, Kolmogorov-Smirnov distance for the
 contact-force distribution, the Jaccard index for chain membership
 (`forcechains.study.measure`).
+
+``pareto.png`` can be drawn again from ``study.csv`` alone, without running
+anything (`redraw_pareto`): ``python -m forcechains.study.tables docs/study``.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from .measure import COLUMNS
 from .plan import SIMULATED, SWEEPS
 
 CSV_FILE, MARKDOWN_FILE, PARETO_FILE = "study.csv", "study.md", "pareto.png"
+_DPI, _MARKER = 120, math.sqrt(40)  # pareto.png's resolution; its markers' width, points (scatter s = 40)
 
 _SHOWN = {
     "cost": ("disks", "wall_seconds", "indent_seconds", "atom_steps_per_second"),
@@ -137,17 +141,42 @@ def pareto_front(points: list[tuple[float, float]]) -> list[tuple[float, float]]
     return front
 
 
-def plot_pareto(path: Path, rows: list[dict]) -> None:
-    """Time of the indentation against the punch-force and the chain-statistics errors, one marker per sweep."""
+def read_rows(path: Path) -> list[dict]:
+    """The rows of a ``study.csv`` (`write_csv`) as `forcechains.study.measure` made them: numbers, None when empty."""
+    texts = {"sweep", "setting", "status", "message"}
+    with open(path, newline="") as stream:
+        return [{key: value if key in texts else (float(value) if value != "" else None)
+                 for key, value in row.items()} for row in csv.DictReader(stream)]
+
+
+def redraw_pareto(folder: Path = Path("docs/study")) -> Path:
+    """Draw ``pareto.png`` again from the ``study.csv`` of `folder`, without running anything; return its path.
+
+    ``python -m forcechains.study.tables [FOLDER]`` does the same (FOLDER: docs/study by default).
+    """
+    folder = Path(folder)
+    plot_pareto(folder / PARETO_FILE, read_rows(folder / CSV_FILE))
+    return folder / PARETO_FILE
+
+
+def pareto_figure(rows: list[dict]):
+    """Time of the indentation against the punch-force and the chain-statistics errors, one marker per sweep.
+
+    Points are labelled by their setting (`forcechains.figures.place_labels`:
+    no label overlaps another, a marker, the legend or the axes' edge).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..figures import place_labels
+
     measures = (("punch force curve error", lambda r: r["punch_force_error"]),
                 ("chain statistics error (largest |relative|)", chain_error))
     markers = dict(zip(SIMULATED, "osD^v"))
-    figure, axes = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
+    figure, axes = plt.subplots(1, 2, figsize=(13, 6), dpi=_DPI, constrained_layout=True)
+    labelled = []
     for axis, (title, error_of) in zip(axes, measures):
         points = []
         for sweep in SIMULATED:
@@ -155,11 +184,11 @@ def plot_pareto(path: Path, rows: list[dict]) -> None:
                       and r["status"] == "done" and r["indent_seconds"] and error_of(r) is not None]
             if not chosen:
                 continue
-            axis.scatter([c[0] for c in chosen], [c[1] for c in chosen], marker=markers[sweep], label=sweep, s=40)
-            for t, e, label in chosen:
-                axis.annotate(label, (t, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
-            points += [(t, e) for t, e, _ in chosen]
-        front = pareto_front(points)
+            axis.scatter([c[0] for c in chosen], [c[1] for c in chosen], marker=markers[sweep], label=sweep,
+                         s=_MARKER**2)
+            width = _MARKER * (math.sqrt(2) if markers[sweep] == "D" else 1)  # a diamond is a square at 45 degrees
+            points += [(*c, width) for c in chosen]
+        front = pareto_front([(p[0], p[1]) for p in points])
         if front:
             axis.step([p[0] for p in front], [p[1] for p in front], where="post", color="grey", lw=1,
                       label="Pareto front")
@@ -174,5 +203,24 @@ def plot_pareto(path: Path, rows: list[dict]) -> None:
         axis.set_title(f"{title} against time")
         axis.grid(True, which="both", alpha=0.3)
         axis.legend(fontsize=8)
-    figure.savefig(path, dpi=120)
+        labelled.append(points)
+    for axis, points in zip(axes, labelled):  # once both axes are final: labelling draws the figure
+        place_labels(axis, [p[0] for p in points], [p[1] for p in points], [p[2] for p in points],
+                     fontsize=7, marker_size=[p[3] for p in points],
+                     bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.8))
+    return figure
+
+
+def plot_pareto(path: Path, rows: list[dict]) -> None:
+    """Write `pareto_figure` of `rows` to `path` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    figure = pareto_figure(rows)
+    figure.savefig(path, dpi=_DPI)
     plt.close(figure)
+
+
+if __name__ == "__main__":
+    import sys
+
+    print(redraw_pareto(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("docs/study")))
