@@ -164,7 +164,7 @@ def plot_shifts(path: Path, rows: list[dict]) -> None:
 
     labels = [row["label"] for row in rows]
     y = np.arange(len(rows))[::-1]
-    fig, axes = plt.subplots(1, 4, figsize=(15, 0.45 * len(rows) + 2.2), sharey=True)
+    fig, axes = plt.subplots(1, 4, figsize=(15, 0.45 * len(rows) + 2.6), sharey=True)
 
     def both(row: dict, key: str) -> tuple[float, float]:
         values = [row.get(key.format(d=d)) for d in ("0", "10")]
@@ -173,7 +173,7 @@ def plot_shifts(path: Path, rows: list[dict]) -> None:
             return math.nan, 0.0
         return float(np.mean(values)), float(np.mean(spreads))
 
-    def panel(ax, series, title, paper=None, band=None):
+    def panel(ax, series, title, paper=None, band=None, falls=False):
         for offset, (key, name, marker, combine) in zip((0.12, -0.12), series):
             points = [combine(row, key) for row in rows]
             shift = offset if len(series) > 1 else 0.0
@@ -185,23 +185,27 @@ def plot_shifts(path: Path, rows: list[dict]) -> None:
             ax.axvspan(*band, color="tab:red", alpha=0.15, label="paper")
         if paper is not None:
             ax.axvline(paper, color="tab:red", lw=1.5, label="paper")
-        ax.set_title(title, fontsize=10)
-        ax.legend(fontsize=7, loc="best")
+        if falls:
+            low, high = ax.get_xlim()
+            ax.axvspan(min(low, -1.0), 0.0, color="tab:red", alpha=0.1, label="paper: falls")
+            ax.set_xlim(min(low, -1.0), max(high, 1.0))
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.04), ncol=2, frameon=False)
 
     def single(row: dict, key: str) -> tuple[float, float]:
         value = row.get(key)
         return (math.nan, 0.0) if value is None else (float(value), row.get(key + "_spread") or 0.0)
 
-    panel(axes[0], [("in_chains_of_high_bed_{d}", "whole bed", "o", both)], "in chains / highly stressed\n(0% and 10%)",
-          paper=PAPER_FRACTION)
-    panel(axes[1], [("mean_length_bed_{d}", "whole bed", "o", both)], "mean chain length, particles\n(0% and 10%)",
-          band=PAPER_LENGTH_RANGE)
+    panel(axes[0], [("in_chains_of_high_bed_{d}", "whole bed", "o", both)],
+          "in chains / highly stressed\n(mean of 0% and 10%)", paper=PAPER_FRACTION)
+    panel(axes[1], [("mean_length_bed_{d}", "whole bed", "o", both)],
+          "mean chain length, particles\n(mean of 0% and 10%)", band=PAPER_LENGTH_RANGE)
     panel(axes[2], [("chains_bed_change_0_10", "whole bed", "o", single),
                     ("chains_punch_change_0_10", "under the punch", "s", single)],
-          "change of the chain count, 0% to 10%\n(paper: falls)", paper=0.0)
+          "change of the chain count,\n0% to 10%", falls=True)
     panel(axes[3], [("alpha_fraction_{d}", "half in chains", "o", both),
                     ("alpha_length_{d}", f"length {PAPER_MEAN_LENGTH}", "s", both)],
-          "search angle at which ours = the paper's, deg\n(a factor that explains it moves toward 45)", paper=45.0)
+          "alpha (deg) at which ours = the paper's\n(the paper's alpha: 45)", paper=45.0)
     axes[0].set_yticks(y, labels)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
