@@ -8,7 +8,7 @@ RUNS   ?= runs
 SCENE  ?= inputs/punch-default.toml
 RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 
-.PHONY: setup test test-slow bench run paper paper-wb study seeds crosscheck clean
+.PHONY: setup test test-slow bench run paper paper-wb study factors seeds crosscheck clean
 
 setup: $(STAMP)
 
@@ -48,6 +48,10 @@ paper-wb: setup
 # Speed against accuracy on the default scene: about 30 core-minutes, resumable.
 study: setup
 	$(BIN)/forcechains study inputs/punch-default.toml --work $(RUNS)/study --out docs/study --workers $(RANKS)
+
+# Which modelling choices move Section VI's numbers: 28 runs of the default scene, about 3 hours of one core, resumable.
+factors: setup
+	$(BIN)/forcechains study inputs/punch-default.toml --plan factors --work $(RUNS)/factors --out docs/paper-factors --workers $(RANKS)
 
 crosscheck: setup
 	$(BIN)/pytest -q tests/test_crosscheck.py -m "slow or not slow"
