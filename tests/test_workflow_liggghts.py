@@ -137,6 +137,12 @@ def test_run_folder_reads_like_a_lammps_run(tiny_run):
             assert int(data["step"]) == state.punch_step0 + target
     ids = {int(w) for _, snapshot in read_run(tiny_run) for w in snapshot.wall_ids}
     assert ids == {-1, -2, -3}
+    # phase ends, wall times and atom-steps, as a LAMMPS run keeps them (the factor study reads them)
+    assert list(state.phase_ends) == ["settle_fill", "settle_level", "indent"]
+    assert state.phase_ends["settle_level"]["step"] == state.punch_step0
+    assert state.phase_ends["indent"]["step"] == state.step
+    assert all(state.wall_seconds[phase] > 0 for phase in state.phase_ends)
+    assert state.atom_steps > 0 and state.run_seconds > 0
 
 
 @pytest.mark.engine("liggghts")

@@ -3,7 +3,8 @@
 * thermo rows drive the progress bars (tqdm) and the energy guard
   (`workflow.engine.check_energy`);
 * ``forcechains:`` markers (`workflow.liggghts.data.MARKER`) record phase
-  ends in ``state.json`` (`workflow.runstate`) and trigger the conversion
+  ends in ``state.json`` (`workflow.runstate`: the step, the energy budget
+  and the wall time of each phase, as LAMMPS runs do) and trigger the conversion
   of each depth's dumps into the NPZ snapshot `analysis.read_run` reads
   (`workflow.liggghts.snapshots`);
 * indent thermo rows become ``forces.csv`` (`workflow.engine.ForcesLog`:
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import re
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,6 +68,8 @@ class Follower:
         """The mean kinetic energy per disk (J) of the last thermo row of a settle phase, and its time in it (s)."""
         self.atom_steps = 0.0
         self.loop_seconds = 0.0
+        self.phase_started = time.monotonic()
+        """When the running phase started in this process (a resumed phase starts over from its restart)."""
         walls = ["punch"] + [wall for wall, on in (("bottom", scene.walls.bottom), ("sides", scene.walls.sides)) if on]
         self.forces = ForcesLog(folder, walls)
 
@@ -99,6 +103,10 @@ class Follower:
             if phase != "indent" and self.settling is not None:
                 log_settled(self.log, self.scene, phase, *self.settling)
                 self.settling = None
+            now = time.monotonic()
+            s.wall_seconds[phase] = s.wall_seconds.get(phase, 0.0) + now - self.phase_started
+            s.phase_ends[phase] = {"step": step, "energy_budget": s.energy_budget}
+            self.phase_started = now
             s.phase, s.restart, s.step, s.chunks = NEXT_PHASE[phase], f"{RESTART_DIR}/{phase}.restart", step, 0
             if phase == "indent" or (phase == "settle_level" and self.scene.punch is None):
                 s.phase = "done"

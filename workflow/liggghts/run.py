@@ -130,6 +130,9 @@ def _run(scene: Scene, folder: Path, state: RunState, options: Options, report: 
                 time.monotonic() - started,
                 follower.atom_steps / follower.loop_seconds,
             )
+        state.atom_steps += int(follower.atom_steps)
+        state.run_seconds += follower.loop_seconds
+        state.save(folder)
     except SimulationError as error:
         logger.error("%s", error)
         raise
