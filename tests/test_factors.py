@@ -19,7 +19,6 @@ from workflow.engines import engine_named
 from workflow.lammps import commands
 from workflow.scene_file import parse_scene
 
-from conftest import INPUTS
 from workflow_fixtures import scene_data, variant
 
 
@@ -135,6 +134,8 @@ def test_alignment_of_a_straight_loaded_line_is_perfect():
     assert measured["mean_abs_cos"] == pytest.approx(1.0) and measured["within_45"] == 1.0
     assert measured["direction_spread_deg"] == pytest.approx(0.0, abs=1e-6)
     assert measured["tilt_deg"] == pytest.approx(60.0)
+    assert measured["deviator_ratio"] == pytest.approx(1.0)  # uniaxial: sigma1 = 0
+    assert measured["lateral_ratio"] == pytest.approx(3.0)  # sigma ~ d d: cos^2 30 / sin^2 30
 
 
 def test_packing_fraction_coordination_and_column_of_a_known_bed():

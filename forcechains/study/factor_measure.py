@@ -56,6 +56,8 @@ READINGS: dict[str, dict] = {
 }
 """The analysis readings of Section V (`analysis.find_force_chains` keywords), besides the filed rules."""
 SETTLE_PHASES = ("settle_fill", "settle_level")
+DEPTH_TOLERANCE = 1e-4
+"""Fraction of the bed height by which the last ``forces.csv`` row may fall short of a depth (step rounding)."""
 
 
 def under_punch_column(snapshot: Snapshot, scene: dict) -> np.ndarray:
@@ -93,7 +95,13 @@ def alignment(snapshot: Snapshot, result: ForceChains) -> dict:
         ``direction_spread_deg``: the axial circular standard deviation of the
         sigma3 axes of the highly stressed particles, sqrt(-2 ln R) / 2 with R
         the length of the mean of exp(2 i theta), in degrees; ``tilt_deg``:
-        their mean axis from the vertical.
+        their mean axis from the vertical (ill-defined when the spread is
+        large); ``lateral_ratio``: sigma_xx / sigma_yy of the bed's mean
+        particle stress (eq. 1; 1 is isotropic, a bed loaded by its weight
+        alone has it below 1); ``deviator_ratio``: the median over the highly
+        stressed particles of (sigma1 - sigma3) / -(sigma1 + sigma3) (eqs.
+        2-4, tension positive; 0 isotropic, 1 uniaxial), how much of a
+        particle's stress has a direction at all.
     """
     usable = result.high_stress & result.direction_defined
     pairs = snapshot.pairs[usable[snapshot.pairs].all(axis=1)]
@@ -103,7 +111,11 @@ def alignment(snapshot: Snapshot, result: ForceChains) -> dict:
     theta = np.arctan2(result.direction[usable, 1], result.direction[usable, 0])
     mean = np.mean(np.exp(2j * theta)) if theta.size else 0.0
     length = min(abs(mean), 1.0)
+    mean_sigma = result.sigma.mean(axis=0)
+    deviator = (result.sigma1[usable] - result.sigma3[usable]) / -(result.sigma1[usable] + result.sigma3[usable])
     return {
+        "lateral_ratio": float(mean_sigma[0, 0] / mean_sigma[1, 1]) if mean_sigma[1, 1] != 0 else None,
+        "deviator_ratio": float(np.median(deviator)) if deviator.size else None,
         "mean_abs_cos": float(cosines.mean()) if cosines.size else None,
         "within_45": float(np.mean(cosines > math.cos(math.radians(45.0)))) if cosines.size else None,
         "direction_spread_deg": math.degrees(math.sqrt(-2.0 * math.log(length)) / 2.0) if length > 0 else None,
@@ -139,23 +151,30 @@ def equivalent_alpha(snapshot: Snapshot, alphas=EQUIVALENT_ALPHAS) -> dict:
 
 
 def preparation(folder: Path) -> dict:
-    """Steps, simulated time (s) and wall time (s) of the settle phases, from the run's state."""
+    """The cost of making the bed, from the run's state: steps, simulated time (s), wall time (s).
+
+    A run filled from scratch has both settle phases: ``preparation_steps``
+    and ``preparation_time`` (simulated, s) to the end of the second,
+    ``preparation_wall_seconds`` of both. A branch (it starts from another
+    run's poured bed) has only ``resettle_wall_seconds``, which every run
+    has: the wall time of the settle after the levelling. Wall times depend
+    on the machine's load; steps and simulated time do not.
+    """
     state = RunState.load(folder)
     scene = read_run_scene(folder)
-    end = state.phase_ends.get("settle_level", {}).get("step")
-    return {
-        "preparation_steps": end,
-        "preparation_time": None if end is None else end * scene["numerics"]["timestep"],
-        "preparation_wall_seconds": sum(state.wall_seconds.get(phase, 0.0) for phase in SETTLE_PHASES),
-        "wall_seconds": sum(state.wall_seconds.values()),
-        "disks": state.particles,
-    }
+    row = {"wall_seconds": sum(state.wall_seconds.values()), "disks": state.particles,
+           "resettle_wall_seconds": state.wall_seconds.get("settle_level")}
+    if "settle_fill" in state.phase_ends and "settle_level" in state.phase_ends:
+        end = state.phase_ends["settle_level"]["step"]
+        row.update(preparation_steps=end, preparation_time=end * scene["numerics"]["timestep"],
+                   preparation_wall_seconds=sum(state.wall_seconds.get(phase, 0.0) for phase in SETTLE_PHASES))
+    return row
 
 
 def punch_force(folder: Path, depth: float) -> float | None:
     """Force of the bed on the punch at `depth` (fraction of the bed height), N, positive upwards."""
     depths, force, _ = read_forces(folder)
-    if depths.size == 0 or depths[-1] < depth - 1e-9:
+    if depths.size == 0 or depths[-1] < depth - DEPTH_TOLERANCE:
         return None
     return float(np.interp(depth, depths, force))
 

@@ -111,11 +111,12 @@ BED = [
     ("packing fraction", "packing_fraction", 4), ("coordination", "coordination", 3),
     ("punch force 10%, N", "punch_force_10", 2), ("punch force 10% / bed weight", "punch_force_per_weight_10", 4),
     ("preparation, simulated s", "preparation_time", 2), ("preparation wall s", "preparation_wall_seconds", 0),
-    ("run wall s", "wall_seconds", 0),
+    ("re-settle wall s", "resettle_wall_seconds", 0), ("run wall s", "wall_seconds", 0),
 ]
 ALIGNMENT = [
     ("mean abs cos(l, v3), 0%", "mean_abs_cos_0", 3), ("share within 45 deg, 0%", "within_45_0", 3),
-    ("sigma3 spread, deg, 0%", "direction_spread_deg_0", 1), ("tilt, deg, 0%", "tilt_deg_0", 1),
+    ("sigma3 spread, deg, 0%", "direction_spread_deg_0", 1), ("sxx / syy, 0%", "lateral_ratio_0", 3),
+    ("sxx / syy, 10%", "lateral_ratio_10", 3), ("median deviator ratio, 0%", "deviator_ratio_0", 3),
     ("alpha: half in chains, 0%", "alpha_fraction_0", 1), ("alpha: half, 10%", "alpha_fraction_10", 1),
     ("alpha: length 4.65, 0%", "alpha_length_0", 1), ("alpha: length 4.65, 10%", "alpha_length_10", 1),
 ]
