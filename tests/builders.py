@@ -121,6 +121,20 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
     ).validate()
 
 
+def write_csv_files(folder, snapshot):
+    """The 2D particle-particle contacts of `snapshot` as the CSV interchange (``p.csv``, ``c.csv`` in `folder`).
+
+    Values are written exactly (repr); walls and contact points are left out. Returns both paths.
+    """
+    particles, contacts = folder / "p.csv", folder / "c.csv"
+    ids = snapshot.ids
+    particles.write_text("id,x,y,radius\n" + "".join(f"{i},{x!r},{y!r},{r!r}\n" for i, (x, y), r in
+                                                     zip(ids, snapshot.positions.tolist(), snapshot.radii.tolist())))
+    rows = [f"{ids[a]},{ids[b]},{fx!r},{fy!r}\n" for (a, b), (fx, fy) in zip(snapshot.pairs, snapshot.forces.tolist())]
+    contacts.write_text("i,j,fx,fy\n" + "".join(rows))
+    return particles, contacts
+
+
 def write_run_folder(folder, snapshots, scene_text: str, forces_csv: str | None = None):
     """A run folder of `forcechains simulate` without an engine: its scene, its snapshots, optionally forces.csv.
 

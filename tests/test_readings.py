@@ -26,7 +26,7 @@ from analysis.reference import reference_force_chains
 from analysis.runner import AnalysisOptions
 from analysis.stats import chain_statistics
 from analysis.stress import particle_stress, principal_stresses
-from builders import chain_pairs, line, normal_contacts, random_packing
+from builders import chain_pairs, line, normal_contacts, random_packing, write_csv_files
 
 
 def chain_sets(result):
@@ -356,18 +356,8 @@ def forcechains(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "forcechains", *args], capture_output=True, text=True)
 
 
-def write_csv(tmp_path, snapshot):
-    particles, contacts = tmp_path / "p.csv", tmp_path / "c.csv"
-    ids = snapshot.ids
-    particles.write_text("id,x,y,radius\n" + "".join(f"{i},{x!r},{y!r},{r!r}\n" for i, (x, y), r in
-                                                     zip(ids, snapshot.positions.tolist(), snapshot.radii.tolist())))
-    rows = [f"{ids[a]},{ids[b]},{fx!r},{fy!r}\n" for (a, b), (fx, fy) in zip(snapshot.pairs, snapshot.forces.tolist())]
-    contacts.write_text("i,j,fx,fy\n" + "".join(rows))
-    return particles, contacts
-
-
 def test_the_flags_reach_the_result(tmp_path):
-    particles, contacts = write_csv(tmp_path, random_packing(np.random.default_rng(5), 9, 9, walls=False))
+    particles, contacts = write_csv_files(tmp_path, random_packing(np.random.default_rng(5), 9, 9, walls=False))
     snapshot = read_csv(particles, contacts)
     out = tmp_path / "readings.json"
     done = forcechains("analyze", "--particles", str(particles), "--contacts", str(contacts), "--json", str(out),
@@ -402,7 +392,7 @@ def test_analysis_options_pass_the_readings_on():
     ("--start-order", "size", "invalid choice"),
 ])
 def test_bad_flags_are_refused(tmp_path, flag, value, message):
-    particles, contacts = write_csv(tmp_path, random_packing(np.random.default_rng(0), 4, 4, walls=False))
+    particles, contacts = write_csv_files(tmp_path, random_packing(np.random.default_rng(0), 4, 4, walls=False))
     done = forcechains("analyze", "--particles", str(particles), "--contacts", str(contacts), flag, value)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert flag in done.stderr and message in done.stderr

@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 import pytest
-from builders import random_packing
+from builders import random_packing, write_csv_files
 
 HEAVY = ("matplotlib", "scipy.stats", "lammps", "mpi4py", "dask", "numba")
 """Modules that neither the analysis package nor an ``analyze`` of one snapshot may import."""
@@ -30,12 +30,7 @@ def test_imports_stay_light(code):
 
 def test_analyze_of_one_snapshot_stays_light(tmp_path):
     snapshot = random_packing(__import__("numpy").random.default_rng(1), 8, 8)
-    particles, contacts = tmp_path / "p.csv", tmp_path / "c.csv"
-    ids = snapshot.ids
-    particles.write_text("id,x,y,radius\n" + "".join(f"{i},{x!r},{y!r},{r!r}\n" for i, (x, y), r in
-                                                     zip(ids, snapshot.positions.tolist(), snapshot.radii.tolist())))
-    rows = [f"{ids[a]},{ids[b]},{fx!r},{fy!r}\n" for (a, b), (fx, fy) in zip(snapshot.pairs, snapshot.forces.tolist())]
-    contacts.write_text("i,j,fx,fy\n" + "".join(rows))
+    particles, contacts = write_csv_files(tmp_path, snapshot)
     code = (f"from forcechains.cli import main; main(['analyze', '--particles', {str(particles)!r}, '--contacts', "
             f"{str(contacts)!r}, '--json', {str(tmp_path / 'out.json')!r}])")
     assert imported_after(code) == set()
