@@ -73,10 +73,15 @@ def section_vi(result: ForceChains) -> dict:
             "chains": stats["n_chains"]}
 
 
+def disk_area(snapshot: Snapshot) -> float:
+    """Total area of the disks, m^2."""
+    return float(np.sum(np.pi * snapshot.radii**2))
+
+
 def bed(snapshot: Snapshot, scene: dict) -> dict:
     """Packing fraction in the levelling box (width x bed height) and mean coordination number."""
     box = scene["box"]
-    area = float(np.sum(np.pi * snapshot.radii**2))
+    area = disk_area(snapshot)
     walls = 0 if snapshot.wall_particles is None else snapshot.wall_particles.shape[0]
     return {"packing_fraction": area / (box["width"] * box["bed_height"]),
             "coordination": (2 * snapshot.pairs.shape[0] + walls) / snapshot.n_particles}
@@ -150,8 +155,8 @@ def equivalent_alpha(snapshot: Snapshot, alphas=EQUIVALENT_ALPHAS) -> dict:
             "alpha_length": _crossing(grid, np.array(lengths), PAPER_MEAN_LENGTH)}
 
 
-def preparation(folder: Path) -> dict:
-    """The cost of making the bed, from the run's state: steps, simulated time (s), wall time (s).
+def preparation(folder: Path, scene: dict) -> dict:
+    """The cost of making the bed, from the run's state and its `scene` (parsed): steps, simulated time (s), wall time (s).
 
     A run filled from scratch has both settle phases: ``preparation_steps``
     and ``preparation_time`` (simulated, s) to the end of the second,
@@ -161,7 +166,6 @@ def preparation(folder: Path) -> dict:
     on the machine's load; steps and simulated time do not.
     """
     state = RunState.load(folder)
-    scene = read_run_scene(folder)
     row = {"wall_seconds": sum(state.wall_seconds.values()), "disks": state.particles,
            "resettle_wall_seconds": state.wall_seconds.get("settle_level")}
     if "settle_fill" in state.phase_ends and "settle_level" in state.phase_ends:
@@ -208,7 +212,7 @@ def measure_factor_run(folder: Path, depths: tuple[float, ...]) -> dict:
     the run has no snapshot of is left out.
     """
     scene = read_run_scene(folder)
-    row = preparation(folder)
+    row = preparation(folder, scene)
     for depth in depths:
         file = snapshot_path(folder, depth)
         if not file.exists():
@@ -221,7 +225,8 @@ def measure_factor_run(folder: Path, depths: tuple[float, ...]) -> dict:
         if depth > 0.0:
             force = punch_force(folder, depth)
             row[f"punch_force_{tag}"] = force
-            weight = float(np.sum(np.pi * snapshot.radii**2)) * scene["particles"]["density"] \
-                * scene["particles"]["thickness"] * scene.get("gravity", {}).get("g", 0.0)
+            particles = scene["particles"]
+            weight = disk_area(snapshot) * particles["density"] * particles["thickness"] \
+                * scene.get("gravity", {}).get("g", 0.0)
             row[f"punch_force_per_weight_{tag}"] = force / weight if force is not None and weight > 0 else None
     return row

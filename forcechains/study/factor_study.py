@@ -23,7 +23,7 @@ from ..pipeline import DONE
 from .factor_measure import depth_tag, measure_factor_run
 from .factor_tables import markdown, plot_shifts, summarise, write_csv
 from .factors import Factor, FactorOptions, factor_plan, factor_runs
-from .runner import run_all
+from .runner import read_outcome, run_all
 
 MEASURED_SUFFIX = ".measured.json"
 
@@ -33,8 +33,8 @@ def measured(work: Path, factor: Factor, options: FactorOptions) -> list[dict]:
     rows = []
     depths = (0.0, options.depth, options.deep_depth) if factor.name == "base" else (0.0, options.depth)
     for run in factor.runs:
-        outcome = work / f"{run.folder}.outcome.json"
-        if not outcome.exists() or json.loads(outcome.read_text())["status"] != DONE:
+        outcome = read_outcome(work, run)
+        if outcome is None or outcome.status != DONE:
             continue
         cache = work / f"{run.folder}{MEASURED_SUFFIX}"
         if cache.exists():
