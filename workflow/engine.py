@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import sys
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,6 +117,27 @@ class Engine(ABC):
         SimulationError
             When the engine stops with an error or a guard trips.
         """
+
+
+class PhaseClock:
+    """Counts this process's wall time into ``state.wall_seconds[phase]``, on top of earlier processes'."""
+
+    def __init__(self, state: RunState) -> None:
+        self.state = state
+        self.current: tuple[str, float, float] | None = None
+
+    def start(self, phase: str) -> None:
+        self.current = (phase, time.monotonic(), self.state.wall_seconds.get(phase, 0.0))
+
+    def tick(self) -> None:
+        """Bring ``state.wall_seconds`` of the running phase up to now."""
+        if self.current is not None:
+            phase, started, before = self.current
+            self.state.wall_seconds[phase] = before + time.monotonic() - started
+
+    def stop(self) -> None:
+        self.tick()
+        self.current = None
 
 
 def depth_steps(scene: Scene) -> list[int]:

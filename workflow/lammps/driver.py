@@ -24,6 +24,7 @@ from analysis.run_folder import snapshot_path
 from ..engine import (
     ForcesLog,
     Options,
+    PhaseClock,
     SimulationError,
     add_punch_work,
     check_energy,
@@ -39,7 +40,7 @@ from ..runstate import RunState
 from ..scene import Scene
 from . import commands
 from .probe import take_snapshot
-from .restarts import PhaseClock, Restarts
+from .restarts import Restarts
 from .session import Session
 
 LAMMPS_LOG = "log.lammps"

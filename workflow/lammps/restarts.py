@@ -1,10 +1,11 @@
-"""Restart files and phase clocks of a LAMMPS run: what lets a killed run resume, losing at most one interval.
+"""Restart files of a LAMMPS run: what lets a killed run resume, losing at most one interval.
 
 Restart files are written at each phase end (``restart/<phase>.restart``) and
 every ``[numerics] restart_every`` seconds of wall time, alternately into two
 slots (``periodic-a``, ``periodic-b``), so that a kill while one is written
 leaves the other; ``state.json`` is rewritten only after the file it names is
-complete. Wall time is counted per phase over every process that ran it.
+complete. Wall time is counted per phase over every process that ran it
+(`workflow.engine.PhaseClock`).
 """
 
 from __future__ import annotations
@@ -14,30 +15,10 @@ from pathlib import Path
 
 from analysis.run_folder import RESTART_DIR
 
+from ..engine import PhaseClock
 from ..runstate import RunState
 from ..scene import Scene
 from .session import Session
-
-
-class PhaseClock:
-    """Counts this process's wall time into ``state.wall_seconds[phase]``, on top of earlier processes'."""
-
-    def __init__(self, state: RunState) -> None:
-        self.state = state
-        self.current: tuple[str, float, float] | None = None
-
-    def start(self, phase: str) -> None:
-        self.current = (phase, time.monotonic(), self.state.wall_seconds.get(phase, 0.0))
-
-    def tick(self) -> None:
-        """Bring ``state.wall_seconds`` of the running phase up to now."""
-        if self.current is not None:
-            phase, started, before = self.current
-            self.state.wall_seconds[phase] = before + time.monotonic() - started
-
-    def stop(self) -> None:
-        self.tick()
-        self.current = None
 
 
 class Restarts:

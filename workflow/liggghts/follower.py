@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import re
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from analysis.run_folder import RESTART_DIR, snapshot_path, snapshot_stem
 from ..engine import (
     ForcesLog,
     Options,
+    PhaseClock,
     add_punch_work,
     check_energy,
     depth_steps,
@@ -68,8 +68,8 @@ class Follower:
         """The mean kinetic energy per disk (J) of the last thermo row of a settle phase, and its time in it (s)."""
         self.atom_steps = 0.0
         self.loop_seconds = 0.0
-        self.phase_started = time.monotonic()
-        """When the running phase started in this process (a resumed phase starts over from its restart)."""
+        self.clock = PhaseClock(state)  # a resumed phase starts over from its restart
+        self.clock.start(state.phase)
         walls = ["punch"] + [wall for wall, on in (("bottom", scene.walls.bottom), ("sides", scene.walls.sides)) if on]
         self.forces = ForcesLog(folder, walls)
 
@@ -103,13 +103,13 @@ class Follower:
             if phase != "indent" and self.settling is not None:
                 log_settled(self.log, self.scene, phase, *self.settling)
                 self.settling = None
-            now = time.monotonic()
-            s.wall_seconds[phase] = s.wall_seconds.get(phase, 0.0) + now - self.phase_started
+            self.clock.stop()
             s.phase_ends[phase] = {"step": step, "energy_budget": s.energy_budget}
-            self.phase_started = now
             s.phase, s.restart, s.step, s.chunks = NEXT_PHASE[phase], f"{RESTART_DIR}/{phase}.restart", step, 0
             if phase == "indent" or (phase == "settle_level" and self.scene.punch is None):
                 s.phase = "done"
+            else:
+                self.clock.start(s.phase)
             s.save(self.folder)
             self.log.info("%s done at step %d: %s", phase, step, s.restart)
             self.close()
