@@ -91,7 +91,8 @@ def _cell(row: dict, base: dict, key: str, digits: int) -> str:
     return text + (" *" if differs(row, base, key) else "")
 
 
-def _table(rows: list[dict], columns: list[tuple[str, str, int]]) -> list[str]:
+def table(rows: list[dict], columns: list[tuple[str, str, int]]) -> list[str]:
+    """A Markdown table, one line per row of `summarise`, its `columns` (title, key, digits); ``*`` against the first row."""
     base = rows[0]
     lines = ["| factor | seeds | " + " | ".join(title for title, _, _ in columns) + " |",
              "|---|---:|" + "---:|" * len(columns)]
@@ -131,21 +132,21 @@ def markdown(rows: list[dict], heading: str) -> str:
     lines = [heading, "",
              "Cells: mean ± sample standard deviation over the seeds; `*`: differs from the base by more than "
              "sqrt(spread² + base spread²) (a factor with one seed taking the base's spread).", "",
-             "## Section VI, whole bed", "", *_table(rows, section("bed")), "",
+             "## Section VI, whole bed", "", *table(rows, section("bed")), "",
              "## Section VI, under the punch (a column 3 punch widths wide, the whole bed deep; eq. 5 mean of "
-             "the column)", "", *_table(rows, section("punch")), "",
-             "## The bed and the cost", "", *_table(rows, BED), "",
+             "the column)", "", *table(rows, section("punch")), "",
+             "## The bed and the cost", "", *table(rows, BED), "",
              "## Alignment of sigma3 with the strong network's contacts, and the equivalent search angle", "",
-             *_table(rows, ALIGNMENT), "",
+             *table(rows, ALIGNMENT), "",
              "## Analysis readings of Section V", ""]
     for statistic, title, digits in (("in_chains_of_high", "in chains / highly stressed", 3),
                                      ("mean_length", "mean length", 2)):
         for tag in ("0", "10"):
             columns = [("filed rules", f"{statistic}_bed_{tag}", digits)] + [
                 (name, f"reading_{name.replace(' ', '_')}_{statistic}_{tag}", digits) for name in READINGS]
-            lines += [f"{title}, depth {tag}%:", "", *_table(rows, columns), ""]
+            lines += [f"{title}, depth {tag}%:", "", *table(rows, columns), ""]
     lines += ["## The deeper loading case: the base to 20%", "",
-              *_table(rows[:1], [(t, k.format(r="bed"), d) for t, k, d in deep]
+              *table(rows[:1], [(t, k.format(r="bed"), d) for t, k, d in deep]
                       + [(t + " (punch)", k.format(r="punch"), d) for t, k, d in deep]), ""]
     return "\n".join(lines)
 
