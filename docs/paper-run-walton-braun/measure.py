@@ -1,6 +1,9 @@
 """The full-scale Walton-Braun run measured as the factor study measures its runs, beside the 1/3-scale factors.
 
-    .venv/bin/python docs/paper-run-walton-braun/measure.py runs/punch-paper-wb > docs/paper-run-walton-braun/measured.md
+    .venv/bin/python docs/paper-run-walton-braun/measure.py runs/punch-paper-wb \
+        --json docs/paper-run-walton-braun/measured.json \
+        --overlaps-of runs/factors/{base,liggghts-matched,walton-braun,thickness-1m}-seed-1 \
+        > docs/paper-run-walton-braun/measured.md
 
 `forcechains.study.factor_measure.measure_factor_run` on the run folder at 0% and 10% (Section VI's numbers over
 the whole bed and under the punch, the bed after levelling, the punch force over the bed's weight, the
@@ -12,15 +15,20 @@ the full-scale LAMMPS run of `docs/paper-run/` from its summary.csv (whole bed o
 Chain counts grow with the bed: the columns per 1000 disks compare beds of different sizes.
 A `*` marks a mean that differs from the first row's (the 1/3-scale base) by more than sqrt(spread^2 + base
 spread^2), a one-seed row taking the base's spread as its own. The full-scale run's row is also written as JSON
-(second argument, optional) so that its numbers are kept with the report.
+(``--json``) so that its numbers are kept with the report. Last, the overlaps after levelling of the run and of
+any further run folders given (``--overlaps-of``; the factor study's run folders are not committed).
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
-import sys
 from pathlib import Path
+
+import numpy as np
+
+from analysis.run_folder import read_run_scene, read_snapshot_file, snapshot_path
 
 from forcechains.study.factor_measure import measure_factor_run
 from forcechains.study.factor_tables import ALIGNMENT, BED, SECTION_VI, table, summarise
@@ -75,6 +83,36 @@ def with_chains_per_disk(row: dict) -> dict:
     return row
 
 
+def overlaps(folder: Path) -> dict:
+    """Disk-disk overlaps after levelling (depth 0), in units of the smallest radius, and the bed's height.
+
+    Overlap r_i + r_j - |x_j - x_i| (m) over every disk-disk contact: median, 95th percentile, maximum, divided
+    by ``radius_min``; ``top``: the highest disk top (m); ``nominal_fill``: the disks' area over width x top,
+    which exceeds the rigid-disk packing fraction by the area the overlaps hide.
+    """
+    scene = read_run_scene(folder)
+    _, snapshot = read_snapshot_file(snapshot_path(folder, 0.0))
+    pairs = snapshot.pairs
+    centres = np.linalg.norm(snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]], axis=1)
+    relative = (snapshot.radii[pairs[:, 0]] + snapshot.radii[pairs[:, 1]] - centres) / scene["particles"]["radius_min"]
+    top = float(np.max(snapshot.positions[:, 1] + snapshot.radii))
+    median, p95, largest = np.percentile(relative, [50, 95, 100])
+    return {"median": median, "p95": p95, "max": largest, "top": top,
+            "nominal_fill": float(np.sum(np.pi * snapshot.radii**2)) / (scene["box"]["width"] * top)}
+
+
+def print_overlaps(folders: list[Path]) -> None:
+    """The `overlaps` of each run folder as a Markdown table."""
+    print("## Overlaps after levelling (depth 0)\n")
+    print("| run | thickness, m | median overlap / r_min | 95th percentile | max | bed top, m | disk area / (width x top) |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for folder in folders:
+        row, thickness = overlaps(folder), read_run_scene(folder)["particles"]["thickness"]
+        print(f"| {folder.name} | {thickness:g} | {row['median']:.4f} | {row['p95']:.4f} | {row['max']:.3f} | "
+              f"{row['top']:.4f} | {row['nominal_fill']:.4f} |")
+    print()
+
+
 def main(folder: Path, json_out: Path | None = None) -> None:
     row = measure_factor_run(folder, (0.0, 0.10))
     if json_out is not None:
@@ -94,4 +132,11 @@ def main(folder: Path, json_out: Path | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), Path(sys.argv[2]) if len(sys.argv) > 2 else None)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path, help="the full-scale run folder")
+    parser.add_argument("--json", type=Path, help="also write the run's measured row here")
+    parser.add_argument("--overlaps-of", type=Path, nargs="*", default=[],
+                        help="further run folders (e.g. runs/factors/*-seed-1) whose overlaps to list beside the run's")
+    args = parser.parse_args()
+    main(args.run, args.json)
+    print_overlaps([args.run, *args.overlaps_of])
