@@ -86,30 +86,45 @@ def with_chains_per_disk(row: dict) -> dict:
 def overlaps(folder: Path) -> dict:
     """Disk-disk overlaps after levelling (depth 0), in units of the smallest radius, and the bed's height.
 
-    Overlap r_i + r_j - |x_j - x_i| (m) over every disk-disk contact: median, 95th percentile, maximum, divided
-    by ``radius_min``; ``top``: the highest disk top (m); ``nominal_fill``: the disks' area over width x top,
-    which exceeds the rigid-disk packing fraction by the area the overlaps hide.
+    Overlap delta = r_i + r_j - |x_j - x_i| (m) over every disk-disk contact: median, 95th percentile, maximum,
+    divided by ``radius_min``; ``top``: the highest disk top (m); ``nominal_fill``: the disks' area over width x
+    top, which exceeds the rigid-disk packing fraction by the area the overlaps hide; ``loading_ratio``: the
+    median of F_n / (kn delta), F_n the normal force (N, repulsion positive here): 1 on the loading line, below
+    it on a Walton-Braun unloading branch; for a walton-braun scene also ``plastic``, the median plastic
+    overlap delta - F_n / k2 over ``radius_min`` (k2 = kn / unloading_ratio), and ``on_unloading``, the share
+    of contacts with F_n < kn delta.
     """
     scene = read_run_scene(folder)
     _, snapshot = read_snapshot_file(snapshot_path(folder, 0.0))
-    pairs = snapshot.pairs
-    centres = np.linalg.norm(snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]], axis=1)
-    relative = (snapshot.radii[pairs[:, 0]] + snapshot.radii[pairs[:, 1]] - centres) / scene["particles"]["radius_min"]
+    pairs, contact, r_min = snapshot.pairs, scene["contact"], scene["particles"]["radius_min"]
+    branch = snapshot.positions[pairs[:, 0]] - snapshot.positions[pairs[:, 1]]
+    centres = np.linalg.norm(branch, axis=1)
+    overlap = snapshot.radii[pairs[:, 0]] + snapshot.radii[pairs[:, 1]] - centres
+    normal = np.sum(snapshot.forces * branch, axis=1) / centres
     top = float(np.max(snapshot.positions[:, 1] + snapshot.radii))
-    median, p95, largest = np.percentile(relative, [50, 95, 100])
-    return {"median": median, "p95": p95, "max": largest, "top": top,
-            "nominal_fill": float(np.sum(np.pi * snapshot.radii**2)) / (scene["box"]["width"] * top)}
+    median, p95, largest = np.percentile(overlap / r_min, [50, 95, 100])
+    row = {"median": median, "p95": p95, "max": largest, "top": top,
+           "nominal_fill": float(np.sum(np.pi * snapshot.radii**2)) / (scene["box"]["width"] * top),
+           "loading_ratio": float(np.median(normal / (contact["kn"] * overlap)))}
+    if contact.get("model") == "walton-braun":
+        k2 = contact["kn"] / contact["unloading_ratio"]
+        row.update(plastic=float(np.median(overlap - normal / k2)) / r_min,
+                   on_unloading=float(np.mean(normal < contact["kn"] * overlap)))
+    return row
 
 
 def print_overlaps(folders: list[Path]) -> None:
     """The `overlaps` of each run folder as a Markdown table."""
     print("## Overlaps after levelling (depth 0)\n")
-    print("| run | thickness, m | median overlap / r_min | 95th percentile | max | bed top, m | disk area / (width x top) |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| run | thickness, m | median overlap / r_min | 95th percentile | max | bed top, m | disk area / (width x top) "
+          "| median F_n / (kn delta) | median plastic overlap / r_min | on an unloading branch |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for folder in folders:
         row, thickness = overlaps(folder), read_run_scene(folder)["particles"]["thickness"]
+        plastic = f"{row['plastic']:.4f} | {row['on_unloading']:.3f}" if "plastic" in row else "- | -"
         print(f"| {folder.name} | {thickness:g} | {row['median']:.4f} | {row['p95']:.4f} | {row['max']:.3f} | "
-              f"{row['top']:.4f} | {row['nominal_fill']:.4f} |")
+              f"{row['top']:.4f} | {row['nominal_fill']:.4f} | {row['loading_ratio']:.3f} | "
+              + plastic + " |")
     print()
 
 
