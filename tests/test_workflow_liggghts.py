@@ -262,3 +262,50 @@ def test_two_ranks_complete_with_valid_snapshots(tmp_path):
     snapshots = list(read_run(tmp_path / "run"))
     assert [d for d, _ in snapshots] == [0.0, 0.01, 0.02]
     assert all(len(s.pairs) > s.n_particles for _, s in snapshots)
+
+
+@pytest.mark.engine("liggghts")
+def test_liggghts_that_exits_early_with_status_0_is_an_error(tmp_path, monkeypatch):
+    scene, matched = read_matched_scene(matched_variant(tmp_path / "s.toml"))
+    monkeypatch.setattr(liggghts_commands, "input_script", lambda scene, matched, done: "units si\n")
+    with pytest.raises(SimulationError, match=r"stopped in phase settle_fill after step 0 with status 0 before the end"
+                       r".*forcechains simulate --resume .*run continues from the start"):
+        simulate(scene, tmp_path / "run", options=Options(progress=False))
+    assert RunState.load(tmp_path / "run").phase == "settle_fill"
+
+
+def _liggghts_in(folder: Path) -> int | None:
+    """The pid of a LIGGGHTS process working in `folder` (Linux /proc), or None."""
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and (entry / "comm").read_text().strip() == "liggghts" \
+                    and (entry / "cwd").resolve() == folder.resolve():
+                return int(entry.name)
+        except OSError:
+            continue
+    return None
+
+
+@pytest.mark.engine("liggghts")
+def test_sigterm_to_liggghts_is_reported_and_the_run_resumes(tiny_run, tmp_path):
+    """LIGGGHTS traps SIGTERM, writes its own restart and exits 0: the driver must call that a stop, not the end."""
+    scene_file, folder = tiny_run / "scene.toml", tmp_path / "run"
+    code = (
+        "from pathlib import Path; from workflow.scene_file import read_scene; "
+        "from workflow.engine import Options; from workflow.liggghts.run import simulate; "
+        f"simulate(read_scene({str(scene_file)!r}), Path({str(folder)!r}), options=Options(progress=False))"
+    )
+    run = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline, pid = time.monotonic() + 120, None
+    while time.monotonic() < deadline and run.poll() is None and not list(folder.glob("snapshots/*.npz")):
+        time.sleep(0.05)
+    pid = _liggghts_in(folder)
+    assert pid is not None, "LIGGGHTS ended before the first snapshot"
+    os.kill(pid, signal.SIGTERM)
+    _, stderr = run.communicate(timeout=120)
+    assert run.returncode != 0
+    assert "with status 0 before the end of the run (was it sent SIGTERM?)" in stderr
+    assert list(folder.glob("restart_forced_liggghts_*.data")), "LIGGGHTS no longer writes its forced restart"
+    scene, _ = read_matched_scene(scene_file)
+    assert simulate(scene, folder, resume=True, options=Options(progress=False)).phase == "done"
+    assert list(dict(read_run(folder))) == list(dict(read_run(tiny_run)))

@@ -41,6 +41,8 @@ INPUT_FILE = ENGINES["liggghts"].input_file
 RESUME_FILE = "in.resume.liggghts"
 LIGGGHTS_LOG = "log.liggghts"
 RESUME_LOG_FILE = "log.resume.liggghts"
+FORCED_RESTART_GLOB = "restart_forced_liggghts_*.data"
+"""The restart LIGGGHTS writes by itself when it is sent SIGTERM (then it exits with status 0)."""
 
 
 def prepare_folder(scene: Scene, law: LiggghtsLaw, folder: Path, snapshots: bool = True) -> None:
@@ -133,12 +135,29 @@ def _run(scene: Scene, folder: Path, state: RunState, options: Options, report: 
         state.atom_steps += int(follower.atom_steps)
         state.run_seconds += follower.loop_seconds
         state.save(folder)
+        if state.phase != "done":
+            raise SimulationError(stopped_message(folder, state))
     except SimulationError as error:
         logger.error("%s", error)
         raise
     finally:
         follower.close()
         close_logger(logger)
+
+
+def stopped_message(folder: Path, state: RunState) -> str:
+    """Why a LIGGGHTS process that exited with status 0 before the end of its run is an error, and what to do.
+
+    LIGGGHTS 3.8 traps SIGTERM: it writes
+    ``restart_forced_liggghts_<pid>.data`` and exits with status 0, so a
+    killed run would otherwise look finished.
+    """
+    forced = sorted(path.name for path in folder.glob(FORCED_RESTART_GLOB))
+    where = f"in phase {state.phase} after step {state.step}"
+    left = (f"; LIGGGHTS' own {', '.join(forced)} is not used (it lacks the driver's state)" if forced else "")
+    start = state.restart or "the start"
+    return (f"LIGGGHTS stopped {where} with status 0 before the end of the run (was it sent SIGTERM?){left}; "
+            f"forcechains simulate --resume {folder} continues from {start}")
 
 
 class LiggghtsEngine(Engine):
