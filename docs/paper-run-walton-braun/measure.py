@@ -28,10 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.run_folder import read_run_scene, read_snapshot_file, snapshot_path
-
+from analysis.run_folder import SCENE_FILE, read_snapshot_file, snapshot_path
 from forcechains.study.factor_measure import measure_factor_run
-from forcechains.study.factor_tables import ALIGNMENT, BED, SECTION_VI, table, summarise
+from forcechains.study.factor_tables import ALIGNMENT, BED, SECTION_VI, summarise, table
+from workflow.contact import WaltonBraun, law_of
+from workflow.scene_file import read_scene
 
 FACTORS = ("base", "liggghts-matched", "walton-braun", "thickness-1m")
 """Factor-study rows shown, in order (the first is the reference of the ``*`` marks)."""
@@ -62,10 +63,10 @@ def lammps_full_scale() -> dict:
     """The row of the full-scale LAMMPS run (`docs/paper-run/`) from its summary.csv, whole bed, 0% and 10%."""
     with open(LAMMPS_SUMMARY, newline="") as stream:
         by_depth = {float(r["depth_percent"]): r for r in csv.DictReader(stream)}
+    level = {key: float(by_depth[0.0][key]) for key in ("n_particles", "n_contacts", "n_wall_contacts")}
     row = {"factor": "lammps-full-scale", "label": "full scale, LAMMPS, 0.0254 m (docs/paper-run)",
-           "disks": float(by_depth[0.0]["n_particles"]),
-           "coordination": (2 * float(by_depth[0.0]["n_contacts"]) + float(by_depth[0.0]["n_wall_contacts"]))
-           / float(by_depth[0.0]["n_particles"])}
+           "disks": level["n_particles"],
+           "coordination": (2 * level["n_contacts"] + level["n_wall_contacts"]) / level["n_particles"]}
     for percent, tag in ((0.0, "0"), (10.0, "10")):
         depth = by_depth[percent]
         row[f"in_chains_of_high_bed_{tag}"] = float(depth["chain_fraction_of_high_stress"])
@@ -91,25 +92,25 @@ def overlaps(folder: Path) -> dict:
     top, which exceeds the rigid-disk packing fraction by the area the overlaps hide; ``loading_ratio``: the
     median of F_n / (kn delta), F_n the normal force (N, repulsion positive here): 1 on the loading line, below
     it on a Walton-Braun unloading branch; for a walton-braun scene also ``plastic``, the median plastic
-    overlap delta - F_n / k2 over ``radius_min`` (k2 = kn / unloading_ratio), and ``on_unloading``, the share
-    of contacts with F_n < kn delta.
+    overlap delta - F_n / k2 over ``radius_min`` (k2 the law's unloading stiffness), and ``on_unloading``, the
+    share of contacts with F_n < kn delta; ``thickness``: the disks' (m).
     """
-    scene = read_run_scene(folder)
+    scene = read_scene(folder / SCENE_FILE)
+    law = law_of(scene)
     _, snapshot = read_snapshot_file(snapshot_path(folder, 0.0))
-    pairs, contact, r_min = snapshot.pairs, scene["contact"], scene["particles"]["radius_min"]
+    pairs, r_min = snapshot.pairs, scene.particles.radius_min
     branch = snapshot.positions[pairs[:, 0]] - snapshot.positions[pairs[:, 1]]
     centres = np.linalg.norm(branch, axis=1)
     overlap = snapshot.radii[pairs[:, 0]] + snapshot.radii[pairs[:, 1]] - centres
     normal = np.sum(snapshot.forces * branch, axis=1) / centres
     top = float(np.max(snapshot.positions[:, 1] + snapshot.radii))
     median, p95, largest = np.percentile(overlap / r_min, [50, 95, 100])
-    row = {"median": median, "p95": p95, "max": largest, "top": top,
-           "nominal_fill": float(np.sum(np.pi * snapshot.radii**2)) / (scene["box"]["width"] * top),
-           "loading_ratio": float(np.median(normal / (contact["kn"] * overlap)))}
-    if contact.get("model") == "walton-braun":
-        k2 = contact["kn"] / contact["unloading_ratio"]
-        row.update(plastic=float(np.median(overlap - normal / k2)) / r_min,
-                   on_unloading=float(np.mean(normal < contact["kn"] * overlap)))
+    row = {"median": median, "p95": p95, "max": largest, "top": top, "thickness": scene.particles.thickness,
+           "nominal_fill": float(np.sum(np.pi * snapshot.radii**2)) / (scene.box.width * top),
+           "loading_ratio": float(np.median(normal / (law.kn * overlap)))}
+    if isinstance(law, WaltonBraun):
+        row.update(plastic=float(np.median(overlap - normal / law.unloading_stiffness)) / r_min,
+                   on_unloading=float(np.mean(normal < law.kn * overlap)))
     return row
 
 
@@ -120,9 +121,9 @@ def print_overlaps(folders: list[Path]) -> None:
           "| median F_n / (kn delta) | median plastic overlap / r_min | on an unloading branch |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for folder in folders:
-        row, thickness = overlaps(folder), read_run_scene(folder)["particles"]["thickness"]
+        row = overlaps(folder)
         plastic = f"{row['plastic']:.4f} | {row['on_unloading']:.3f}" if "plastic" in row else "- | -"
-        print(f"| {folder.name} | {thickness:g} | {row['median']:.4f} | {row['p95']:.4f} | {row['max']:.3f} | "
+        print(f"| {folder.name} | {row['thickness']:g} | {row['median']:.4f} | {row['p95']:.4f} | {row['max']:.3f} | "
               f"{row['top']:.4f} | {row['nominal_fill']:.4f} | {row['loading_ratio']:.3f} | "
               + plastic + " |")
     print()
