@@ -227,16 +227,21 @@ def test_existing_run_folder_is_not_overwritten(tiny_run):
         simulate(scene, tiny_run, options=Options(progress=False))
 
 
-@pytest.mark.engine("liggghts")
-def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
-    scene_file = tiny_run / "scene.toml"
-    folder = tmp_path / "run"
+def simulate_in_subprocess(scene_file: Path, folder: Path, **popen) -> subprocess.Popen:
+    """`simulate` of `scene_file` into `folder` with LIGGGHTS, in a Python subprocess (to be killed or signalled)."""
     code = (
         "from pathlib import Path; from workflow.scene_file import read_scene; "
         "from workflow.engine import Options; from workflow.liggghts.run import simulate; "
         f"simulate(read_scene({str(scene_file)!r}), Path({str(folder)!r}), options=Options(progress=False))"
     )
-    run = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, start_new_session=True)
+    return subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, **popen)
+
+
+@pytest.mark.engine("liggghts")
+def test_resume_after_kill_completes_the_same_snapshots(tiny_run, tmp_path):
+    scene_file = tiny_run / "scene.toml"
+    folder = tmp_path / "run"
+    run = simulate_in_subprocess(scene_file, folder, start_new_session=True)
     deadline = time.monotonic() + 120
     while len(list(folder.glob("snapshots/*.npz"))) < 3 and time.monotonic() < deadline and run.poll() is None:
         time.sleep(0.05)
@@ -290,13 +295,8 @@ def _liggghts_in(folder: Path) -> int | None:
 def test_sigterm_to_liggghts_is_reported_and_the_run_resumes(tiny_run, tmp_path):
     """LIGGGHTS traps SIGTERM, writes its own restart and exits 0: the driver must call that a stop, not the end."""
     scene_file, folder = tiny_run / "scene.toml", tmp_path / "run"
-    code = (
-        "from pathlib import Path; from workflow.scene_file import read_scene; "
-        "from workflow.engine import Options; from workflow.liggghts.run import simulate; "
-        f"simulate(read_scene({str(scene_file)!r}), Path({str(folder)!r}), options=Options(progress=False))"
-    )
-    run = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    deadline, pid = time.monotonic() + 120, None
+    run = simulate_in_subprocess(scene_file, folder, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
     while time.monotonic() < deadline and run.poll() is None and not list(folder.glob("snapshots/*.npz")):
         time.sleep(0.05)
     pid = _liggghts_in(folder)
