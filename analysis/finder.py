@@ -63,6 +63,9 @@ class ForceChains:
         Seed of ``start="random"``.
     strong_bands : int
         Horizontal bands of the eq. (5) mean (1: the global mean).
+    mean_filter : bool
+        Only highly stressed particles could link (eq. 5, the paper); False:
+        every particle with a defined direction could.
     """
 
     alpha: float
@@ -83,6 +86,7 @@ class ForceChains:
     start: str = "stress"
     start_seed: int = 0
     strong_bands: int = 1
+    mean_filter: bool = True
 
     @cached_property
     def chains(self) -> list[np.ndarray]:
@@ -92,9 +96,10 @@ class ForceChains:
     def readings(self) -> dict:
         """The readings of Section V that differ from the defaults, as JSON keys.
 
-        ``step3``, ``start`` (with ``start_seed`` when ``"random"``) and
-        ``strong_bands``, each only when not the default, so that a default
-        analysis' document is unchanged.
+        ``step3``, ``start`` (with ``start_seed`` when ``"random"``),
+        ``strong_bands``, ``branching`` and ``mean_filter`` (``false``), each
+        only when not the default, so that a default analysis' document is
+        unchanged. With `alpha`, they are every option that changes the chains.
         """
         keys: dict = {}
         if self.step3 != "walk":
@@ -105,6 +110,10 @@ class ForceChains:
                 keys["start_seed"] = self.start_seed
         if self.strong_bands != 1:
             keys["strong_bands"] = self.strong_bands
+        if self.branching != "paper":
+            keys["branching"] = self.branching
+        if not self.mean_filter:
+            keys["mean_filter"] = False
         return keys
 
     def to_json(self) -> dict:
@@ -186,7 +195,7 @@ def find_force_chains(
     snapshot: Snapshot,
     alpha: float = 45.0,
     volume: str | np.ndarray = "auto",
-    thickness: float = 1.0,
+    thickness: float | None = None,
     isotropic_tol: float = ISOTROPIC_TOL,
     min_length: int = 3,
     branching: str = "paper",
@@ -206,7 +215,9 @@ def find_force_chains(
     alpha : float, degrees
         Search angle of eqs. (6)-(7), 0 to 90; 45 in the paper.
     volume, thickness
-        Particle volume rule of eq. (1), see `analysis.stress.particle_volumes`.
+        Particle volume rule of eq. (1), see `analysis.stress.particle_volumes`;
+        thickness (m) None: the snapshot's (``snapshot.thickness``: a run
+        folder's scene, via `analysis.read_run`), else 1 m.
     isotropic_tol : float
         Relative eigenvalue gap below which sigma3 has no direction.
     min_length : int
@@ -307,4 +318,5 @@ def find_force_chains(
         start=start,
         start_seed=int(start_seed),
         strong_bands=int(strong_bands),
+        mean_filter=bool(mean_filter),
     )

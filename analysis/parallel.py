@@ -6,7 +6,10 @@ results come back in input order, identical to a serial run.
 
 from __future__ import annotations
 
-from typing import Callable, Sequence, TypeVar
+from typing import TYPE_CHECKING, Callable, Sequence, TypeVar
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 Item = TypeVar("Item")
 Result = TypeVar("Result")
@@ -17,9 +20,9 @@ def map_frames(
     items: Sequence[Item],
     workers: int = 1,
     scheduler: str | None = None,
-    description: str = "frames",
+    progress: tqdm | None = None,
 ) -> list[Result]:
-    """``[function(item) for item in items]`` with a progress bar, in parallel where asked.
+    """``[function(item) for item in items]``, in parallel where asked, advancing a progress bar.
 
     Parameters
     ----------
@@ -32,6 +35,9 @@ def map_frames(
     scheduler : str, optional
         Address of a running ``dask.distributed`` scheduler (``tcp://host:8786``);
         overrides `workers`. Needs the ``dask[distributed]`` package.
+    progress : tqdm, optional
+        The caller's bar, advanced by one as each item is done and left open,
+        so that one bar can count the items of several calls.
 
     Returns
     -------
@@ -40,10 +46,9 @@ def map_frames(
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    from concurrent.futures import ProcessPoolExecutor, as_completed  # a single snapshot's analysis needs neither
+    from concurrent.futures import ProcessPoolExecutor, as_completed  # a single snapshot's analysis does without
 
-    from tqdm import tqdm
-    progress = tqdm(total=len(items), desc=description, unit="frame")
+    done = progress.update if progress is not None else lambda: None
     results: list = [None] * len(items)
     if scheduler is not None:
         from dask.distributed import Client, as_completed as dask_completed
@@ -53,16 +58,15 @@ def map_frames(
             index = {future.key: k for k, future in enumerate(futures)}
             for future in dask_completed(futures):
                 results[index[future.key]] = future.result()
-                progress.update()
+                done()
     elif workers == 1:
         for k, item in enumerate(items):
             results[k] = function(item)
-            progress.update()
+            done()
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {pool.submit(function, item): k for k, item in enumerate(items)}
             for future in as_completed(futures):
                 results[futures[future]] = future.result()
-                progress.update()
-    progress.close()
+                done()
     return results

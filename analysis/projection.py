@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from .errors import InputError
-from .snapshot import Snapshot
+from .snapshot import ARRAY_FIELDS, Provenance, Snapshot
 
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
@@ -47,28 +47,43 @@ def project_to_plane(snapshot: Snapshot, plane: str = "xy") -> Snapshot:
     Returns
     -------
     Snapshot
-        2D; arrays are copies.
+        2D; arrays are copies. A 2D snapshot asked for its xy plane is
+        returned as it is (the readers already read a flat z in the plane).
 
     Raises
     ------
     InputError
-        For a 2D snapshot or an unknown plane.
+        For a 2D snapshot and another plane than xy, or an unknown plane.
     """
     if plane not in PLANES:
         raise InputError(f"unknown plane {plane!r} (choose one of {', '.join(PLANES)})")
+    if snapshot.dimension == 2 and plane == "xy":
+        return snapshot  # already in the plane: the readers read a flat z as a 2D run
     if snapshot.dimension != 3:
         raise InputError(f"projection onto {plane} needs 3D data, got {snapshot.dimension}D")
     axes = list(PLANES[plane])
-    fields = {f.name: getattr(snapshot, f.name) for f in dataclasses.fields(snapshot)}
-    return Snapshot(**{name: _keep(name, value, axes) for name, value in fields.items() if value is not None})
+    fields = {name: _keep(name, getattr(snapshot, name), axes) for name in ARRAY_FIELDS}
+    provenance = snapshot.provenance or Provenance()
+    provenance = dataclasses.replace(provenance, plane=plane, boundary=_kept_flags(provenance.boundary, axes))
+    return Snapshot(**{name: value for name, value in fields.items() if value is not None},
+                    thickness=snapshot.thickness, provenance=provenance)
 
 
-_PER_ROW = {"positions", "velocities", "forces", "contact_points", "wall_forces", "wall_points"}
+def _kept_flags(boundary: tuple[str, ...] | None, axes: list[int]) -> tuple[str, ...] | None:
+    """The boundary flags of the kept axes, then the dropped one's (None stays None)."""
+    if boundary is None:
+        return None
+    return tuple(boundary[axis] for axis in axes) + tuple(flag for axis, flag in enumerate(boundary) if axis not in axes)
+
+
+_PER_ROW = {"positions", "velocities", "forces", "contact_points", "wall_forces", "wall_points", "total_forces"}
 _PER_AXIS = {"box", "periodic"}
 
 
-def _keep(name: str, value: np.ndarray, axes: list[int]) -> np.ndarray:
-    """A copy of one `Snapshot` field with only `axes` of its spatial dimension."""
+def _keep(name: str, value: np.ndarray | None, axes: list[int]) -> np.ndarray | None:
+    """A copy of one `Snapshot` array field with only `axes` of its spatial dimension (None stays None)."""
+    if value is None:
+        return None
     if name in _PER_ROW:
         return value[:, axes]
     return value[axes] if name in _PER_AXIS else value.copy()

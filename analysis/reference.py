@@ -506,7 +506,7 @@ def reference_force_chains(
     snapshot: Snapshot,
     alpha: float = 45.0,
     volume: str | np.ndarray = "auto",
-    thickness: float = 1.0,
+    thickness: float | None = None,
     isotropic_tol: float = 1e-10,
     step3: str = "walk",
     start: str = "stress",
@@ -524,8 +524,8 @@ def reference_force_chains(
         Half-angle of the search cone of eqs. (6)-(7), in [0, 90].
     volume : {"auto", "disk", "sphere"} or (N,) array
         Particle volume V of eq. (1); see `_particle_volumes`.
-    thickness : float, m
-        Disk thickness for ``volume="disk"``.
+    thickness : float or None, m
+        Disk thickness for ``volume="disk"``; None: ``snapshot.thickness``, or 1 where that is None.
     isotropic_tol : float
         Relative gap below which sigma3 has no defined direction.
     step3 : {"walk", "literal", "fixed-point", "linked"}
@@ -559,6 +559,8 @@ def reference_force_chains(
     n, d = snapshot.n_particles, snapshot.dimension
     if n == 0:
         raise ValueError("no particles")
+    if thickness is None:
+        thickness = 1.0 if snapshot.thickness is None else snapshot.thickness
     stress = _particle_stress_eq1(snapshot, _particle_volumes(snapshot, volume, thickness))
     principal = _principal_2d_eq2_4 if d == 2 else _principal_3d
     sigma1, sigma3, axes = [], [], []

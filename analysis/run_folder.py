@@ -28,7 +28,6 @@ leaves half a file under a name a reader trusts.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import os
 import tomllib
@@ -39,7 +38,7 @@ from typing import TYPE_CHECKING, Any, Iterator
 import numpy as np
 
 from .errors import InputError
-from .snapshot import Snapshot
+from .snapshot import ARRAY_FIELDS, Snapshot
 
 if TYPE_CHECKING:
     from .finder import ForceChains
@@ -74,7 +73,7 @@ WALL_NAMES = {wall_id: name for name, wall_id in WALL_IDS.items()}
 ANALYSIS_KEYS = ("stats", "chains", "particles")
 """Keys every analysis document has (README, "Output (--json)")."""
 
-_FIELDS = tuple(field.name for field in dataclasses.fields(Snapshot))
+_FIELDS = ARRAY_FIELDS
 
 
 def depth_name(depth: float) -> str:
@@ -131,8 +130,8 @@ def write_snapshot(path: Path, snapshot: Snapshot, depth: float, step: int, time
     os.replace(temporary, path)
 
 
-def read_snapshot_file(file: Path) -> tuple[float, Snapshot]:
-    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot)."""
+def read_snapshot_file(file: Path, thickness: float | None = None) -> tuple[float, Snapshot]:
+    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot with `thickness`, m)."""
     try:
         with np.load(file) as data:
             fields = {name: data[name] for name in _FIELDS if name in data.files}
@@ -141,7 +140,7 @@ def read_snapshot_file(file: Path) -> tuple[float, Snapshot]:
         raise InputError(f"{file}: unreadable snapshot: {error}") from None
     where = f"{file}: "
     try:
-        return depth, Snapshot(**fields).validate()
+        return depth, Snapshot(**fields, thickness=thickness).validate()
     except InputError as error:
         raise InputError(where + str(error)) from None
     except TypeError as error:
@@ -176,15 +175,36 @@ def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
     depth : float
         Punch depth as a fraction of the bed height (0.1 = 10%).
     snapshot : Snapshot
-        Validated; wall contacts with ids -1 (bottom), -2 (sides), -3 (punch).
+        Validated; wall contacts with ids -1 (bottom), -2 (sides), -3 (punch);
+        ``thickness`` the scene's disk thickness (m, ``[particles] thickness``),
+        so that `analysis.find_force_chains` gives the stresses of
+        ``forcechains analyze RUN`` (Pa).
 
     Raises
     ------
     InputError
-        When the folder has no snapshots or one cannot be read.
+        When the folder has no snapshots, one cannot be read, or its scene has no valid thickness.
     """
-    for file in snapshot_files(path):
-        yield read_snapshot_file(file)
+    files = snapshot_files(path)
+    thickness = run_thickness(path)
+    for file in files:
+        yield read_snapshot_file(file, thickness)
+
+
+def run_thickness(path: str | Path) -> float | None:
+    """The disk thickness (m) of a run folder's scene, ``[particles] thickness``; None for a 3D scene without one.
+
+    Raises
+    ------
+    InputError
+        When the scene cannot be read or its thickness is not a positive number.
+    """
+    value = read_run_scene(path).get("particles", {}).get("thickness")
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise InputError(f"{Path(path) / SCENE_FILE}: [particles] thickness must be a positive number of m, got {value!r}")
+    return float(value)
 
 
 # -- scene, state, forces ---------------------------------------------------------------------

@@ -22,9 +22,10 @@ from __future__ import annotations
 import csv
 import io
 import itertools
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sized
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from .finder import ForceChains, find_force_chains
 from .parallel import map_frames
@@ -42,6 +43,9 @@ from .run_folder import (
 from .snapshot import Snapshot
 from .viewers import write_chains_vtp, write_ovito_dump
 
+DOCUMENT_KEYS = {"alpha": "alpha", "step3": "step3", "start": "start_order", "start_seed": "start_seed",
+                 "strong_bands": "strong_bands", "branching": "branching", "mean_filter": "mean_filter"}
+"""Keys of an analysis document (``alpha`` and `ForceChains.readings`) and the `AnalysisOptions` field of each."""
 SUMMARY_KEYS = (
     "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
     "fraction_high_stress", "fraction_in_chains", "chain_fraction_of_high_stress", "mean_length",
@@ -101,6 +105,30 @@ class AnalysisOptions:
         lower, upper = self.region
         return {"region": {"lower": list(lower), "upper": list(upper), "follow_punch": self.follow_punch}}
 
+    @classmethod
+    def from_document(cls, document: Mapping[str, Any]) -> AnalysisOptions:
+        """The options an analysis document was made with: every one that changes the chains.
+
+        Reads ``alpha``, the keys of `ForceChains.readings` (absent: the
+        default) and a run folder's ``region`` (`region_label`);
+        ``thickness`` stays None and ``viewers`` False.
+
+        Parameters
+        ----------
+        document : mapping
+            An analysis document (`analysis.run_folder.read_analysis`).
+
+        Returns
+        -------
+        AnalysisOptions
+        """
+        options = {field: document[key] for key, field in DOCUMENT_KEYS.items() if key in document}
+        if "region" in document:
+            region = document["region"]
+            options["region"] = (tuple(region["lower"]), tuple(region["upper"]))
+            options["follow_punch"] = region["follow_punch"]
+        return cls(**options)
+
     def analyse(self, snapshot: Snapshot, thickness: float, shift: float = 0.0) -> ForceChains:
         """`find_force_chains` with these options; `shift` moves the region down by that many m."""
         mask = None
@@ -129,6 +157,9 @@ class Frame:
         A run folder's snapshot file.
     bed_height : float, m
         Region shift per unit depth (``follow_punch``), 0 otherwise.
+    labels : dict
+        Further keys of the frame's document, after its label (engine
+        files: ``reading``, ``force_balance``).
     """
 
     stem: str
@@ -137,6 +168,7 @@ class Frame:
     snapshot: Snapshot | None = None
     file: Path | None = None
     bed_height: float = 0.0
+    labels: dict = field(default_factory=dict)
 
 
 def run_folder_frames(folder: Path, options: AnalysisOptions) -> tuple[list[Frame], float]:
@@ -151,10 +183,14 @@ def run_folder_frames(folder: Path, options: AnalysisOptions) -> tuple[list[Fram
     return frames, thickness
 
 
-def engine_frames(frames: Iterable[tuple[int, Snapshot]]) -> Iterator[Frame]:
-    """Frames of ``(timestep, snapshot)`` pairs, as the lazy frame iterators of `analysis.io` yield them."""
+def engine_frames(frames: Iterable[tuple[int, Snapshot]],
+                  labels: Callable[[Snapshot], dict] | None = None) -> Iterator[Frame]:
+    """Frames of ``(timestep, snapshot)`` pairs, as the lazy frame iterators of `analysis.io` yield them.
+
+    `labels` gives each frame's further document keys from its snapshot (`Frame.labels`).
+    """
     for step, snapshot in frames:
-        yield Frame(f"step-{step}", "timestep", step, snapshot=snapshot)
+        yield Frame(f"step-{step}", "timestep", step, snapshot=snapshot, labels=labels(snapshot) if labels else {})
 
 
 def analyse_frame(job: tuple[Frame, AnalysisOptions, float, Path]) -> dict:
@@ -165,7 +201,8 @@ def analyse_frame(job: tuple[Frame, AnalysisOptions, float, Path]) -> dict:
         stem, label, shift = depth_name(depth), {"depth": depth, **options.region_label()}, depth * frame.bed_height
         row_label = round(100 * depth, 6)
     else:
-        snapshot, stem, label, shift, row_label = frame.snapshot, frame.stem, {frame.key: frame.label}, 0.0, frame.label
+        snapshot, stem, shift, row_label = frame.snapshot, frame.stem, 0.0, frame.label
+        label = {frame.key: frame.label, **frame.labels}
     result = options.analyse(snapshot, thickness, shift=shift)
     write_analysis(out / f"{stem}.json", result, label)
     if options.viewers:
@@ -194,6 +231,9 @@ class ChainAnalysis:
             batch: int | None = None) -> list[dict]:
         """Analyse every frame; return the summary rows (also in ``summary.csv``).
 
+        One progress bar counts the frames of the whole run, whatever the
+        batches; its total is known when `frames` has a length (a list).
+
         Parameters
         ----------
         frames : iterable of Frame
@@ -203,13 +243,18 @@ class ChainAnalysis:
             Local processes; 1 analyses here.
         scheduler : str, optional
             Address of a running ``dask.distributed`` scheduler (overrides `workers`).
+        batch : int, optional
+            Frames read and analysed at a time (None: all).
         """
+        from tqdm import tqdm
+
         self._prepare()
-        frames = iter(frames)
-        while chunk := list(itertools.islice(frames, batch)):
-            jobs = [(frame, self.options, self.thickness, self.out) for frame in chunk]
-            description = f"analyse (frames {len(self.rows) + 1}-)" if batch else "analyse"
-            self.rows += map_frames(analyse_frame, jobs, workers, scheduler, description)
+        total = len(frames) if isinstance(frames, Sized) else None
+        with tqdm(total=total, desc="analyse", unit="frame") as progress:
+            frames = iter(frames)
+            while chunk := list(itertools.islice(frames, batch)):
+                jobs = [(frame, self.options, self.thickness, self.out) for frame in chunk]
+                self.rows += map_frames(analyse_frame, jobs, workers, scheduler, progress)
         self._conclude()
         return self.rows
 

@@ -18,6 +18,7 @@ Conventions
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -46,6 +47,60 @@ class Where:
     particle: Labeller = field(default_factory=lambda: _index_label("particle index"))
     pair: Labeller = field(default_factory=lambda: _index_label("contact index"))
     wall: Labeller = field(default_factory=lambda: _index_label("wall contact index"))
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """How a reader made a `Snapshot` from its files: what a user should know about the reading.
+
+    Attributes
+    ----------
+    timestep : int or None
+        The timestep of the frame read (dump files), None where the source has none (CSV).
+    boundary : tuple of str or None
+        The source's boundary flags as LAMMPS writes them (``"pp"``, ``"ff"``,
+        ``"fm"`` ...), those of the snapshot's axes first, then those of any
+        axis the reading dropped (a 2D run's z); None where the source has none.
+    notes : tuple of str
+        One sentence per decision or drop a user must know of (zero-force
+        rows dropped, a flat z read as 2D, frames skipped), for the summary.
+    dropped_zero_force : dict of str to int
+        Rows dropped because their force is exactly zero in every component:
+        ``{"pairs": M0, "walls": K0}`` (`analysis.io.assemble`).
+    plane : str or None
+        The plane a 3D file was read in (``"xy"``: its z was the same for
+        every particle, or ``--plane``), None where the file's own dimension was kept.
+    """
+
+    timestep: int | None = None
+    boundary: tuple[str, ...] | None = None
+    notes: tuple[str, ...] = ()
+    dropped_zero_force: dict = field(default_factory=dict)
+    plane: str | None = None
+
+    def with_notes(self, notes: tuple[str, ...]) -> "Provenance":
+        """A copy with `notes` put before this one's (a stream's notes before its frame's)."""
+        return dataclasses.replace(self, notes=tuple(notes) + self.notes)
+
+    def to_json(self) -> dict:
+        """The ``reading`` block of an analysis document: the fields that are set."""
+        out: dict = {}
+        if self.timestep is not None:
+            out["timestep"] = self.timestep
+        if self.plane is not None:
+            out["plane"] = self.plane
+        if self.dropped_zero_force:
+            out["dropped_zero_force"] = dict(self.dropped_zero_force)
+        if self.notes:
+            out["notes"] = list(self.notes)
+        return out
+
+
+ARRAY_FIELDS = (
+    "ids", "positions", "radii", "pairs", "forces", "contact_points", "wall_particles", "wall_ids", "wall_forces",
+    "wall_points", "box", "periodic", "velocities", "total_forces", "masses",
+)
+"""The `Snapshot` fields that are arrays (what an NPZ snapshot file holds)."""
 
 
 @dataclass
@@ -85,6 +140,21 @@ class Snapshot:
         offsets then use the minimum image.
     velocities : (N, d) float64, m/s, or None
         Particle velocities, where the source has them.
+    total_forces : (N, d) float64, N, or None
+        The total force on each particle as the engine computed it (LAMMPS'
+        per-atom ``fx fy fz``: contacts, walls and body forces), where the
+        source has it; read by the force-balance check
+        (`analysis.balance.force_balance`), not by the analysis.
+    masses : (N,) float64, kg, or None
+        Particle masses, where the source has them (body forces of the
+        force-balance check).
+    thickness : float, m, or None
+        Disk thickness of a 2D snapshot (``V = pi r^2 t`` in eq. 1): a run
+        folder's snapshots carry their scene's. None: the analysis' default
+        (1 m, stress per unit thickness) unless the caller gives one.
+    provenance : Provenance or None
+        How a reader made the snapshot (timestep, boundary flags, what it
+        dropped or decided); None for snapshots built in code.
     """
 
     ids: np.ndarray
@@ -100,6 +170,10 @@ class Snapshot:
     box: np.ndarray | None = None
     periodic: np.ndarray | None = None
     velocities: np.ndarray | None = None
+    total_forces: np.ndarray | None = None
+    masses: np.ndarray | None = None
+    thickness: float | None = None
+    provenance: Provenance | None = None
 
     def __post_init__(self) -> None:
         self.ids = np.asarray(self.ids, dtype=np.int64)
@@ -125,6 +199,12 @@ class Snapshot:
             self.periodic = np.asarray(self.periodic, dtype=bool)
         if self.velocities is not None:
             self.velocities = np.asarray(self.velocities, dtype=np.float64)
+        if self.total_forces is not None:
+            self.total_forces = np.asarray(self.total_forces, dtype=np.float64)
+        if self.masses is not None:
+            self.masses = np.asarray(self.masses, dtype=np.float64)
+        if self.thickness is not None:
+            self.thickness = float(self.thickness)
 
     @property
     def dimension(self) -> int:
@@ -161,6 +241,14 @@ class Snapshot:
         _shape("wall_points", self.wall_points, (k, d))
         if self.velocities is not None:
             _shape("velocities", self.velocities, (n, d))
+        if self.total_forces is not None:
+            _shape("total_forces", self.total_forces, (n, d))
+            _finite("total force", self.total_forces, where.particle)
+        if self.masses is not None:
+            _shape("masses", self.masses, (n,))
+            _finite("mass", self.masses, where.particle)
+        if self.thickness is not None and not (np.isfinite(self.thickness) and self.thickness > 0):
+            raise InputError(f"thickness must be a positive number of m, got {self.thickness!r}")
         if self.box is not None:
             _shape("box", self.box, (d, 2))
             _finite("box", self.box, _index_label("box axis"))

@@ -21,7 +21,7 @@ AXIS_ZERO_TOL = 1e-12
 """A direction component smaller than this counts as zero for the sign rule."""
 
 
-def particle_volumes(snapshot: Snapshot, volume: str | np.ndarray = "auto", thickness: float = 1.0) -> np.ndarray:
+def particle_volumes(snapshot: Snapshot, volume: str | np.ndarray = "auto", thickness: float | None = None) -> np.ndarray:
     """Volume V_i of each particle, the denominator of eq. (1).
 
     Parameters
@@ -32,8 +32,9 @@ def particle_volumes(snapshot: Snapshot, volume: str | np.ndarray = "auto", thic
         of 1 the stress is per unit thickness, in N/m); ``"sphere"``:
         V = 4/3 pi r^3 (3D, stress in Pa); ``"auto"``: disk in 2D, sphere in
         3D; an array gives each particle's volume.
-    thickness : float, m
-        Disk thickness for ``"disk"``.
+    thickness : float or None, m
+        Disk thickness for ``"disk"``; None: the snapshot's own
+        (``snapshot.thickness``, a run folder's scene), else 1.
 
     Returns
     -------
@@ -47,13 +48,20 @@ def particle_volumes(snapshot: Snapshot, volume: str | np.ndarray = "auto", thic
     if volume == "auto":
         volume = "disk" if snapshot.dimension == 2 else "sphere"
     if volume == "disk":
-        return np.pi * r**2 * thickness
+        return np.pi * r**2 * disk_thickness(snapshot, thickness)
     if volume == "sphere":
         return 4.0 / 3.0 * np.pi * r**3
     raise ValueError(f"volume must be 'auto', 'disk', 'sphere' or an array, got {volume!r}")
 
 
-def particle_stress(snapshot: Snapshot, volume: str | np.ndarray = "auto", thickness: float = 1.0) -> np.ndarray:
+def disk_thickness(snapshot: Snapshot, thickness: float | None = None) -> float:
+    """The disk thickness of eq. (1)'s volumes, m: `thickness` if given, else the snapshot's, else 1 (per unit thickness)."""
+    if thickness is not None:
+        return thickness
+    return 1.0 if snapshot.thickness is None else snapshot.thickness
+
+
+def particle_stress(snapshot: Snapshot, volume: str | np.ndarray = "auto", thickness: float | None = None) -> np.ndarray:
     """Particle stress tensors, eq. (1), symmetric part.
 
     sigma_i[a, b] = (1/V_i) sum_c f_a^c r_b^c over every contact c of

@@ -13,15 +13,18 @@ from .snapshot import Snapshot
 DUMP_COLUMNS = ("id", "x", "y", "z", "radius", "sigma1", "sigma3", "v3x", "v3y", "v3z", "high_stress", "chain")
 
 
-def write_ovito_dump(path: Path, snapshot: Snapshot, result: ForceChains, step: int = 0) -> None:
+def write_ovito_dump(path: Path, snapshot: Snapshot, result: ForceChains, step: int | None = None) -> None:
     """Per-particle results as a LAMMPS text dump that OVITO (and MDAnalysis) open.
 
     Columns `DUMP_COLUMNS`: positions in m (z = 0 in 2D), sigma1 and sigma3
     in Pa (N/m per unit thickness in 2D; tension positive), the unit sigma3
     axis v3 (NaN where undefined, 0 for z in 2D), high_stress (0/1) and the
-    chain index (-1: none). The box is the snapshot's (its periodic axes
-    ``pp``, the others ``ff``), or the particles' bounding box; in 2D the z
-    range is +- the largest radius.
+    chain index (-1: none). The timestep is `step`, else the analysed
+    frame's (``snapshot.provenance.timestep``), else 0. The box is the
+    snapshot's, or the particles' bounding box; in 2D the z range is +- the
+    largest radius. The boundary flags are the source file's
+    (``snapshot.provenance.boundary``: ``fm``, ``ss`` ... kept), else
+    ``pp`` on periodic axes and ``ff`` on the others.
     """
     n, d = snapshot.positions.shape
     pad = np.zeros((n, 3 - d))
@@ -34,7 +37,11 @@ def write_ovito_dump(path: Path, snapshot: Snapshot, result: ForceChains, step: 
     periodic = np.zeros(3, dtype=bool)
     if snapshot.periodic is not None:
         periodic[:d] = snapshot.periodic
-    flags = " ".join("pp" if p else "ff" for p in periodic)
+    source = snapshot.provenance
+    given = source.boundary if source is not None and source.boundary is not None and len(source.boundary) == 3 else None
+    flags = " ".join(given or ("pp" if p else "ff" for p in periodic))
+    if step is None:
+        step = source.timestep if source is not None and source.timestep is not None else 0
     header = (
         f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS {flags}\n"
         + "".join(f"{lo:.17g} {hi:.17g}\n" for lo, hi in box)

@@ -5,7 +5,9 @@ one scene) add mean +- standard deviation of every statistic and error bars
 on the evolution figures. Run folders tracked by ``forcechains track`` add
 the section "Chains through time" (`forcechains.report_tracks`). Writes ``report.md`` and ``report.html`` (PNGs
 embedded) with the figures, into ``RUN/report/`` unless ``--out`` says
-otherwise.
+otherwise. The maps redraw the deepest analysed snapshot with the options its
+analysis document records (alpha, the readings of Section V, the region), and
+must find that document's chains.
 """
 
 from __future__ import annotations
@@ -14,14 +16,25 @@ import base64
 import html
 import re
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from analysis import plots
-from analysis.finder import find_force_chains
+from analysis.errors import InputError
 from analysis.region import under_punch_box
-from analysis.run_folder import SCENE_FILE, read_forces, read_run, read_run_analyses, read_run_scene, read_state
+from analysis.run_folder import (
+    SCENE_FILE,
+    analysis_path,
+    read_forces,
+    read_run_analyses,
+    read_run_scene,
+    read_snapshot_file,
+    read_state,
+    snapshot_path,
+)
+from analysis.runner import AnalysisOptions
 
 from .environment import SOFTWARE, installed_versions, python_and_machine
 from .report_tracks import tracks_section
@@ -47,12 +60,73 @@ MEAN_DIGITS = {"n_particles": "{:.1f}", "n_chains": "{:.1f}"}
 """Formats of seed means and spreads where they differ from one run's (a mean count has a fraction)."""
 
 
-def _run_statistics(folder: Path) -> dict[float, dict]:
-    """Stats of each analysed depth (fraction of bed height), from RUN/analysis/depth-*.json."""
+def _run_statistics(documents: list[dict]) -> dict[float, dict]:
+    """Stats of each analysed depth (fraction of bed height), from the documents of RUN/analysis/depth-*.json."""
     return {
         round(document["depth"], 6): {**document["stats"], "lengths": [len(c) for c in document["chains"]]}
-        for document in read_run_analyses(folder)
+        for document in documents
     }
+
+
+def _number(value: float) -> str:
+    """`value` as a command-line argument that reads back exactly: ``30``, ``0.0127``."""
+    value = float(value)
+    return str(int(value)) if value.is_integer() else repr(value)
+
+
+def _analyze_flags(options: AnalysisOptions) -> list[str]:
+    """The arguments of ``forcechains analyze RUN`` that give `options` (`--alpha` first, then what is not the default)."""
+    flags = ["--alpha", _number(options.alpha)]
+    if options.branching != "paper":
+        flags += ["--branching", options.branching]
+    if not options.mean_filter:
+        flags.append("--no-mean-filter")
+    if options.step3 != "walk":
+        flags += ["--step3", options.step3]
+    if options.start_order != "stress":
+        flags += ["--start-order", options.start_order]
+        if options.start_order == "random":
+            flags += ["--start-seed", str(options.start_seed)]
+    if options.strong_bands != 1:
+        flags += ["--strong-bands", str(options.strong_bands)]
+    if options.region is not None:
+        flags += ["--region", ",".join(_number(v) for corners in zip(*options.region) for v in corners)]
+        if options.follow_punch:
+            flags.append("--follow-punch")
+    return flags
+
+
+def _analysis_options(folders: list[Path], documents: list[list[dict]], alpha: float | None) -> AnalysisOptions:
+    """The one set of options every analysis of `folders` was made with (`AnalysisOptions.from_document`).
+
+    Raises
+    ------
+    InputError
+        When the analyses differ in options, or `alpha` is given and is not theirs: one line each,
+        with the ``forcechains analyze`` commands that would make them agree.
+    """
+    used: dict[AnalysisOptions, list[Path]] = {}
+    for folder, folder_documents in zip(folders, documents):
+        for document in folder_documents:
+            used.setdefault(AnalysisOptions.from_document(document), []).append(folder)
+    if len(used) > 1:
+        made = "; ".join(f"{', '.join(sorted({str(f) for f in where}))} with {' '.join(_analyze_flags(options))}"
+                         for options, where in used.items())
+        raise InputError(f"the analyses were made with different options ({made}): re-analyse every RUN alike "
+                         "(`forcechains analyze RUN --alpha ...`) before reporting them together")
+    options = next(iter(used))
+    if alpha is not None and alpha != options.alpha:
+        again = "; ".join(f"`forcechains analyze {folder} {' '.join(_analyze_flags(replace(options, alpha=alpha)))}`"
+                          for folder in folders)
+        raise InputError(f"--alpha {_number(alpha)}: the analysis was made with alpha = {_number(options.alpha)} deg "
+                         f"and the report draws its chains; to report alpha = {_number(alpha)}, re-analyse first: {again}")
+    return options
+
+
+def _options_label(options: AnalysisOptions) -> str:
+    """The header's words for `options`: ``alpha = 30 deg`` and the other non-default flags."""
+    flags = _analyze_flags(options)[2:]
+    return f"alpha = {options.alpha:g} deg" + (f", analysed with `{' '.join(flags)}`" if flags else "")
 
 
 def _window_under_punch(scene: dict) -> plots.Window:
@@ -78,14 +152,42 @@ def _mean_cell(key: str, format_: str, values: list) -> str:
     return f"{mean_format.format(np.mean(values))} +- {mean_format.format(np.std(values, ddof=1))}"
 
 
-def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
-    """Write the figures, ``report.md`` and ``report.html`` into `out`; return the Markdown path."""
+def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> Path:
+    """Write the figures, ``report.md`` and ``report.html`` into `out`; return the Markdown path.
+
+    The maps are those of the deepest analysed snapshot of the first folder,
+    its chains found again with the options of its analysis document
+    (`AnalysisOptions.from_document`: alpha, the readings, the region).
+
+    Parameters
+    ----------
+    folders : list of Path
+        Analysed run folders (several: seeds of one scene, analysed alike).
+    out : Path
+        Output folder (created).
+    alpha : float, degrees, optional
+        The search angle the analyses must have been made with (None: theirs).
+
+    Returns
+    -------
+    Path
+        ``out/report.md``.
+
+    Raises
+    ------
+    InputError
+        When a folder is not analysed, the analyses differ in options, `alpha`
+        is not theirs, or the chains found again differ from the document's
+        (the snapshot or the analysis changed since).
+    """
     started = time.perf_counter()
-    out.mkdir(parents=True, exist_ok=True)
     main = folders[0]
     scene = read_run_scene(main)
     bed = scene["box"]["bed_height"]
-    runs = [_run_statistics(folder) for folder in folders]
+    documents = [read_run_analyses(folder) for folder in folders]
+    options = _analysis_options(folders, documents, alpha)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [_run_statistics(folder_documents) for folder_documents in documents]
     depths = sorted(set().union(*runs))
     notes = []
     expected = _expected_depths(scene)
@@ -100,10 +202,7 @@ def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
             stats["punch_force"] = float(np.interp(depth, curve_depth, curve_force)) if curve_depth.size else None
 
     figures = []
-    snapshots = dict(read_run(main))
-    deepest = max(d for d in snapshots)
-    snapshot = snapshots[deepest]
-    result = find_force_chains(snapshot, alpha=alpha, thickness=scene["particles"]["thickness"])
+    deepest, snapshot, result = _deepest_chains(main, documents[0], options, scene)
     whole, under = plots.Window.around(snapshot), _window_under_punch(scene)
     label = f"{100 * deepest:.0f}% indentation"
     for name, draw, window in (
@@ -148,18 +247,40 @@ def build_report(folders: list[Path], out: Path, alpha: float = 45.0) -> Path:
         figures.append(out / "punch-force.png")
 
     section, section_figures = tracks_section(folders, out)
-    markdown = _markdown(folders, scene, runs, depths, figures, notes, alpha, time.perf_counter() - started, section)
+    markdown = _markdown(folders, scene, runs, depths, figures, notes, options, time.perf_counter() - started,
+                         section)
     (out / "report.md").write_text(markdown)
     (out / "report.html").write_text(_html(markdown, figures + section_figures))
     return out / "report.md"
 
 
-def _markdown(folders, scene, runs, depths, figures, notes, alpha, report_seconds, sections=()) -> str:
+def _deepest_chains(folder: Path, documents: list[dict], options: AnalysisOptions, scene: dict):
+    """``(depth, snapshot, ForceChains)`` of the deepest analysed snapshot, found again with `options`.
+
+    The region moves down with the punch as in `analysis.runner.analyse_frame`;
+    the chains must be the analysis document's.
+    """
+    analysed = [document for document in documents if snapshot_path(folder, document["depth"]).is_file()]
+    if not analysed:
+        raise InputError(f"{folder}: no analysed depth has its snapshot in the run folder")
+    document = max(analysed, key=lambda d: d["depth"])
+    depth, snapshot = read_snapshot_file(snapshot_path(folder, document["depth"]))
+    shift = depth * scene["box"]["bed_height"] if options.follow_punch else 0.0
+    result = options.analyse(snapshot, float(scene["particles"]["thickness"]), shift=shift)
+    if [chain.tolist() for chain in result.chains] != document["chains"]:
+        flags = " ".join(_analyze_flags(options))
+        raise InputError(f"{analysis_path(folder, depth)}: the chains of {snapshot_path(folder, depth)} found again with "
+                         f"the analysis' options ({flags}) are not the document's: the snapshot or the analysis "
+                         f"changed since; re-analyse: `forcechains analyze {folder} {flags}`")
+    return depth, snapshot, result
+
+
+def _markdown(folders, scene, runs, depths, figures, notes, options, report_seconds, sections=()) -> str:
     """The report's Markdown; `sections` (lines, e.g. "Chains through time") come before the figures."""
     seeds = len(runs)
     lines = [f"# Force chains under a flat punch: {scene.get('scene', {}).get('name', folders[0].name)}", ""]
     lines += [f"Run folder{'s' if seeds > 1 else ''}: " + ", ".join(f"`{f}`" for f in folders)
-              + (f" ({seeds} seeds: mean +- standard deviation)" if seeds > 1 else "") + f"; alpha = {alpha:g} deg.", ""]
+              + (f" ({seeds} seeds: mean +- standard deviation)" if seeds > 1 else "") + f"; {_options_label(options)}.", ""]
     for note in notes:
         lines.append(f"**Missing:** {note}")
     lines += ["", "## Statistics by indentation depth", ""]

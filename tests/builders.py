@@ -60,7 +60,7 @@ def chain_pairs(indices):
 
 def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls: bool = True, points: bool = False,
                    tangential: float = 0.3, tree: bool = False,
-                   lattice: bool = False) -> Snapshot:
+                   lattice: bool = False, touching: bool = False) -> Snapshot:
     """A jittered-grid polydisperse packing with random compressive contact forces.
 
     Neighbours on the grid (axes and diagonals) are in contact; each contact
@@ -72,6 +72,9 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
     With `lattice`, an exact square lattice of unit disks with axis contacts
     and small integer normal forces: every product is exact, so ties in
     |sigma3|, in cos and with the eq. (5) mean are everywhere.
+    With `touching`, each radius is grown to half the distance to its
+    farthest contact partner (at least), so that every contact touches, as
+    the file readers require (`analysis.io.checks.check_touching`).
     """
     shape = (nx, ny) if d == 2 else (nx, ny, 2)
     grid = np.stack(np.meshgrid(*[np.arange(s) for s in shape], indexing="ij"), axis=-1).reshape(-1, d).astype(float)
@@ -97,6 +100,10 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
         forest = minimum_spanning_tree(weights).tocoo()
         pairs = np.stack([forest.row, forest.col], axis=1).astype(np.int64)
     branch = positions[pairs[:, 1]] - positions[pairs[:, 0]]
+    if touching:
+        reach = np.zeros(n)
+        np.maximum.at(reach, pairs.ravel(), np.repeat(0.5 * np.linalg.norm(branch, axis=1), 2))
+        radii = np.maximum(radii, reach)
     unit = branch / np.linalg.norm(branch, axis=1)[:, None]
     normal = rng.integers(1, 4, size=pairs.shape[0]).astype(float) if lattice else rng.lognormal(0.0, 1.0, size=pairs.shape[0])
     tangential = 0.0 if lattice else tangential

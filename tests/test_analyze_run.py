@@ -39,6 +39,19 @@ def test_analyze_run_writes_json_per_depth_and_summary(run_folder):
         assert (out / f"depth-{depth:.4f}.dump").exists() and (out / f"depth-{depth:.4f}.vtp").exists()
 
 
+def test_read_run_snapshots_carry_the_scene_thickness(run_folder):
+    """The README's Python example gives the CLI's stresses: a run's snapshots carry its scene's thickness."""
+    done = subprocess.run([sys.executable, "-m", "forcechains", "analyze", str(run_folder)], capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr
+    for depth, snapshot in read_run(run_folder):
+        assert snapshot.thickness == 0.0254
+        cli = json.loads((run_folder / "analysis" / f"depth-{depth:.4f}.json").read_text())["particles"]["sigma3"]
+        np.testing.assert_array_equal(find_force_chains(snapshot).sigma3, cli)  # no thickness argument
+        per_unit = find_force_chains(snapshot, thickness=1.0).sigma3
+        np.testing.assert_allclose(per_unit / 0.0254, cli, rtol=1e-14)
+
+
 def test_analyze_empty_folder_is_a_clear_error(tmp_path):
     (tmp_path / "scene.toml").write_text("[particles]\nthickness = 1.0\n")
     done = subprocess.run([sys.executable, "-m", "forcechains", "analyze", str(tmp_path)], capture_output=True, text=True)

@@ -119,10 +119,20 @@ def test_multi_frame_dumps_iterate_lazily_with_timesteps(run):
 
 
 @pytest.mark.engine("lammps")
-def test_frames_of_particle_and_contact_files_must_match(run):
+def test_frames_are_matched_by_timestep_not_by_position(run):
     folder, _ = run
-    with pytest.raises(InputError, match=r"contacts.dump, line 1: frame at timestep 200, but the matching frame .* timestep 0"):
-        read_lammps(folder / "multi.atoms.dump", folder / "contacts.dump", PAIR_COLUMNS)
+    # contacts.dump holds step 200 alone: the first particle frame every file has is step 200, and the reading says
+    # which frames it skipped
+    snapshot = read_lammps(folder / "multi.atoms.dump", folder / "contacts.dump", PAIR_COLUMNS)
+    assert snapshot.provenance.timestep == 200
+    assert any("skipped 4 frames that" in note and "contacts.dump" in note and "0, 50, 100, 150" in note
+               for note in snapshot.provenance.notes)
+    final = read_lammps(folder / "atoms.dump", folder / "contacts.dump", PAIR_COLUMNS)
+    np.testing.assert_array_equal(np.sort(snapshot.ids[snapshot.pairs], axis=1), np.sort(final.ids[final.pairs], axis=1))
+    with pytest.raises(InputError, match=r"contacts.dump: no frame at timestep 100 \(it has timestep 200\)"):
+        read_lammps(folder / "multi.atoms.dump", folder / "contacts.dump", PAIR_COLUMNS, timestep=100)
+    frames = iter_lammps_frames(folder / "multi.atoms.dump", folder / "contacts.dump", PAIR_COLUMNS)
+    assert [frame.timestep for frame in frames] == [200]
 
 
 # ---------------------------------------------------------------- hand-written dumps

@@ -148,7 +148,8 @@ def test_a_wall_file_or_wall_mapping_turns_the_project_walls_off(column_of_three
     atoms, contacts = column_of_three
     mapping = "id1=id,touching=f_punch[1],fx=f_punch[2],fy=f_punch[3],cx=f_punch[5],cy=f_punch[6],wall=-7"
     assert read_lammps(atoms, contacts, walls=atoms, wall_columns=mapping).wall_ids.tolist() == [-7]
-    assert read_lammps(atoms, contacts, wall_columns=mapping).wall_ids.size == 0  # a mapping without a file: no walls
+    # a mapping without a file reads the per-atom file (fix wall/gran ... contacts columns dumped with the atoms)
+    assert read_lammps(atoms, contacts, wall_columns=mapping).wall_ids.tolist() == [-7]
 
 
 def test_other_contact_headers_still_need_a_mapping(column_of_three, tmp_path):
@@ -163,9 +164,12 @@ def test_other_contact_headers_still_need_a_mapping(column_of_three, tmp_path):
 def test_3d_project_walls_need_their_z_columns(tmp_path):
     rows = [(1, 5, 1, 0, 1, 1, 0, 3, 0.5, 5, 0, 0)]
     full = write_dump(tmp_path / "full.dump", "ATOMS", ["id", "x", "y", "z", "radius", *wall_columns(("bottom",), 3)], rows)
-    snapshot = read_lammps(full)
+    snapshot = read_lammps(full, plane=None)  # one particle: its z is trivially the same for all, so keep 3D
     np.testing.assert_array_equal(snapshot.wall_forces, [[0, 3, 0.5]])
     np.testing.assert_array_equal(snapshot.wall_points, [[5, 0, 0]])
     planar = [name for name in wall_columns(("bottom",), 3) if name not in ("f_bottom[4]", "f_bottom[7]")]
     only_2d = write_dump(tmp_path / "2d.dump", "ATOMS", ["id", "x", "y", "z", "radius", *planar], [(1, 5, 1, 0, 1, 1, 0, 3, 5, 0)])
-    assert read_lammps(only_2d).wall_ids.size == 0
+    assert read_lammps(only_2d, plane=None).wall_ids.size == 0
+    in_plane = read_lammps(only_2d)  # a flat z: a 2D run, whose walls need no z columns
+    assert in_plane.dimension == 2 and in_plane.provenance.plane == "xy"
+    np.testing.assert_array_equal(in_plane.wall_forces, [[0, 3]])

@@ -70,8 +70,9 @@ def test_projection_does_not_alias_the_input():
 
 def test_refuses_2d_data_and_unknown_planes():
     flat = project_to_plane(slab())
-    with pytest.raises(InputError, match="needs 3D data"):
-        project_to_plane(flat)
+    assert project_to_plane(flat) is flat  # already in the xy plane
+    with pytest.raises(InputError, match="projection onto xz needs 3D data"):
+        project_to_plane(flat, "xz")
     with pytest.raises(InputError, match="unknown plane 'xw'"):
         project_to_plane(slab(), "xw")
 

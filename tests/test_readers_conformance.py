@@ -38,7 +38,7 @@ pytestmark = pytest.mark.filterwarnings(  # MDAnalysis guesses masses and has no
 def synthetic(d: int) -> Snapshot:
     """A packing with contact points and bottom-wall contacts, in a non-periodic box, with velocities."""
     rng = np.random.default_rng(20 + d)
-    packing = random_packing(rng, *((8, 8) if d == 2 else (5, 5)), d=d, walls=True, points=True)
+    packing = random_packing(rng, *((8, 8) if d == 2 else (5, 5)), d=d, walls=True, points=True, touching=True)
     low, high = packing.positions.min(axis=0) - 3.0, packing.positions.max(axis=0) + 3.0
     return Snapshot(**{**vars(packing), "box": np.column_stack([low, high]), "periodic": np.zeros(d, bool),
                        "velocities": rng.normal(size=packing.positions.shape)}).validate()
@@ -188,7 +188,7 @@ def write_frames(folder: Path, stem: str, frames: list[dict[str, str]]) -> dict[
 
 
 def via_csv(snapshot: Snapshot, folder: Path) -> Snapshot:
-    return read_csv(*write_csv(snapshot, folder))
+    return read_csv(*write_csv(snapshot, folder), box=snapshot.box, periodic=snapshot.periodic)  # --box, --periodic
 
 
 def via_lammps(snapshot: Snapshot, folder: Path) -> Snapshot:
@@ -221,7 +221,7 @@ def via_npz(snapshot: Snapshot, folder: Path) -> Snapshot:
 
 ROUTES = {"csv": via_csv, "lammps": via_lammps, "liggghts": via_liggghts, "mdanalysis": via_mdanalysis, "npz": via_npz}
 CARRIES = {
-    "csv": ("positions", "radii", "contact_points"),
+    "csv": ("positions", "radii", "contact_points", "box", "periodic"),
     "lammps": ("positions", "radii", "velocities", "contact_points", "box", "periodic"),
     "liggghts": ("positions", "radii", "velocities", "contact_points", "box", "periodic"),
     "mdanalysis": ("radii", "contact_points", "box", "periodic"),
@@ -272,8 +272,6 @@ SOURCES = [
 @pytest.mark.parametrize("source", SOURCES)
 def test_one_snapshot_through_every_reader(route, source, tmp_path):
     reference = source()
-    if route == "csv" and crosses_a_periodic_boundary(reference).any():
-        pytest.skip("the CSV interchange has no box: contacts across a periodic boundary need one")
     assert_conforms(ROUTES[route](reference, tmp_path), reference, route)
 
 

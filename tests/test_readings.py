@@ -357,7 +357,7 @@ def forcechains(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_the_flags_reach_the_result(tmp_path):
-    particles, contacts = write_csv_files(tmp_path, random_packing(np.random.default_rng(5), 9, 9, walls=False))
+    particles, contacts = write_csv_files(tmp_path, random_packing(np.random.default_rng(5), 9, 9, walls=False, touching=True))
     snapshot = read_csv(particles, contacts)
     out = tmp_path / "readings.json"
     done = forcechains("analyze", "--particles", str(particles), "--contacts", str(contacts), "--json", str(out),
@@ -392,7 +392,7 @@ def test_analysis_options_pass_the_readings_on():
     ("--start-order", "size", "invalid choice"),
 ])
 def test_bad_flags_are_refused(tmp_path, flag, value, message):
-    particles, contacts = write_csv_files(tmp_path, random_packing(np.random.default_rng(0), 4, 4, walls=False))
+    particles, contacts = write_csv_files(tmp_path, random_packing(np.random.default_rng(0), 4, 4, walls=False, touching=True))
     done = forcechains("analyze", "--particles", str(particles), "--contacts", str(contacts), flag, value)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert flag in done.stderr and message in done.stderr

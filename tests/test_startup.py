@@ -29,7 +29,7 @@ def test_imports_stay_light(code):
 
 
 def test_analyze_of_one_snapshot_stays_light(tmp_path):
-    snapshot = random_packing(__import__("numpy").random.default_rng(1), 8, 8)
+    snapshot = random_packing(__import__("numpy").random.default_rng(1), 8, 8, touching=True)
     particles, contacts = write_csv_files(tmp_path, snapshot)
     code = (f"from forcechains.cli import main; main(['analyze', '--particles', {str(particles)!r}, '--contacts', "
             f"{str(contacts)!r}, '--json', {str(tmp_path / 'out.json')!r}])")

@@ -1,18 +1,45 @@
-"""Snapshots from dump frames: particles of a per-atom frame, contacts of the matching contact frames.
+"""Snapshots from dump frames: particles of a per-atom frame, contacts of the frames of the same timestep.
 
 Shared by the LAMMPS, LIGGGHTS and MDAnalysis readers. The particle side is
 a per-atom frame (``ITEM: ATOMS``, `particle_fields`) or fields read
-elsewhere (MDAnalysis); the contacts come from the frames of the contact
-files with the same timestep, each through its column mapping
-(`analysis.io.columns`). The result is a validated `Snapshot`; contact ids
-are checked against the particle ids and against LAMMPS' ``%g`` rounding,
-and a pair ``periodic`` field against the minimum image.
+elsewhere (MDAnalysis, `in_plane`); the contacts come from the frames of
+the contact files with the same timestep, each through its column mapping
+(`analysis.io.columns`). The result is a validated `Snapshot`.
+
+What a reading decides, and says (`analysis.snapshot.Provenance`):
+
+* **Frames by timestep.** Every file's frame is the one with the particle
+  frame's timestep, whatever its position in the file (a dump defined later
+  in an input starts later). A frame with no atoms (step 0 of a ``fix
+  pour`` run) is skipped; a timestep asked for that a file lacks is an
+  error naming the file and the timesteps it has; while iterating, a frame
+  of the particle file that some contact file lacks is skipped, and said.
+* **Contacts are touching pairs.** A contact row whose force is exactly
+  zero in every component and whose particles do not overlap (centre
+  distance at least the sum of the radii, minimum image; for a wall, the
+  contact point at least the radius from the centre) is not a contact
+  (``compute pair/local`` at its default cutoff lists every neighbour pair
+  within it, touching or not): dropped, and counted, unless
+  ``keep_zero_force``. A touching pair with zero force (a dashpot's pull
+  clamped by ``limit_damping``) stays a contact. A pair whose centres are more than
+  1% beyond the sum of the radii apart (minimum image) is an error
+  (`analysis.io.checks.check_touching`).
+* **2D runs.** A per-atom frame whose z is the same for every particle is a
+  2D run (LAMMPS ``dimension 2`` writes z = 0): it is read in the xy plane
+  (disks), unless another plane or none is asked for.
+* **Several walls.** Any number of wall sources (a file and its mapping;
+  one file may serve several mappings, the per-atom file too): every wall
+  contact of every source is kept, so that a particle touching several
+  walls has each of their forces in eq. (1).
+
+Contact ids are checked against the particle ids and against LAMMPS' ``%g``
+rounding, and a pair ``periodic`` field against the minimum image.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Collection, Generator, Iterator
+from collections.abc import Callable, Collection, Iterator, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,9 +48,10 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ..snapshot import Labeller, Snapshot, Where
+from ..projection import PLANES
+from ..snapshot import Labeller, Provenance, Snapshot, Where
 from .blocks import allocate
-from .checks import check_periodic_flags, contact_indices
+from .checks import check_periodic_flags, check_touching, contact_indices, untouched, wrap_lengths
 from .columns import (
     ColumnMap,
     ColumnSource,
@@ -35,11 +63,17 @@ from .columns import (
     project_wall_columns,
     resolve_fields,
 )
-from .dump import AXES, DumpFile, FrameHeader, place
+from .dump import AXES, DumpFile, FrameHeader
 from .table import integer_column
 
 POSITION_STYLES = (("", False, False), ("u", False, True), ("s", True, False), ("su", True, True))
 """(column suffix, scaled, unwrapped), in the order they are looked for."""
+AUTO = "auto"
+"""The plane rule of the readers: 2D where the file's z is the same for every particle, else the file's dimension."""
+PLANE_CHOICES = (AUTO, *PLANES, None)
+"""What the readers' ``plane`` takes: `AUTO`, a plane of `analysis.projection.PLANES`, or None (the file's dimension)."""
+TOUCHING_HINT = ("a periodic box needs its box and periodic axes; positions and radii must be in m, forces in N; "
+                 "or the contact's particle ids are wrong")
 
 
 class Frame(NamedTuple):
@@ -47,6 +81,57 @@ class Frame(NamedTuple):
 
     timestep: int
     snapshot: Snapshot
+
+
+class WallSource(NamedTuple):
+    """One source of wall contacts: a file (None: the per-atom file of the particles) and its column mapping."""
+
+    path: Path | None
+    mapping: ColumnSource
+
+
+def wall_sources(walls: object, wall_columns: object) -> tuple[WallSource, ...]:
+    """The wall sources of a reading, from the readers' ``walls`` and ``wall_columns`` arguments.
+
+    Parameters
+    ----------
+    walls : path, sequence of paths, sequence of ``(path, mapping)`` pairs, or None
+        Wall contact files. Pairs give each file its mapping (and ignore `wall_columns`).
+    wall_columns : mapping spec, sequence of mapping specs, or None
+        Their column mappings (`analysis.io.columns.parse_columns`). The k-th
+        mapping reads the k-th file; one file given once serves every
+        mapping, one mapping given once serves every file; mappings without
+        a file read the per-atom file (``fix wall/gran ... contacts`` columns).
+
+    Returns
+    -------
+    tuple of WallSource
+        Empty when neither is given.
+
+    Raises
+    ------
+    InputError
+        When the numbers of files and mappings cannot be paired, or a mapping is bad.
+    """
+    if walls is not None and not isinstance(walls, (str, Path)) and all(isinstance(w, tuple) for w in walls):
+        return tuple(WallSource(Path(path), column_source(mapping)) for path, mapping in walls)
+    paths = [] if walls is None else [Path(walls)] if isinstance(walls, (str, Path)) else [Path(w) for w in walls]
+    many = isinstance(wall_columns, (list, tuple))
+    mappings = [] if wall_columns is None else list(wall_columns) if many else [wall_columns]
+    if not paths:
+        return tuple(WallSource(None, column_source(mapping)) for mapping in mappings)
+    if not mappings:
+        mappings = [None]
+    if len(paths) == 1:
+        paths = paths * len(mappings)
+    elif len(mappings) == 1:
+        mappings = mappings * len(paths)
+    if len(paths) != len(mappings):
+        raise InputError(
+            f"{len(paths)} wall files and {len(mappings)} wall column mappings: give one mapping per file, "
+            "one file for every mapping, or one mapping for every file"
+        )
+    return tuple(WallSource(path, column_source(mapping)) for path, mapping in zip(paths, mappings))
 
 
 @dataclass(frozen=True)
@@ -59,53 +144,68 @@ class ContactFiles:
         Particle-particle contacts (``dump local``); None: no pair contacts.
     pair_columns : ColumnSource
         Column mapping of `pairs`.
-    walls : path or None
-        Wall contacts; None: none, or those of the per-atom file (`walls_of_particles`).
-    wall_columns : ColumnSource
-        Column mapping of `walls` (gives ``wall`` and ``cx cy [cz]``).
+    walls : tuple of WallSource
+        Wall contacts, each from its file (None: the per-atom file) and mapping.
     walls_of_particles : bool
-        Where `walls` is None, the wall contacts of the per-atom frame's
+        Where `walls` is empty, the wall contacts of the per-atom frame's
         columns of this project's layout (`analysis.io.columns.project_wall_columns`).
+    keep_zero_force : bool
+        Keep contact rows whose force is exactly zero in every component
+        (default: drop them, they are neighbours that do not touch).
     """
 
     pairs: str | Path | None = None
     pair_columns: ColumnSource = field(default_factory=lambda: ColumnMap({}))
-    walls: str | Path | None = None
-    wall_columns: ColumnSource = field(default_factory=lambda: ColumnMap({}))
+    walls: tuple[WallSource, ...] = ()
     walls_of_particles: bool = False
+    keep_zero_force: bool = False
 
     @classmethod
     def mapped(
-        cls, pairs: str | Path | None, columns: ColumnSpec, walls: str | Path | None, wall_columns: ColumnSpec
+        cls, pairs: str | Path | None, columns: ColumnSpec, walls: object, wall_columns: object,
+        keep_zero_force: bool = False,
     ) -> ContactFiles:
-        """Contact files with mappings as the readers take them (`column_source`), this project's by default.
+        """Contact files with mappings as the readers take them (`column_source`, `wall_sources`).
 
         Pairs without `columns`: `DefaultPairColumns`; without `walls` and
         `wall_columns`: `walls_of_particles`.
         """
-        return cls(pairs, column_source(columns, DefaultPairColumns()), walls, column_source(wall_columns),
-                   walls_of_particles=walls is None and wall_columns is None)
+        return cls(pairs, column_source(columns, DefaultPairColumns()), wall_sources(walls, wall_columns),
+                   walls_of_particles=walls is None and wall_columns is None, keep_zero_force=keep_zero_force)
 
-    def open(self, stack: ExitStack) -> dict[str, DumpFile]:
-        """The files given, opened on `stack`: ``"pairs"`` and/or ``"walls"``."""
-        paths = {"pairs": self.pairs, "walls": self.walls}
-        return {kind: stack.enter_context(DumpFile(path)) for kind, path in paths.items() if path is not None}
+    def paths(self) -> list[Path]:
+        """The distinct contact files (not the per-atom file), in the order given."""
+        given = ([self.pairs] if self.pairs is not None else []) + [w.path for w in self.walls if w.path is not None]
+        return list(dict.fromkeys(Path(path) for path in given))
 
-    def frames(
-        self, dumps: dict[str, DumpFile], headers: dict[str, FrameHeader], atoms: DumpFile, atoms_header: FrameHeader,
-        dimension: int,
-    ) -> dict[str, ContactFrame]:
-        """The `ContactFrame` of each of `dumps` (by kind) at `headers[kind]`; the particles' walls.
 
-        `atoms` and `atoms_header` are the per-atom file and frame of the
-        particles, of `dimension` 2 or 3 (for `walls_of_particles`).
-        """
-        mappings = {"pairs": (self.pair_columns,), "walls": (self.wall_columns,)}
-        frames = {kind: ContactFrame(dump, headers[kind], mappings[kind]) for kind, dump in dumps.items()}
-        wall_mappings = project_wall_columns(atoms_header, dimension) if self.walls_of_particles else ()
-        if self.walls is None and wall_mappings:
-            frames["walls"] = ContactFrame(atoms, atoms_header, wall_mappings)
-        return frames
+class FrameIndex:
+    """The frames of one open dump file by timestep (the first frame of each), scanned once.
+
+    Attributes
+    ----------
+    dump : DumpFile
+    by_step : dict of int to FrameHeader
+    """
+
+    def __init__(self, dump: DumpFile) -> None:
+        self.dump = dump
+        self.by_step: dict[int, FrameHeader] = {}
+        for header in dump.headers():
+            self.by_step.setdefault(header.timestep, header)
+
+    def describe(self) -> str:
+        """The timesteps the file has, in a few words (for messages)."""
+        return describe_steps(list(self.by_step))
+
+
+def describe_steps(steps: Sequence[int]) -> str:
+    """``"timesteps 0, 1000, 2000"``, or the first three, the last two and the count where there are many."""
+    if not steps:
+        return "no frames"
+    shown = [str(s) for s in steps] if len(steps) <= 8 else [*map(str, steps[:3]), "...", *map(str, steps[-2:])]
+    return f"timestep{'s' if len(steps) > 1 else ''} {', '.join(shown)}" + (
+        f" ({len(steps)} frames)" if len(steps) > 8 else "")
 
 
 @dataclass(frozen=True)
@@ -117,9 +217,89 @@ class ContactFrame:
     mappings: tuple[ColumnSource, ...]
 
 
+@dataclass(frozen=True)
+class Particles:
+    """The particle side of one snapshot, read from a per-atom frame or elsewhere.
+
+    Attributes
+    ----------
+    fields : dict
+        `Snapshot` keyword arguments in the kept axes: ``ids``, ``positions``,
+        ``radii``, ``velocities``, ``total_forces``, ``masses``, ``box``, ``periodic``.
+    axes : tuple of int
+        The axes of the file kept (0, 1 for a 2D reading; 0, 1, 2 in 3D).
+    label : Labeller
+        Names the place of a particle row in its source.
+    timestep : int
+    flags : tuple of str or None
+        The file's boundary flags, those of the kept axes first (`kept_first`).
+    notes : tuple of str
+        What the reading decided (a flat z read as 2D).
+    plane : str or None
+        The plane read in, None where the file's own dimension was kept.
+    """
+
+    fields: dict
+    axes: tuple[int, ...]
+    label: Labeller
+    timestep: int
+    flags: tuple[str, ...] | None
+    notes: tuple[str, ...] = ()
+    plane: str | None = None
+
+    @property
+    def letters(self) -> tuple[str, ...]:
+        """The kept axes as letters, ``("x", "y")``."""
+        return tuple(AXES[axis] for axis in self.axes)
+
+
+class FrameStream(Iterator[Frame]):
+    """The frames of a reading, lazily, and what was skipped on the way (`notes`).
+
+    An iterator of `Frame`; `close` stops it and closes its files.
+
+    Attributes
+    ----------
+    steps : list of int
+        The timesteps of the particle file's frames scanned so far.
+    empty : list of int
+        Those skipped for having no atoms.
+    missing : dict of Path to list of int
+        Those skipped because the contact file had no frame of their timestep.
+    source : Path
+        The particle file.
+    """
+
+    def __init__(self, frames: Callable[[FrameStream], Iterator[Frame]]) -> None:
+        self.steps: list[int] = []
+        self.empty: list[int] = []
+        self.missing: dict[Path, list[int]] = {}
+        self.source: Path | None = None
+        self._frames = frames(self)
+
+    def __next__(self) -> Frame:
+        return next(self._frames)
+
+    def close(self) -> None:
+        """Stop reading; the files are closed."""
+        self._frames.close()
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """One sentence per kind of frame skipped so far."""
+        notes = []
+        if self.empty:
+            notes.append(f"{self.source}: skipped {len(self.empty)} frame{'s' if len(self.empty) > 1 else ''} with no "
+                         f"atoms ({describe_steps(self.empty)})")
+        for path, steps in self.missing.items():
+            notes.append(f"{self.source}: skipped {len(steps)} frame{'s' if len(steps) > 1 else ''} that {path} has no "
+                         f"frame for ({describe_steps(steps)})")
+        return tuple(notes)
+
+
 def iter_frames(
-    particles: str | Path, files: ContactFiles, timesteps: Collection[int] | None = None
-) -> Generator[Frame, None, None]:
+    particles: str | Path, files: ContactFiles, timesteps: Collection[int] | None = None, plane: str | None = AUTO,
+) -> FrameStream:
     """Frames of a per-atom dump with their contacts, lazily, one validated `Snapshot` each.
 
     Parameters
@@ -127,135 +307,216 @@ def iter_frames(
     particles : path
         Per-atom dump (``ITEM: ATOMS``), one or more frames.
     files : ContactFiles
-        Contact files with the same timesteps as `particles`, frame for frame.
+        Contact files; each frame's contacts are the frames of the same timestep.
     timesteps : collection of int, optional
-        Only these timesteps; the other frames are skipped unread.
-
-    Yields
-    ------
-    Frame
-        The timestep and the validated snapshot, with ``box`` (d, 2) and
-        ``periodic`` (d,) from the particle file's header.
-
-    Raises
-    ------
-    InputError
-        From `DumpFile.read` or `Snapshot.validate`, or when a contact file
-        has no frame, or a frame of another timestep, where the particle file has one.
-    """
-    with ExitStack() as stack:
-        atoms = stack.enter_context(DumpFile(particles))
-        dumps = files.open(stack)
-        streams = {kind: dump.headers() for kind, dump in dumps.items()}
-        for header in atoms.headers():
-            partners = {kind: _partner(header, dumps[kind], stream) for kind, stream in streams.items()}
-            if timesteps is not None and header.timestep not in timesteps:
-                continue
-            fields = particle_fields(atoms, header)
-            contacts = files.frames(dumps, partners, atoms, header, fields["positions"].shape[1])
-            yield Frame(header.timestep, assemble(fields, header.row_label(), contacts))
-
-
-def with_contacts(
-    fields: dict[str, np.ndarray], particle_label: Labeller, atoms_header: FrameHeader, files: ContactFiles
-) -> Snapshot:
-    """A validated `Snapshot` of particles read elsewhere, with the contacts of their timestep.
-
-    Parameters
-    ----------
-    fields : dict
-        `Snapshot` keyword arguments of the particles (see `particle_fields`).
-    particle_label : Labeller
-        Names the place of a particle row in its source.
-    atoms_header : FrameHeader
-        The frame of the per-atom dump the particles are of; the contact
-        files are read at their first frame with its timestep.
-    files : ContactFiles
+        Only these timesteps of the particle file (the others are skipped
+        unread); each frame of them must have atoms, and every contact file
+        a frame of its timestep.
+    plane : {"auto", "xy", "xz", "yz", None}
+        `in_plane`'s rule.
 
     Returns
     -------
-    Snapshot
+    FrameStream
+        Yields `Frame` ``(timestep, snapshot)``, the snapshot with ``box`` (d, 2),
+        ``periodic`` (d,) and its `Provenance`.
 
     Raises
     ------
     InputError
-        As `iter_frames`, or when a contact file has no frame at the timestep.
+        From `DumpFile.read` or `Snapshot.validate`; for a timestep asked for
+        that a contact file lacks (naming the file and its timesteps) or
+        whose frame has no atoms; when no frame of the particle file is in
+        every contact file.
     """
-    timestep = atoms_header.timestep
+    if plane not in PLANE_CHOICES:
+        raise InputError(f"unknown plane {plane!r} (choose one of {', '.join(map(str, PLANE_CHOICES))})")
+
+    def frames(stream: FrameStream) -> Iterator[Frame]:
+        with ExitStack() as stack:
+            atoms = stack.enter_context(DumpFile(particles))
+            stream.source = atoms.path
+            indexes = {path: FrameIndex(stack.enter_context(DumpFile(path))) for path in files.paths()}
+            yielded = 0
+            for header in atoms.headers():
+                stream.steps.append(header.timestep)
+                if timesteps is not None and header.timestep not in timesteps:
+                    continue
+                if header.count == 0:
+                    if timesteps is not None:
+                        raise InputError(f"{atoms.path}: the frame at timestep {header.timestep} has no atoms")
+                    stream.empty.append(header.timestep)
+                    continue
+                lacking = [path for path, index in indexes.items() if header.timestep not in index.by_step]
+                if lacking and timesteps is not None:
+                    path = lacking[0]
+                    raise InputError(f"{path}: no frame at timestep {header.timestep} (it has "
+                                     f"{indexes[path].describe()})")
+                if lacking:
+                    for path in lacking:
+                        stream.missing.setdefault(path, []).append(header.timestep)
+                    continue
+                read = particle_fields(atoms, header, plane)
+                contacts = contact_frames(files, indexes, atoms, header, read)
+                yield Frame(header.timestep, assemble(read, contacts, files.keep_zero_force))
+                yielded += 1
+            if not yielded and (stream.missing or stream.empty):
+                have = "; ".join(f"{path} has {index.describe()}" for path, index in indexes.items())
+                raise InputError(f"{atoms.path}: no frame with atoms at a timestep every file has"
+                                 + (f" ({have})" if have else ""))
+
+    return FrameStream(frames)
+
+
+def contact_frames(
+    files: ContactFiles, indexes: dict[Path, FrameIndex], atoms: DumpFile, atoms_header: FrameHeader,
+    particles: Particles,
+) -> dict[str, list[ContactFrame]]:
+    """The contact frames of one timestep: ``"pairs"`` and ``"walls"``, each a list of `ContactFrame`.
+
+    Wall sources of one file share one `ContactFrame` (their rows are read
+    in one pass); a source without a file reads the per-atom frame; with no
+    wall source and `files.walls_of_particles`, this project's wall columns
+    of the per-atom frame are used, where it has them.
+    """
+    step = atoms_header.timestep
+    frames: dict[str, list[ContactFrame]] = {}
+    if files.pairs is not None:
+        index = indexes[Path(files.pairs)]
+        frames["pairs"] = [ContactFrame(index.dump, index.by_step[step], (files.pair_columns,))]
+    by_file: dict[Path | None, list[ColumnSource]] = {}
+    for source in files.walls:
+        by_file.setdefault(source.path, []).append(source.mapping)
+    if not files.walls and files.walls_of_particles:
+        mappings = project_wall_columns(atoms_header, particles.letters)
+        if mappings:
+            by_file[None] = list(mappings)
+    walls = []
+    for path, mappings in by_file.items():
+        if path is None:
+            walls.append(ContactFrame(atoms, atoms_header, tuple(mappings)))
+        else:
+            walls.append(ContactFrame(indexes[path].dump, indexes[path].by_step[step], tuple(mappings)))
+    if walls:
+        frames["walls"] = walls
+    return frames
+
+
+def with_contacts(particles: Particles, atoms_path: Path, files: ContactFiles) -> Snapshot:
+    """A validated `Snapshot` of particles read elsewhere (MDAnalysis), with the contacts of their timestep.
+
+    Parameters
+    ----------
+    particles : Particles
+        From `in_plane`, with the timestep of their frame.
+    atoms_path : Path
+        The per-atom dump they were read from (for wall columns in it).
+    files : ContactFiles
+
+    Raises
+    ------
+    InputError
+        As `iter_frames`, or when a contact file has no frame at the timestep (naming its timesteps).
+    """
     with ExitStack() as stack:
-        dumps = files.open(stack)
-        headers = {}
-        for kind, dump in dumps.items():
-            headers[kind] = next((h for h in dump.headers() if h.timestep == timestep), None)
-            if headers[kind] is None:
-                raise InputError(f"{dump.path}: no frame at timestep {timestep}")
-        atoms = stack.enter_context(DumpFile(atoms_header.path))
-        contacts = files.frames(dumps, headers, atoms, atoms_header, fields["positions"].shape[1])
-        return assemble(fields, particle_label, contacts)
+        indexes = {path: FrameIndex(stack.enter_context(DumpFile(path))) for path in files.paths()}
+        for path, index in indexes.items():
+            if particles.timestep not in index.by_step:
+                raise InputError(f"{path}: no frame at timestep {particles.timestep} (it has {index.describe()})")
+        atoms = stack.enter_context(DumpFile(atoms_path))
+        header = next((h for h in atoms.headers() if h.timestep == particles.timestep), None)
+        if header is None:
+            raise InputError(f"{atoms_path}: no frame at timestep {particles.timestep}")
+        return assemble(particles, contact_frames(files, indexes, atoms, header, particles), files.keep_zero_force)
 
 
-def first_snapshot(frames: Generator[Frame, None, None], particles: str | Path, timestep: int | None) -> Snapshot:
-    """The snapshot of the first of `frames` (already filtered to `timestep`); the rest stay unread."""
+def first_snapshot(frames: FrameStream, particles: str | Path, timestep: int | None) -> Snapshot:
+    """The snapshot of the first of `frames` (already filtered to `timestep`), with the stream's notes; the rest stay unread."""
     for frame in frames:
+        notes = frames.notes
         frames.close()
-        return frame.snapshot
-    raise InputError(f"{particles}: no frame at timestep {timestep}")
-
-
-def _partner(header: FrameHeader, dump: DumpFile, stream: Iterator[FrameHeader]) -> FrameHeader:
-    """The next frame of `dump`, which must have the timestep of the per-atom frame `header`."""
-    other = next(stream, None)
-    if other is None:
-        raise InputError(f"{dump.path}: has no frame for timestep {header.timestep} of {header.path}")
-    if other.timestep != header.timestep:
-        raise InputError(
-            f"{place(dump.path, other.offset)}: frame at timestep {other.timestep}, "
-            f"but the matching frame of {header.path} is at timestep {header.timestep}"
-        )
-    return other
+        snapshot = frame.snapshot
+        snapshot.provenance = snapshot.provenance.with_notes(notes)
+        return snapshot
+    raise InputError(f"{particles}: no frame" + ("" if timestep is None else f" at timestep {timestep}")
+                     + f" (it has {describe_steps(frames.steps)})")
 
 
 @dataclass(frozen=True)
 class _Contacts:
-    """Contact fields of one frame (kept rows only), the labeller of their file lines, fields read side by side."""
+    """Contact fields of one source's kept rows, the labeller of their file lines, fields read side by side."""
 
     fields: dict[str, np.ndarray]
     label: Labeller
     stacked: dict[tuple[str, ...], np.ndarray] = field(default_factory=dict)
+
+    @property
+    def rows(self) -> int:
+        return next(iter(self.fields.values())).shape[0]
 
     def column(self, names: list[str]) -> np.ndarray:
         """The fields `names` side by side, (rows, len(names)): the array they were read into, if any."""
         given = self.stacked.get(tuple(names))
         return np.column_stack([self.fields[name] for name in names]) if given is None else given
 
+    def without(self, dropped: np.ndarray) -> _Contacts:
+        """These contacts without the rows where `dropped` (M,) bool is True; labels still name the file lines."""
+        if not dropped.any():
+            return self
+        kept = np.flatnonzero(~dropped)
+        label = self.label
+        return _Contacts({name: values[kept] for name, values in self.fields.items()}, lambda k: label(int(kept[k])))
 
-def assemble(fields: dict[str, np.ndarray], particle_label: Labeller, contacts: dict[str, ContactFrame]) -> Snapshot:
-    """A validated `Snapshot` from particle fields and the frames of the contact files.
+    @staticmethod
+    def joined(parts: list[_Contacts]) -> _Contacts:
+        """The contacts of several sources, one after the other."""
+        if len(parts) == 1:
+            return parts[0]
+        offsets = np.cumsum([0] + [part.rows for part in parts])
+
+        def label(k: int) -> str:
+            part = int(np.searchsorted(offsets, k, side="right")) - 1
+            return parts[part].label(k - int(offsets[part]))
+
+        names = [name for name in parts[0].fields if all(name in part.fields for part in parts)]
+        return _Contacts({name: np.concatenate([part.fields[name] for part in parts]) for name in names}, label)
+
+
+def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep_zero_force: bool = False) -> Snapshot:
+    """A validated `Snapshot` from the particles and the frames of the contact files of their timestep.
 
     Parameters
     ----------
-    fields : dict
-        `Snapshot` keyword arguments of the particles (see `particle_fields`).
-    particle_label : Labeller
-        Names the file line of a particle row.
+    particles : Particles
     contacts : dict
-        ``"pairs"`` and/or ``"walls"``: the `ContactFrame` of each contact file.
+        ``"pairs"`` and/or ``"walls"``: the `ContactFrame` list of each kind.
+    keep_zero_force : bool
+        Keep rows whose force is exactly zero (default: drop and count them).
 
     Returns
     -------
     Snapshot
-        Validated; a pair file with a ``periodic`` field has had its flags
-        checked (`check_periodic_flags`).
+        Validated, with its `Provenance`; pairs more than 1% too far apart
+        refused (`check_touching`); a pair file with a ``periodic`` field has
+        had its flags checked (`check_periodic_flags`).
     """
-    fields = dict(fields)
-    ids, d = fields["ids"], fields["positions"].shape[1]
-    force, point = [f"f{a}" for a in AXES[:d]], [f"c{a}" for a in AXES[:d]]
-    where = Where(particle=particle_label)
+    fields = dict(particles.fields)
+    ids = fields["ids"]
+    force, point = [f"f{a}" for a in particles.letters], [f"c{a}" for a in particles.letters]
+    where = Where(particle=particles.label)
+    dropped, notes = {}, list(particles.notes)
+    pairs = None
+    lengths = wrap_lengths(fields["box"], fields["periodic"], len(force))
+    positions, radii = fields["positions"], fields["radii"]
     if "pairs" in contacts:
-        pairs = _contacts(contacts["pairs"], ["id1", "id2", *force], [*point, "periodic"], (force, point))
-        indices = np.empty((pairs.fields["id1"].shape[0], 2), dtype=np.int64)
+        pairs = _kind(contacts["pairs"], ["id1", "id2", *force], [*point, "periodic"], (force, point))
+        indices = np.empty((pairs.rows, 2), dtype=np.int64)
         for column, name in enumerate(("id1", "id2")):
-            indices[:, column] = contact_indices(ids, pairs.fields.pop(name), pairs.label)
+            indices[:, column] = contact_indices(ids, pairs.fields[name], pairs.label)
+        if not keep_zero_force:
+            drop = untouched(pairs.column(force), positions[indices[:, 1]], positions[indices[:, 0]],
+                             radii[indices[:, 0]] + radii[indices[:, 1]], lengths)
+            pairs, indices, dropped["pairs"] = pairs.without(drop), indices[~drop], int(np.count_nonzero(drop))
         fields.update(
             pairs=indices,
             forces=pairs.column(force),
@@ -263,55 +524,84 @@ def assemble(fields: dict[str, np.ndarray], particle_label: Labeller, contacts: 
         )
         where.pair = pairs.label
     else:
-        fields.update(pairs=np.zeros((0, 2)), forces=np.zeros((0, d)))
+        fields.update(pairs=np.zeros((0, 2)), forces=np.zeros((0, len(force))))
     if "walls" in contacts:
-        walls = _contacts(contacts["walls"], ["id1", *force, *point, "wall"], [], (force, point))
+        walls = _kind(contacts["walls"], ["id1", *force, *point, "wall"], [], (force, point))
+        touching = contact_indices(ids, walls.fields["id1"], walls.label)
+        if not keep_zero_force:
+            drop = untouched(walls.column(force), walls.column(point), positions[touching], radii[touching], lengths)
+            walls, touching, dropped["walls"] = walls.without(drop), touching[~drop], int(np.count_nonzero(drop))
         fields.update(
-            wall_particles=contact_indices(ids, walls.fields["id1"], walls.label),
+            wall_particles=touching,
             wall_ids=integer_column(walls.fields["wall"], "wall id", walls.label),
             wall_forces=walls.column(force),
             wall_points=walls.column(point),
         )
         where.wall = walls.label
-    snapshot = Snapshot(**fields).validate(where)
-    if "pairs" in contacts and "periodic" in pairs.fields:
-        check_periodic_flags(snapshot, pairs.fields["periodic"], pairs.label)
+    notes += _zero_force_notes(dropped)
+    provenance = Provenance(timestep=particles.timestep, boundary=particles.flags, notes=tuple(notes),
+                            dropped_zero_force={kind: n for kind, n in dropped.items() if n}, plane=particles.plane)
+    snapshot = Snapshot(**fields, provenance=provenance).validate(where)
+    if pairs is not None:
+        check_touching(snapshot, pairs.label, TOUCHING_HINT)
+        if "periodic" in pairs.fields:
+            check_periodic_flags(snapshot, pairs.fields["periodic"], pairs.label)
     return snapshot
 
 
-def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray]:
-    """Ids, positions, radii, velocities, box and periodic flags of one per-atom frame.
+def _zero_force_notes(dropped: dict[str, int]) -> list[str]:
+    """The sentences saying how many zero-force rows were dropped, and why."""
+    why = {"pairs": "neighbours within the cutoff that do not touch (compute pair/local lists every neighbour pair)",
+           "walls": "particles that do not touch the wall"}
+    return [f"{kind}: {n:,} rows with zero force dropped: {why[kind]}; --keep-zero-force keeps them"
+            for kind, n in dropped.items() if n]
+
+
+def _kind(
+    frames: list[ContactFrame], required: list[str], optional: list[str], stacked: tuple[list[str], ...],
+) -> _Contacts:
+    """The contacts of one kind (pairs or walls) from all its frames, one after the other."""
+    return _Contacts.joined([_contacts(frame, required, optional, stacked) for frame in frames])
+
+
+def particle_fields(dump: DumpFile, header: FrameHeader, plane: str | None = AUTO) -> Particles:
+    """Ids, positions, radii, velocities, total forces, masses, box and periodic flags of one per-atom frame.
 
     Parameters
     ----------
     dump : DumpFile
         The open per-atom dump.
     header : FrameHeader
-        One of its frames (``ITEM: ATOMS``).
+        One of its frames (``ITEM: ATOMS``), with at least one row.
+    plane : {"auto", "xy", "xz", "yz", None}
+        `in_plane`'s rule.
 
     Returns
     -------
-    dict
-        `Snapshot` keyword arguments: ``ids`` (N,), ``positions`` (N, d) m,
-        ``radii`` (N,) m, ``velocities`` (N, d) m/s or None, ``box`` (d, 2) m,
-        ``periodic`` (d,).
+    Particles
+        ``positions`` (N, d) m, ``radii`` (N,) m, ``velocities`` (N, d) m/s
+        where ``vx vy [vz]`` are all there, ``total_forces`` (N, d) N where
+        ``fx fy [fz]`` are, ``masses`` (N,) kg where ``mass`` is, ``box``
+        (d, 2) m, ``periodic`` (d,).
     """
     if header.kind != "ATOMS":
         raise InputError(f"{dump.path}: particles need a per-atom dump (ITEM: ATOMS), got ITEM: {header.kind}")
-    if header.count == 0:
-        raise InputError(f"{dump.path}: the frame at timestep {header.timestep} has no particles")
     columns = header.columns
     suffix, scaled, unwrapped = next((s for s in POSITION_STYLES if f"x{s[0]}" in columns), POSITION_STYLES[0])
     d = 3 if f"z{suffix}" in columns else 2
     size = "radius" if "radius" in columns or "diameter" not in columns else "diameter"
-    velocity = [f"v{a}" for a in AXES[:d]]
-    has_velocity = all(v in columns for v in velocity)
+    vectors = {key: [f"{prefix}{a}" for a in AXES[:d]] for key, prefix in (("velocities", "v"), ("total_forces", "f"))}
+    present = {key: names for key, names in vectors.items() if all(name in columns for name in names)}
     coordinates = [f"{a}{suffix}" for a in AXES[:d]]
     positions, radii = allocate((header.count, d)), allocate(header.count)
-    velocities = allocate((header.count, d)) if has_velocity else None
+    arrays = {key: allocate((header.count, d)) for key in present}
     out = {name: positions[:, k] for k, name in enumerate(coordinates)} | {size: radii}
-    out |= {name: velocities[:, k] for k, name in enumerate(velocity)} if has_velocity else {}
-    table = dump.read(header, ["id", *coordinates, size, *(velocity if has_velocity else [])], out, integers=["id"])
+    for key, names in present.items():
+        out |= {name: arrays[key][:, k] for k, name in enumerate(names)}
+    names = ["id", *coordinates, size, *(name for names in present.values() for name in names)]
+    if "mass" in columns:
+        names.append("mass")
+    table = dump.read(header, names, out, integers=["id"])
     box, periodic = header.box[:d], header.periodic[:d]
     lengths = box[:, 1] - box[:, 0]
     if scaled:  # in place, the same arithmetic as box[:, 0] + positions * lengths
@@ -322,14 +612,77 @@ def particle_fields(dump: DumpFile, header: FrameHeader) -> dict[str, np.ndarray
             positions[:, axis] = box[axis, 0] + np.mod(positions[:, axis] - box[axis, 0], lengths[axis])
     if size == "diameter":
         radii *= 0.5
-    return {
+    fields = {
         "ids": integer_column(table["id"], "id", header.row_label()),
         "positions": positions,
         "radii": radii,
-        "velocities": velocities,
+        "velocities": arrays.get("velocities"),
+        "total_forces": arrays.get("total_forces"),
+        "masses": table.get("mass"),
         "box": box,
         "periodic": periodic,
     }
+    return in_plane(fields, header.row_label(), header.timestep, header.flags, plane, dump.path)
+
+
+def in_plane(
+    fields: dict, label: Labeller, timestep: int, flags: tuple[str, ...] | None, plane: str | None, path: Path,
+) -> Particles:
+    """The particle fields of a file in the plane the reading asks for.
+
+    Parameters
+    ----------
+    fields : dict
+        `Snapshot` keyword arguments of the particles as the file has them
+        (``positions`` (N, 2) or (N, 3), vectors alike, ``box`` (d, 2), ``periodic`` (d,)).
+    label : Labeller
+    timestep : int
+    flags : tuple of str or None
+        The file's boundary flags, x y z, as its header writes them.
+    plane : {"auto", "xy", "xz", "yz", None}
+        ``"auto"``: a 3D file whose z is the same for every particle is a 2D
+        run, read in the xy plane (said in the notes); otherwise the file's
+        dimension. A plane: its two axes (3D files). None: the file's dimension.
+    path : Path
+        The file, for messages.
+
+    Returns
+    -------
+    Particles
+    """
+    d = fields["positions"].shape[1]
+    if plane is not None and plane != AUTO and d == 2:
+        if plane != "xy":
+            raise InputError(f"{path}: has no z column, so it cannot be read in the {plane} plane")
+        plane = None
+    notes: tuple[str, ...] = ()
+    if plane == AUTO:
+        z = fields["positions"][:, 2] if d == 3 else None
+        flat = z is not None and bool(np.all(z == z[0]))
+        if flat:
+            notes = (f"{path}: z is {z[0]:g} m for every particle: a 2D run, analysed in the xy plane as disks "
+                     "(V = pi r^2 t, t from --thickness; --plane none keeps 3D)",)
+        plane = "xy" if flat else None
+    axes = tuple(range(d)) if plane is None else PLANES[plane]
+    if plane is not None:
+        fields = {name: _axes_of(name, value, list(axes)) for name, value in fields.items()}
+    return Particles(fields, axes, label, timestep, kept_first(flags, axes), notes, plane)
+
+
+def kept_first(flags: tuple[str, ...] | None, axes: tuple[int, ...]) -> tuple[str, ...] | None:
+    """Boundary flags of the kept `axes`, then those of the others (where a 2D viewer file puts them)."""
+    if flags is None:
+        return None
+    return tuple(flags[axis] for axis in axes) + tuple(flag for axis, flag in enumerate(flags) if axis not in axes)
+
+
+def _axes_of(name: str, value: np.ndarray | None, axes: list[int]) -> np.ndarray | None:
+    """One particle field with only `axes` of its spatial dimension (contiguous)."""
+    if value is None or name in ("ids", "radii", "masses"):
+        return value
+    if name in ("box", "periodic"):
+        return value[axes]
+    return np.ascontiguousarray(value[:, axes])
 
 
 def _contacts(

@@ -157,15 +157,16 @@ class DefaultPairColumns:
         return mapping.resolve(header)
 
 
-def project_wall_columns(header: FrameHeader, dimension: int) -> tuple[ColumnMap, ...]:
+def project_wall_columns(header: FrameHeader, axes: tuple[str, ...]) -> tuple[ColumnMap, ...]:
     """Mappings of the wall contacts in a per-atom frame of this project's layout.
 
     Parameters
     ----------
     header : FrameHeader
         A per-atom frame (``ITEM: ATOMS``).
-    dimension : int
-        2 or 3, of the particles; in 2D the z columns (4, 7) are not needed.
+    axes : tuple of str
+        The particles' axes, ``("x", "y")`` in 2D: the force and point
+        columns of the other axes are not needed.
 
     Returns
     -------
@@ -175,7 +176,7 @@ def project_wall_columns(header: FrameHeader, dimension: int) -> tuple[ColumnMap
         dimension needs, mapping those fields, ``id1`` (the ``id`` column)
         and the constant wall id; empty when the header has none.
     """
-    needed = [name for name in PROJECT_WALL_FIELDS if dimension == 3 or name not in ("fz", "cz")]
+    needed = [name for name in PROJECT_WALL_FIELDS if name == "touching" or name[1] in axes]
     mappings = []
     for wall, wall_id in WALL_IDS.items():
         fields = {name: Source((f"f_{wall}[{PROJECT_WALL_FIELDS[name]}]",)) for name in needed}
@@ -210,10 +211,12 @@ def resolve_fields(
     sources = mapping.resolve(header)
     missing = [name for name in required if name not in sources]
     if missing:
+        plane = ("; or, if the run is 2D (its z varies only slightly), read it in a plane: --plane xy "
+                 "(Python: plane='xy')") if {"fz", "cz"} & set(missing) else ""
         raise InputError(
             f"{header.path}: the column mapping gives no {', '.join(missing)} "
             f"(ITEM: {header.kind} has: {' '.join(header.columns)}); pass a mapping, e.g. "
-            f"'{','.join(f'{m}=COLUMN' for m in missing)}'"
+            f"'{','.join(f'{m}=COLUMN' for m in missing)}'{plane}"
         )
     return {name: sources[name] for name in required + optional if name in sources}
 

@@ -1,8 +1,9 @@
 """The CSV interchange format: the route for in-house DEM codes.
 
 ``particles.csv``: a header and at least ``id,x,y,radius`` (``z`` too in 3D;
-the dimension is 3 exactly when a ``z`` column is present); other columns are
-ignored. ``contacts.csv``: at least ``i,j,fx,fy`` (``fz`` in 3D), optionally
+the dimension is 3 exactly when a ``z`` column is present); optionally
+``fx,fy[,fz]``, the total force on the particle (N), and ``mass`` (kg), for
+the force-balance check (`analysis.balance`); other columns are ignored. ``contacts.csv``: at least ``i,j,fx,fy`` (``fz`` in 3D), optionally
 ``cx,cy[,cz]``, the contact point. Each contact appears once; the force is
 the one on ``i`` due to ``j`` (N), and ``j`` receives its opposite. A negative
 ``j`` is a wall: the force acts on ``i`` alone, and the contact point is then
@@ -10,16 +11,24 @@ required. The contact point of a particle-particle row may be left empty
 (all its cells): it is then not given for that contact, as if the file had no
 ``cx,cy`` columns (the point on the line of centres, see
 `analysis.stress.particle_stress`). Lengths in m, forces in N.
+
+A contact row whose force is exactly zero and whose particles do not touch
+is not a contact: dropped (``keep_zero_force`` keeps it). A pair more than
+1% beyond touching is an error: a periodic box must be given (``box``,
+``periodic``: the CSV has none of its own) for contacts across it to take
+the minimum image.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..snapshot import Snapshot, Where
+from ..snapshot import Provenance, Snapshot, Where
+from .checks import check_touching, untouched, wrap_lengths
 from .table import (
     file_lines,
     ids_to_indices,
@@ -33,8 +42,24 @@ from .table import (
 AXES = ("x", "y", "z")
 
 
-def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
+def read_csv(
+    particles_path: str | Path, contacts_path: str | Path, box: np.ndarray | None = None,
+    periodic: Sequence[bool] | None = None, keep_zero_force: bool = False,
+) -> Snapshot:
     """Read a particle file and a contact file into a validated `Snapshot`.
+
+    Parameters
+    ----------
+    particles_path, contacts_path : path
+        The two CSV files (module docstring).
+    box : (d, 2) array-like, m, optional
+        Lower and upper bound per axis; needed for `periodic`.
+    periodic : (d,) bools, optional
+        Periodic axes: branch vectors and contact arms then take the minimum image.
+    keep_zero_force : bool
+        Keep contact rows whose force is exactly zero in every component
+        (default: dropped, they are not contacts; the snapshot's
+        ``provenance`` counts them).
 
     Raises
     ------
@@ -42,7 +67,8 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
         Naming the file, the line and the problem (missing column, NaN or
         infinite value, duplicate id, unknown id, self-contact, wall contact
         without contact point, a contact point partly empty, radius <= 0,
-        empty file).
+        empty file, a box of another dimension, a pair whose centres are more
+        than 1% beyond the sum of its radii apart).
     """
     particles_path, contacts_path = Path(particles_path), Path(contacts_path)
     header = read_header(particles_path)
@@ -52,6 +78,10 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     if table.shape[0] == 0:
         raise InputError(f"{particles_path}: no particles (header only)")
     ids = integer_column(table[:, 0], "id", file_lines(particles_path))
+    box, periodic = _box(box, periodic, d, particles_path)
+    force_names = [f"f{a}" for a in AXES[:d]]
+    total_forces = read_columns(particles_path, header, force_names) if set(force_names) <= set(header) else None
+    masses = read_columns(particles_path, header, ["mass"])[:, 0] if "mass" in header else None
 
     header = read_header(contacts_path)
     names = ["i", "j", *(f"f{a}" for a in AXES[:d])]
@@ -65,35 +95,73 @@ def read_csv(particles_path: str | Path, contacts_path: str | Path) -> Snapshot:
     first = ids_to_indices(ids, integer_column(contacts[:, 0], "i", contact_lines), contact_lines)
     second = integer_column(contacts[:, 1], "j", contact_lines)
     wall = second < 0
+    force = contacts[:, 2 : 2 + d]
     pair_rows, wall_rows = np.flatnonzero(~wall), np.flatnonzero(wall)
     if wall_rows.size and not has_points:
         raise InputError(
             f"{contacts_path}, line {line_of_row(contacts_path, int(wall_rows[0]))}: wall contact "
             f"(j = {second[wall_rows[0]]}) needs a contact point: add columns {','.join(point_names)}"
         )
-    force = contacts[:, 2 : 2 + d]
     point = contacts[:, 2 + d :] if has_points else None
     if has_points:
         _check_points(contacts_path, point, empty, second, point_names)
+    positions, radii = table[:, 1 : 1 + d], table[:, 1 + d]
+    partner = ids_to_indices(ids, second[pair_rows], file_lines(contacts_path, pair_rows))
+    dropped = {"pairs": 0, "walls": 0}
+    if not keep_zero_force:
+        lengths = wrap_lengths(box, periodic, d)
+        centres = positions[first[pair_rows]]
+        drop = untouched(force[pair_rows], positions[partner], centres, radii[first[pair_rows]] + radii[partner], lengths)
+        pair_rows, partner, dropped["pairs"] = pair_rows[~drop], partner[~drop], int(np.count_nonzero(drop))
+        if wall_rows.size:
+            at = first[wall_rows]
+            drop = untouched(force[wall_rows], point[wall_rows], positions[at], radii[at], lengths)
+            wall_rows, dropped["walls"] = wall_rows[~drop], int(np.count_nonzero(drop))
+    why = {"pairs": "particles that do not touch", "walls": "particles that do not touch their wall"}
+    notes = tuple(f"{contacts_path}: {n:,} {kind[:-1]} rows with zero force dropped: {why[kind]}; "
+                  "--keep-zero-force keeps them" for kind, n in dropped.items() if n)
     snapshot = Snapshot(
         ids=ids,
-        positions=table[:, 1 : 1 + d],
-        radii=table[:, 1 + d],
-        pairs=np.stack([first[pair_rows], ids_to_indices(ids, second[pair_rows], file_lines(contacts_path, pair_rows))],
-                       axis=1),
+        positions=positions,
+        radii=radii,
+        pairs=np.stack([first[pair_rows], partner], axis=1),
         forces=force[pair_rows],
         contact_points=point[pair_rows] if has_points and not empty[pair_rows].all() else None,
         wall_particles=first[wall_rows],
         wall_ids=second[wall_rows],
         wall_forces=force[wall_rows],
         wall_points=point[wall_rows] if has_points else np.zeros((0, d)),
+        box=box,
+        periodic=periodic,
+        total_forces=total_forces,
+        masses=masses,
+        provenance=Provenance(notes=notes, dropped_zero_force={kind: n for kind, n in dropped.items() if n}),
     )
     where = Where(
         particle=file_lines(particles_path),
         pair=file_lines(contacts_path, pair_rows),
         wall=file_lines(contacts_path, wall_rows),
     )
-    return snapshot.validate(where)
+    snapshot.validate(where)
+    check_touching(snapshot, where.pair, "a periodic box needs --box and --periodic (Python: box=, periodic=); "
+                   "positions and radii must be in m, forces in N; or the row's ids are wrong")
+    return snapshot
+
+
+def _box(box: object, periodic: object, d: int, path: Path) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The box (d, 2) and periodic flags (d,) of a CSV reading, checked against the particles' dimension."""
+    if box is None:
+        if periodic is not None and np.any(periodic):
+            raise InputError("periodic axes need a box: give --box X0,X1,Y0,Y1[,Z0,Z1] (Python: box=)")
+        return None, None
+    box = np.asarray(box, dtype=np.float64).reshape(-1, 2)
+    if box.shape[0] != d:
+        raise InputError(f"{path}: the particles are {d}D ({'with' if d == 3 else 'without'} a z column), "
+                         f"but the box has {box.shape[0]} axes")
+    flags = np.zeros(d, dtype=bool) if periodic is None else np.asarray(periodic, dtype=bool)
+    if flags.shape != (d,):
+        raise InputError(f"periodic flags must have {d} entries, one per axis, got {flags.tolist()}")
+    return box, flags
 
 
 def _check_points(path: Path, points: np.ndarray, empty: np.ndarray, second: np.ndarray, names: list[str]) -> None:

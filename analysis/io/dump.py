@@ -29,17 +29,12 @@ import mmap
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Labeller
 from .blocks import read_block, release_pages
 from .table import line_of_row, require_columns
-
-if TYPE_CHECKING:
-    pass
 
 AXES = ("x", "y", "z")
 
@@ -58,6 +53,9 @@ class FrameHeader:
         Lower and upper bound per axis.
     periodic : (3,) bool
         Axes with boundary flags ``pp``.
+    flags : tuple of str or None
+        The boundary flags per axis as written (``("pp", "ff", "fm")``);
+        None for a header without them.
     kind : str
         ``"ATOMS"``, ``"ENTRIES"`` or the label set by ``dump_modify label``.
     columns : tuple of str
@@ -74,6 +72,7 @@ class FrameHeader:
     count: int
     box: np.ndarray
     periodic: np.ndarray
+    flags: tuple[str, ...] | None
     kind: str
     columns: tuple[str, ...]
     start: int
@@ -232,6 +231,7 @@ def _header(
         count=_integer(path, count_offset, count_value[0], "row count"),
         box=np.array([_bounds(path, box_offset, axis, line) for axis, line in enumerate(box_lines)]),
         periodic=np.array([flag == "pp" for flag in flags] if len(flags) == 3 else [False] * 3),
+        flags=tuple(flags) if len(flags) == 3 else None,
         kind=kind,
         columns=columns,
         start=offsets[1],

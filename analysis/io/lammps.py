@@ -9,15 +9,24 @@ Particles (``ITEM: ATOMS``), any column order, other columns ignored:
 * ``id``; ``radius`` (or ``diameter``), m;
 * positions ``x y [z]``, or scaled ``xs ys [zs]``, unwrapped ``xu yu [zu]``
   or scaled unwrapped ``xsu ysu [zsu]`` (first style found in that order).
-  Unwrapped positions are wrapped into the box on periodic axes. The data are
-  3D exactly when the z column is present (a LAMMPS ``dimension 2`` run
-  dumped with ``z`` is then a flat 3D set: use
-  `analysis.projection.project_to_plane`);
-* velocities ``vx vy [vz]``, m/s, where all are present.
+  Unwrapped positions are wrapped into the box on periodic axes. Without a
+  z column the data are 2D; with one whose value is the same for every
+  particle (a LAMMPS ``dimension 2`` run writes z = 0) they are a 2D run,
+  read in the xy plane and said so (``plane="auto"``, the default); a
+  ``plane`` reads a quasi-2D file in that plane, None keeps 3D;
+* velocities ``vx vy [vz]``, m/s, total forces ``fx fy [fz]``, N (what
+  LAMMPS applied: contacts, walls and body forces, for the force-balance
+  check `analysis.balance`) and ``mass``, kg, where present.
 
 Contacts (any dump with named columns, ``dump local`` typically): a column
-mapping (`analysis.io.columns`) says which columns hold each field. Wall
-contacts come from a second file and mapping. This project's own dumps
+mapping (`analysis.io.columns`) says which columns hold each field. Rows
+whose force is exactly zero are dropped (``compute pair/local`` at its
+default cutoff lists neighbours that do not touch), unless
+``keep_zero_force``. Wall contacts come from any number of sources, each a
+file and a mapping (`analysis.io.assemble.wall_sources`): several ``fix
+wall/gran`` fixes in one per-atom dump (``walls=atoms.dump`` with one
+mapping per fix), or files of their own. Every file's frame is the one with
+the particle frame's timestep. This project's own dumps
 (``snapshots/depth-*.atoms.dump`` and ``.contacts.dump`` of a run folder)
 need neither: without a mapping, a contact file with this project's header
 is read with its mapping (`analysis.io.columns.PROJECT_CONTACT_COLUMNS`), and
@@ -49,72 +58,88 @@ unconverted.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Generator
+from collections.abc import Collection
 from pathlib import Path
 
 from ..snapshot import Snapshot
-from .assemble import ContactFiles, Frame, first_snapshot, iter_frames
+from .assemble import AUTO, ContactFiles, Frame, FrameStream, first_snapshot, iter_frames
 from .columns import ColumnSpec, parse_columns
 
 __all__ = ["Frame", "iter_lammps_frames", "parse_columns", "read_lammps"]
 
+WallSpec = str | Path | list | tuple | None
+"""Wall files as the readers take them: a path, several, or ``(path, mapping)`` pairs (`analysis.io.assemble.wall_sources`)."""
+
 
 def iter_lammps_frames(
     particles: str | Path, contacts: str | Path | None = None, columns: ColumnSpec = None,
-    walls: str | Path | None = None, wall_columns: ColumnSpec = None, timesteps: Collection[int] | None = None,
-) -> Generator[Frame, None, None]:
+    walls: WallSpec = None, wall_columns: ColumnSpec | list | tuple = None, timesteps: Collection[int] | None = None,
+    plane: str | None = AUTO, keep_zero_force: bool = False,
+) -> FrameStream:
     """Frames of a per-atom dump with their contacts, lazily, one validated `Snapshot` each.
 
     Parameters
     ----------
     particles : path
-        Per-atom dump (``ITEM: ATOMS``), one or more frames.
+        Per-atom dump (``ITEM: ATOMS``), one or more frames; frames with no
+        atoms are skipped (the stream's ``notes`` say so).
     contacts : path, optional
-        Particle-particle contacts (``dump local``), with the same
-        timesteps frame for frame. None: no pair contacts.
+        Particle-particle contacts (``dump local``); each particle frame
+        takes its frame of the same timestep. None: no pair contacts.
     columns : mapping string, TOML path, dict or ColumnSource, optional
         Column mapping of `contacts` (`analysis.io.columns`); None: this
         project's mapping on a contact file of its header, else fields read
         from columns of their own names.
-    walls : path, optional
-        Wall contacts, with the same timesteps. None (and no `wall_columns`):
-        the project's wall columns of `particles`, if it has them, else no
-        wall contacts.
-    wall_columns : as `columns`
-        Column mapping of `walls` (needs ``wall`` and ``cx cy [cz]``).
+    walls : path, list of paths, or list of ``(path, mapping)`` pairs, optional
+        Wall contact files (`analysis.io.assemble.wall_sources`). None with
+        no `wall_columns`: the project's wall columns of `particles`, if it
+        has them, else no wall contacts.
+    wall_columns : mapping, or a list of mappings
+        Column mappings of `walls` (each needs ``wall`` and ``cx cy [cz]``);
+        the k-th reads the k-th file, one file serves every mapping, and
+        without `walls` they read `particles` (``fix wall/gran ... contacts``
+        columns of the per-atom dump).
     timesteps : collection of int, optional
-        Only these timesteps; the other frames are skipped unread.
+        Only these timesteps, each of which every file must have.
+    plane : {"auto", "xy", "xz", "yz", None}
+        ``"auto"``: a flat z is a 2D run, read in xy; a plane: read in it; None: the file's dimension.
+    keep_zero_force : bool
+        Keep contact rows whose force is exactly zero (not touching).
 
-    Yields
-    ------
-    Frame
-        ``(timestep, snapshot)``; the snapshot keeps ``box`` (d, 2) and
-        ``periodic`` (d,) of the particle file.
+    Returns
+    -------
+    FrameStream
+        Yields `Frame` ``(timestep, snapshot)``; the snapshot keeps ``box``
+        (d, 2), ``periodic`` (d,) and its ``provenance``; the stream's
+        ``notes`` say which frames were skipped.
 
     Raises
     ------
     InputError
         Naming the file, the line and the problem (see
-        `analysis.io.dump.DumpFile.read`, `Snapshot.validate`), or frames of
-        the files that do not match.
+        `analysis.io.dump.DumpFile.read`, `Snapshot.validate`,
+        `analysis.io.assemble.iter_frames`).
     """
-    files = ContactFiles.mapped(contacts, columns, walls, wall_columns)
-    yield from iter_frames(particles, files, timesteps)
+    files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force)
+    return iter_frames(particles, files, timesteps, plane)
 
 
 def read_lammps(
     particles: str | Path, contacts: str | Path | None = None, columns: ColumnSpec = None,
-    walls: str | Path | None = None, wall_columns: ColumnSpec = None, timestep: int | None = None,
+    walls: WallSpec = None, wall_columns: ColumnSpec | list | tuple = None, timestep: int | None = None,
+    plane: str | None = AUTO, keep_zero_force: bool = False,
 ) -> Snapshot:
-    """One validated `Snapshot`: the first frame of the files, or the one at `timestep`.
+    """One validated `Snapshot`: the first frame of the particle file with atoms, or the one at `timestep`.
 
-    Parameters as `iter_lammps_frames`; later frames are not read.
+    Parameters as `iter_lammps_frames`; the frame of every file is the one
+    with that timestep, later frames are not read.
 
     Raises
     ------
     InputError
-        As `iter_lammps_frames`, or when no frame has `timestep`.
+        As `iter_lammps_frames`, or when a file has no frame at `timestep`
+        (naming it and the timesteps it has).
     """
     wanted = None if timestep is None else {timestep}
-    frames = iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted)
+    frames = iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted, plane, keep_zero_force)
     return first_snapshot(frames, particles, timestep)

@@ -45,13 +45,13 @@ wall/gran``) becomes wall id ``-(m + 1)``, or ``first_wall_id - m``.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Generator, Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
 from ..snapshot import Snapshot
-from .assemble import ContactFiles, Frame, first_snapshot, iter_frames
+from .assemble import AUTO, ContactFiles, Frame, FrameStream, WallSource, first_snapshot, iter_frames
 from .columns import Source
 from .dump import AXES, FrameHeader
 
@@ -174,10 +174,11 @@ class LiggghtsLayout:
 
 
 def iter_liggghts_frames(
-    particles: str | Path, pairs: str | Path | None, walls: str | Path | None = None,
+    particles: str | Path, pairs: str | Path | None, walls: str | Path | Sequence[str | Path] | None = None,
     keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
     wall_history: int | None = None, timesteps: Collection[int] | None = None, first_wall_id: int = -1,
-) -> Generator[Frame, None, None]:
+    plane: str | None = AUTO, keep_zero_force: bool = False,
+) -> FrameStream:
     """Frames of a LIGGGHTS per-atom dump with its pair and wall contact dumps, lazily.
 
     Parameters
@@ -185,9 +186,10 @@ def iter_liggghts_frames(
     particles : path
         Per-atom dump (LAMMPS format, see `analysis.io.lammps`).
     pairs : path or None
-        ``compute pair/gran/local`` dump, same timesteps.
-    walls : path, optional
-        ``compute wall/gran/local`` dump, same timesteps.
+        ``compute pair/gran/local`` dump; each particle frame takes its frame of the same timestep.
+    walls : path or sequence of paths, optional
+        ``compute wall/gran/local`` dumps (one per wall fix), each read with
+        `wall_keywords`; every wall contact of every file is kept.
     keywords, wall_keywords : sequence of str
         Keywords the computes were defined with (any order; empty: LIGGGHTS'
         default set).
@@ -195,37 +197,43 @@ def iter_liggghts_frames(
         History values per contact, where ``history`` is among the keywords;
         `wall_history` defaults to `history`.
     timesteps : collection of int, optional
-        Only these timesteps.
+        Only these timesteps, each of which every file must have.
     first_wall_id : int
-        Wall id of mesh 0 of the wall dump (mesh m: ``first_wall_id - m``);
+        Wall id of mesh 0 of each wall dump (mesh m: ``first_wall_id - m``);
         -3 reads a run of this project, whose only mesh is the punch.
+    plane, keep_zero_force
+        As `analysis.io.lammps.iter_lammps_frames`.
 
-    Yields
-    ------
-    Frame
-        ``(timestep, snapshot)``, validated, periodic flags checked.
+    Returns
+    -------
+    FrameStream
+        Yields `Frame` ``(timestep, snapshot)``, validated, periodic flags checked.
     """
     pair_layout = LiggghtsLayout(tuple(keywords), history)
     wall_layout = LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True,
                                  first_wall_id=first_wall_id)
-    yield from iter_frames(particles, ContactFiles(pairs, pair_layout, walls, wall_layout), timesteps)
+    paths = [] if walls is None else [walls] if isinstance(walls, (str, Path)) else list(walls)
+    files = ContactFiles(pairs, pair_layout, tuple(WallSource(Path(path), wall_layout) for path in paths),
+                         keep_zero_force=keep_zero_force)
+    return iter_frames(particles, files, timesteps, plane)
 
 
 def read_liggghts(
-    particles: str | Path, pairs: str | Path | None, walls: str | Path | None = None,
+    particles: str | Path, pairs: str | Path | None, walls: str | Path | Sequence[str | Path] | None = None,
     keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
     wall_history: int | None = None, timestep: int | None = None, first_wall_id: int = -1,
+    plane: str | None = AUTO, keep_zero_force: bool = False,
 ) -> Snapshot:
-    """One validated `Snapshot`: the first frame, or the one at `timestep`.
+    """One validated `Snapshot`: the first frame with atoms, or the one at `timestep`.
 
     Parameters as `iter_liggghts_frames`.
 
     Raises
     ------
     InputError
-        Naming the file, the line and the problem, or when no frame has `timestep`.
+        Naming the file, the line and the problem, or when a file has no frame at `timestep`.
     """
     wanted = None if timestep is None else {timestep}
     frames = iter_liggghts_frames(particles, pairs, walls, keywords, wall_keywords, history, wall_history, wanted,
-                                  first_wall_id)
+                                  first_wall_id, plane, keep_zero_force)
     return first_snapshot(frames, particles, timestep)

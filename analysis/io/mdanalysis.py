@@ -5,7 +5,9 @@ Many users already hold an MDAnalysis ``Universe`` of their per-atom dump
 the contacts from ``dump local`` files through `analysis.io.lammps` (MDAnalysis
 cannot read ``dump local``). It is a convenience, not the fast path: MDAnalysis
 parses dumps line by line in Python, several times slower than
-`analysis.io.lammps.read_lammps`, and needs a constant atom count.
+`analysis.io.lammps.read_lammps`, and needs a constant atom count: a dump
+whose atom count changes between frames (a ``fix pour`` run) is refused
+with one message that names the frames and `analysis.io.lammps`.
 
 What MDAnalysis changes, and how it is undone
 ---------------------------------------------
@@ -18,10 +20,12 @@ What MDAnalysis changes, and how it is undone
   6e-8 of their magnitude (a few nm in a 0.1 m box), which shows in overlaps
   and branch vectors at that level. Radii and the contact data keep the
   file's float64 values. Use `read_lammps` where that matters.
-* **Dimension.** MDAnalysis always has x, y, z; the snapshot is 3D (use
-  `analysis.projection.project_to_plane` for quasi-2D data). Periodic flags
-  come from the dump header's boundary flags. A dump without a z column
-  (this project's 2D dumps) is refused by MDAnalysis.
+* **Dimension.** MDAnalysis always has x, y, z; the snapshot is 3D, or 2D
+  by the readers' plane rule (`analysis.io.assemble.in_plane`: a z the same
+  for every particle is a 2D run, read in xy; ``plane`` reads a quasi-2D
+  file in a plane). Periodic flags come from the dump header's boundary
+  flags. A dump without a z column (this project's 2D dumps) is refused by
+  MDAnalysis.
 
 Contacts follow `analysis.io.lammps.read_lammps`: without a mapping, a
 contact file of this project's header is read with its mapping, and without
@@ -32,6 +36,7 @@ by our reader).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +44,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Snapshot
-from .assemble import ContactFiles, with_contacts
+from .assemble import AUTO, ContactFiles, Frame, describe_steps, in_plane, with_contacts
 from .columns import ColumnSpec
 from .dump import DumpFile, FrameHeader
 
@@ -54,23 +59,37 @@ def universe_from_dump(path: str | Path) -> Any:
     ImportError
         When MDAnalysis is not installed.
     InputError
-        When the dump has neither a ``radius`` nor a ``diameter`` column.
+        When the dump has neither a ``radius`` nor a ``diameter`` column, or
+        its atom count changes between frames (which MDAnalysis cannot read).
     """
     import MDAnalysis
 
     with DumpFile(path) as dump:
-        header = next(dump.headers())
-    size = next((name for name in SIZE_COLUMNS if name in header.columns), None)
+        headers = list(dump.headers())
+    size = next((name for name in SIZE_COLUMNS if name in headers[0].columns), None)
     if size is None:
-        raise InputError(f"{path}: no radius or diameter column (ITEM: ATOMS has: {' '.join(header.columns)})")
+        raise InputError(f"{path}: no radius or diameter column (ITEM: ATOMS has: {' '.join(headers[0].columns)})")
+    changed = next((h for h in headers if h.count != headers[0].count), None)
+    if changed is not None:
+        raise _changing_count(path, headers[0], changed)
     return MDAnalysis.Universe(str(path), format="LAMMPSDUMP", additional_columns=[size])
 
 
+def _changing_count(path: str | Path, first: FrameHeader, other: FrameHeader) -> InputError:
+    """The one message for a dump whose atom count changes, which MDAnalysis cannot read."""
+    return InputError(
+        f"{path}: the number of atoms changes between frames ({first.count} at timestep {first.timestep}, "
+        f"{other.count} at timestep {other.timestep}), and MDAnalysis reads only trajectories of a constant atom "
+        "count; read the file with --format lammps (analysis.io.lammps.read_lammps), which takes each frame as it is"
+    )
+
+
 def read_mdanalysis(
-    universe: Any, contacts: str | Path | None = None, columns: ColumnSpec = None, walls: str | Path | None = None,
-    wall_columns: ColumnSpec = None, frame: int | None = None,
+    universe: Any, contacts: str | Path | None = None, columns: ColumnSpec = None, walls: object = None,
+    wall_columns: object = None, frame: int | None = None, timestep: int | None = None, plane: str | None = AUTO,
+    keep_zero_force: bool = False,
 ) -> Snapshot:
-    """A validated 3D `Snapshot` of one frame of an MDAnalysis ``Universe`` and its contact files.
+    """A validated `Snapshot` of one frame of an MDAnalysis ``Universe`` and its contact files.
 
     Parameters
     ----------
@@ -80,29 +99,43 @@ def read_mdanalysis(
         the path of such a dump (see `universe_from_dump`).
     contacts, columns, walls, wall_columns
         Contact files and their column mappings, as in
-        `analysis.io.lammps.iter_lammps_frames`; the frame with the
-        Universe's current timestep is used.
+        `analysis.io.lammps.iter_lammps_frames`; their frames with the
+        Universe's current timestep are used.
     frame : int, optional
         Trajectory frame to move the Universe to; None: its current frame.
+    timestep : int, optional
+        Move the Universe to the frame of this timestep instead (an error
+        naming the timesteps there are where it has none).
+    plane, keep_zero_force
+        As `analysis.io.lammps.iter_lammps_frames`.
 
     Returns
     -------
     Snapshot
-        Positions (N, 3) in m with the box origin restored (float32
-        precision, see the module docstring), ``box`` (3, 2) and ``periodic``
-        (3,) from the dump header.
+        Positions in m with the box origin restored (float32 precision, see
+        the module docstring), ``box`` and ``periodic`` from the dump header;
+        3D, or 2D by the plane rule.
 
     Raises
     ------
     InputError
         When the Universe is not over a LAMMPS dump or has no radius column,
-        or as `analysis.io.lammps.iter_lammps_frames`.
+        its atom count changes, or as `analysis.io.lammps.iter_lammps_frames`.
     """
     if isinstance(universe, (str, Path)):
         universe = universe_from_dump(universe)
     trajectory = universe.trajectory
+    if timestep is not None:
+        frame = _frame_of_step(trajectory, timestep)
     if frame is not None:
-        trajectory[frame]  # indexing moves the Universe to that frame
+        try:
+            trajectory[frame]  # indexing moves the Universe to that frame
+        except ValueError as error:
+            if "atoms" not in str(error):
+                raise
+            with DumpFile(trajectory.filename) as dump:
+                headers = list(dump.headers())
+            raise _changing_count(trajectory.filename, headers[0], headers[frame]) from None
     ts = trajectory.ts
     header = _frame_header(trajectory)
     size = next((name for name in SIZE_COLUMNS if name in ts.data), None)
@@ -111,17 +144,45 @@ def read_mdanalysis(
             f"{trajectory.filename}: the Universe has no radius: build it with "
             "additional_columns=['radius'] (or ['diameter'])"
         )
+    ids = np.asarray(universe.atoms.ids, dtype=np.int64)
     fields = {
-        "ids": np.asarray(universe.atoms.ids, dtype=np.int64),
+        "ids": ids,
         "positions": ts.positions.astype(np.float64) + header.box[:, 0],
         "radii": np.asarray(ts.data[size], dtype=np.float64) * (0.5 if size == "diameter" else 1.0),
         "velocities": ts.velocities.astype(np.float64) if ts.has_velocities else None,
+        "total_forces": ts.forces.astype(np.float64) if ts.has_forces else None,
         "box": header.box,
         "periodic": header.periodic,
     }
-    label = lambda k: f"{trajectory.filename}, frame {ts.frame}, atom id {fields['ids'][k]}"  # noqa: E731
-    files = ContactFiles.mapped(contacts, columns, walls, wall_columns)
-    return with_contacts(fields, label, header, files)
+    label = lambda k: f"{trajectory.filename}, frame {ts.frame}, atom id {ids[k]}"  # noqa: E731
+    particles = in_plane(fields, label, header.timestep, header.flags, plane, Path(trajectory.filename))
+    files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force)
+    return with_contacts(particles, Path(trajectory.filename), files)
+
+
+def iter_mdanalysis_frames(universe: Any, **readings: Any) -> Iterator[Frame]:
+    """Every frame of a Universe (or of the dump at a path) as `Frame` ``(timestep, snapshot)``, in order.
+
+    Parameters
+    ----------
+    universe : MDAnalysis.Universe, str or Path
+    **readings
+        `read_mdanalysis`'s contact files, mappings, ``plane`` and ``keep_zero_force``.
+    """
+    if isinstance(universe, (str, Path)):
+        universe = universe_from_dump(universe)
+    for frame in range(len(universe.trajectory)):
+        snapshot = read_mdanalysis(universe, frame=frame, **readings)
+        yield Frame(snapshot.provenance.timestep, snapshot)
+
+
+def _frame_of_step(trajectory: Any, timestep: int) -> int:
+    """The index of the trajectory's frame at `timestep`."""
+    with DumpFile(trajectory.filename) as dump:
+        steps = [header.timestep for header in dump.headers()]
+    if timestep not in steps:
+        raise InputError(f"{trajectory.filename}: no frame at timestep {timestep} (it has {describe_steps(steps)})")
+    return steps.index(timestep)
 
 
 def _frame_header(trajectory: Any) -> FrameHeader:

@@ -6,9 +6,15 @@ i,j,fx,fy[,fz][,cx,cy[,cz]], force on i due to j, negative j for walls), or of e
 run folder of `forcechains simulate` (one JSON per snapshot and summary.csv, in RUN/analysis/). SI
 units, tension positive.
 
-    forcechains analyze --particles P.csv --contacts C.csv [--alpha 45] --json OUT.json
+    forcechains analyze --particles P.csv --contacts C.csv [--box X0,X1,Y0,Y1 --periodic x] --json OUT.json
     forcechains analyze RUN [--workers 2 | --scheduler tcp://host:8786] [--viewers]
-    forcechains analyze --format lammps|liggghts --particles P --contacts C [--walls W] --out-dir DIR
+    forcechains analyze --format lammps --particles P --contacts C [--walls W --wall-columns MAP ...]
+                        [--timestep T | --out-dir DIR]
+
+Engine files: each file's frame is the one with the particle frame's timestep; contact rows with zero
+force that do not touch are dropped (--keep-zero-force keeps them); a dump whose z is the same for
+every particle is a 2D run, analysed in the xy plane (--plane); where the per-atom file has the total
+force per particle (fx fy [fz], and mass), the contacts are checked to account for it (force balance).
 """
 
 from __future__ import annotations
@@ -16,13 +22,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from analysis.errors import InputError
 from analysis.finder import BRANCHING, ForceChains
 from analysis.io.liggghts import DEFAULT_KEYWORDS
 from analysis.projection import PLANES
 from analysis.readings import START, STEP3
 from forcechains.cli.arguments import number_between
 
-FORMATS = ("csv", "lammps", "liggghts")
+FORMATS = ("csv", "lammps", "liggghts", "mdanalysis")
+PLANE_ARGUMENTS = ("auto", *PLANES, "none")
 
 
 NAME = "analyze"
@@ -34,14 +42,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--format", choices=FORMATS, default="csv", help="file format of --particles/--contacts (default csv)")
     parser.add_argument("--particles", type=Path, metavar="P", help="particle file (CSV, or a per-atom dump)")
     parser.add_argument("--contacts", type=Path, metavar="C", help="contact file (CSV, dump local, pair/gran/local)")
-    parser.add_argument("--walls", type=Path, metavar="W", help="wall contact dump (lammps, liggghts)")
+    parser.add_argument("--walls", type=Path, metavar="W", action="append",
+                        help="wall contact file (lammps, liggghts, mdanalysis); give it once per wall file, "
+                        "or once for every --wall-columns (e.g. the per-atom dump with two wall fixes' columns)")
     parser.add_argument(
         "--columns",
         metavar="SPEC",
-        help="lammps: dump local column map, e.g. 'id1=c_pa[1],id2=c_pa[2],fx=c_pf[1]+c_pf[3],fy=c_pf[2]+c_pf[4]' "
+        help="lammps: dump local column map, e.g. 'id1=c_pl[1],id2=c_pl[2],fx=c_pf[1]+c_pf[4],fy=c_pf[2]+c_pf[5]' "
         "or a TOML file (README, 'Reading engine files')",
     )
-    parser.add_argument("--wall-columns", metavar="SPEC", help="lammps: column map of --walls")
+    parser.add_argument("--wall-columns", metavar="SPEC", action="append",
+                        help="lammps, mdanalysis: column map of a wall source, once per wall fix; the k-th reads the "
+                        "k-th --walls, one --walls serves them all, none: the per-atom file")
+    parser.add_argument("--keep-zero-force", action="store_true",
+                        help="keep contact rows whose force is zero and whose particles do not touch (default: "
+                        "dropped, they are neighbours within the cutoff, not contacts)")
     parser.add_argument(
         "--keywords",
         type=keyword_list,
@@ -55,14 +70,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mesh-wall-id", type=int, default=-1, metavar="ID",
                         help="liggghts: wall id of mesh 0 of --walls, mesh m gets ID - m (default -1; -3 for a "
                         "run of forcechains, whose only mesh is the punch)")
-    parser.add_argument("--timestep", type=int, help="lammps, liggghts: analyse the frame of this timestep (default: the first)")
+    parser.add_argument("--timestep", type=int, help="engine files: analyse the frame of this timestep in each file "
+                        "(default: the first frame with atoms that every file has)")
     parser.add_argument(
         "--out-dir",
         type=Path,
         metavar="DIR",
-        help="lammps, liggghts: analyse every frame of the files into DIR (step-N.json each, summary.csv)",
+        help="engine files: analyse every frame of the files into DIR (step-N.json each, summary.csv)",
     )
-    parser.add_argument("--plane", choices=list(PLANES), help="project 3D (quasi-2D) data onto this plane first")
+    parser.add_argument("--plane", choices=PLANE_ARGUMENTS,
+                        help="read 3D (quasi-2D) data in this plane; auto (default for engine files): a z the same "
+                        "for every particle is a 2D run, read in xy; none: keep the file's dimension")
+    parser.add_argument("--box", type=box_bounds, metavar="X0,X1,Y0,Y1[,Z0,Z1]",
+                        help="csv: the box (m), needed by --periodic (engine files have theirs in the header)")
+    parser.add_argument("--periodic", type=periodic_axes, metavar="x[,y[,z]]",
+                        help="csv: periodic axes of --box (contacts across them use the minimum image)")
+    parser.add_argument("--no-force-check", dest="force_check", action="store_false",
+                        help="skip the force balance (each particle's contact forces against its total force)")
+    parser.add_argument("--gravity", type=vector, metavar="GX,GY[,GZ]",
+                        help="force balance: the gravity acceleration in m/s^2 (default: fitted where there are masses)")
+    parser.add_argument("--force-tolerance", type=float, metavar="R",
+                        help="force balance: name particles whose residual exceeds this share of their summed "
+                        "contact force (default: analysis.balance.TOLERANCE, 0.01)")
     parser.add_argument("--alpha", type=alpha_degrees, default=45.0, help="search angle in degrees, 0-90 (default 45)")
     parser.add_argument(
         "--thickness",
@@ -161,23 +190,138 @@ def keyword_list(text: str) -> tuple[str, ...]:
     return tuple(k.strip() for k in text.split(",") if k.strip())
 
 
+def vector(text: str) -> tuple[float, ...]:
+    """Parse --gravity: two or three numbers."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not numbers: {text!r}") from None
+    if len(values) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"need GX,GY or GX,GY,GZ, got {text!r}")
+    return values
+
+
+def box_bounds(text: str) -> tuple[tuple[float, float], ...]:
+    """Parse --box: x0,x1,y0,y1[,z0,z1] in m into (lower, upper) per axis."""
+    lower, upper = region_bounds(text)
+    return tuple(zip(lower, upper))
+
+
+def periodic_axes(text: str) -> frozenset[str]:
+    """Parse --periodic: axis letters, comma-separated."""
+    axes = frozenset(axis.strip() for axis in text.split(",") if axis.strip())
+    if not axes or not axes <= {"x", "y", "z"}:
+        raise argparse.ArgumentTypeError(f"need axis letters x, y, z separated by commas, got {text!r}")
+    return axes
+
+
+def _plane(args: argparse.Namespace) -> str | None:
+    """The readers' plane rule of --plane: auto by default, None for 'none'."""
+    from analysis.io.assemble import AUTO
+
+    return AUTO if args.plane in (None, "auto") else None if args.plane == "none" else args.plane
+
+
+def _check_file_options(args: argparse.Namespace) -> None:
+    """Refuse options that the chosen --format does not take, in one line."""
+    if args.format == "csv" and (args.walls or args.wall_columns or args.columns or args.timestep is not None):
+        args.parser.error("--walls, --wall-columns, --columns and --timestep are for engine files (--format "
+                          "lammps, liggghts, mdanalysis); the CSV contacts file has walls as rows with negative j")
+    if args.format != "csv" and (args.box is not None or args.periodic is not None):
+        args.parser.error("--box and --periodic are for --format csv: an engine file's box and periodic axes are "
+                          "in its header")
+    if args.periodic is not None and args.box is None:
+        args.parser.error("--periodic needs --box X0,X1,Y0,Y1[,Z0,Z1]")
+    if args.format == "liggghts" and args.wall_columns:
+        args.parser.error("--wall-columns is for lammps and mdanalysis; LIGGGHTS wall dumps are read by --wall-keywords")
+
+
+def _reader_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of the engine readers (`analysis.io`) that --format takes."""
+    common = {"plane": _plane(args), "keep_zero_force": args.keep_zero_force}
+    if args.format == "liggghts":
+        return common | {"walls": args.walls, "keywords": args.keywords,
+                         "wall_keywords": args.wall_keywords or args.keywords, "history": args.history,
+                         "first_wall_id": args.mesh_wall_id}
+    return common | {"columns": args.columns, "walls": args.walls, "wall_columns": args.wall_columns}
+
+
+def frames_from_arguments(args: argparse.Namespace, timesteps=None):
+    """The frames of the engine files named by --format, --particles, --contacts and their options.
+
+    Returns an iterator of ``(timestep, snapshot)`` (`analysis.io.assemble.Frame`), lazily.
+    """
+    options = _reader_options(args)
+    if args.format == "mdanalysis":
+        from analysis.io.mdanalysis import iter_mdanalysis_frames
+
+        frames = iter_mdanalysis_frames(args.particles, contacts=args.contacts, **options)
+        return (frame for frame in frames if timesteps is None or frame.timestep in timesteps)
+    if args.format == "lammps":
+        from analysis.io.lammps import iter_lammps_frames
+
+        return iter_lammps_frames(args.particles, args.contacts, timesteps=timesteps, **options)
+    from analysis.io.liggghts import iter_liggghts_frames
+
+    return iter_liggghts_frames(args.particles, args.contacts, timesteps=timesteps, **options)
+
+
 def snapshot_from_arguments(args: argparse.Namespace):
     """The snapshot named by --format, --particles, --contacts and their options."""
-    from analysis.io.csvfile import read_csv
-    from analysis.io.lammps import read_lammps
-    from analysis.io.liggghts import read_liggghts
-    from analysis.projection import project_to_plane
-
+    _check_file_options(args)
     if args.format == "csv":
-        snapshot = read_csv(args.particles, args.contacts)
-    elif args.format == "lammps":
-        snapshot = read_lammps(args.particles, args.contacts, columns=args.columns, walls=args.walls,
-                               wall_columns=args.wall_columns, timestep=args.timestep)
-    else:
-        snapshot = read_liggghts(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
-                                 wall_keywords=args.wall_keywords or args.keywords, history=args.history,
-                                 timestep=args.timestep, first_wall_id=args.mesh_wall_id)
-    return project_to_plane(snapshot, args.plane) if args.plane else snapshot
+        from analysis.io.csvfile import read_csv
+        from analysis.projection import project_to_plane
+
+        box = args.box
+        periodic = None if args.periodic is None else [axis in args.periodic for axis in "xyz"[: len(box)]]
+        snapshot = read_csv(args.particles, args.contacts, box=box, periodic=periodic,
+                            keep_zero_force=args.keep_zero_force)
+        return project_to_plane(snapshot, args.plane) if args.plane in PLANES else snapshot
+    if args.format == "mdanalysis":
+        from analysis.io.mdanalysis import read_mdanalysis
+
+        return read_mdanalysis(args.particles, args.contacts, timestep=args.timestep, **_reader_options(args))
+    from analysis.io.assemble import first_snapshot
+
+    wanted = None if args.timestep is None else {args.timestep}
+    return first_snapshot(frames_from_arguments(args, wanted), args.particles, args.timestep)
+
+
+def file_labels(snapshot, args: argparse.Namespace) -> tuple[dict, list[str]]:
+    """A file route's document keys before the analysis, and the summary's lines about the reading.
+
+    The keys: ``reading`` (the snapshot's `Provenance`, where it says
+    anything) and ``force_balance`` (where the check ran). The lines: the
+    reading's notes, the 2D unit, the force balance (or why it could not run).
+    """
+    labels, lines = {}, []
+    if snapshot.provenance is not None:
+        if snapshot.provenance.to_json():
+            labels["reading"] = snapshot.provenance.to_json()
+        lines += [f"note: {note}" for note in snapshot.provenance.notes]
+    if snapshot.dimension == 2 and args.thickness is None:
+        lines.append("2D: stresses per unit thickness (N/m, disks 1 m thick); --thickness T gives Pa")
+    balance = checked_balance(snapshot, args)
+    if balance is not None:
+        if balance.checked:
+            labels["force_balance"] = balance.to_json()
+        lines.append(balance.summary())
+    return labels, lines
+
+
+def checked_balance(snapshot, args: argparse.Namespace):
+    """The force balance of `snapshot` (`analysis.balance.force_balance`), None with --no-force-check."""
+    if not args.force_check:
+        return None
+    from analysis.balance import TOLERANCE, force_balance
+
+    if args.gravity is not None and len(args.gravity) != snapshot.dimension:
+        raise InputError(f"--gravity has {len(args.gravity)} components, the snapshot is {snapshot.dimension}D")
+    try:
+        return force_balance(snapshot, args.gravity, TOLERANCE if args.force_tolerance is None else args.force_tolerance)
+    except ValueError as error:
+        raise InputError(f"force balance: {error}") from None
 
 
 def region_bounds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -208,7 +352,8 @@ def run(args: argparse.Namespace) -> int:
         args.parser.error("give a RUN folder, or both --particles and --contacts")
     if args.out_dir is not None:
         if args.format == "csv" or args.json or args.dump or args.vtp or args.timestep is not None:
-            args.parser.error("--out-dir (every frame) needs --format lammps or liggghts, without --json/--dump/--vtp/--timestep")
+            args.parser.error("--out-dir (every frame) needs an engine --format (lammps, liggghts, mdanalysis), "
+                              "without --json/--dump/--vtp/--timestep")
         return _analyze_frames(args, options)
     return _analyze_one(args, options)
 
@@ -219,14 +364,17 @@ def _analyze_one(args: argparse.Namespace, options) -> int:
     from analysis.viewers import write_chains_vtp, write_ovito_dump
 
     snapshot = snapshot_from_arguments(args)
+    labels, lines = file_labels(snapshot, args)
     result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
-        write_analysis(args.json, result)  # streamed: the document is never built in memory
+        write_analysis(args.json, result, labels)  # streamed: the document is never built in memory
     if args.dump:
         write_ovito_dump(args.dump, snapshot, result)
     if args.vtp:
         write_chains_vtp(args.vtp, snapshot, result)
     print(summary(result))
+    for line in lines:
+        print(line)
     return 0
 
 
@@ -242,24 +390,17 @@ def _analyze_run(folder: Path, options, workers: int, scheduler: str | None) -> 
 
 def _analyze_frames(args: argparse.Namespace, options) -> int:
     """Every frame of multi-frame engine files into --out-dir (read lazily, 2 x workers frames at a time)."""
-    from analysis.io.lammps import iter_lammps_frames
-    from analysis.io.liggghts import iter_liggghts_frames
-    from analysis.projection import project_to_plane
     from analysis.runner import ChainAnalysis, engine_frames
 
-    if args.format == "lammps":
-        frames = iter_lammps_frames(args.particles, args.contacts, columns=args.columns, walls=args.walls,
-                                    wall_columns=args.wall_columns)
-    else:
-        frames = iter_liggghts_frames(args.particles, args.contacts, walls=args.walls, keywords=args.keywords,
-                                      wall_keywords=args.wall_keywords or args.keywords, history=args.history,
-                                      first_wall_id=args.mesh_wall_id)
-    if args.plane:
-        frames = ((step, project_to_plane(snapshot, args.plane)) for step, snapshot in frames)
+    _check_file_options(args)
+    frames = frames_from_arguments(args)
     thickness = 1.0 if options.thickness is None else options.thickness
     analysis = ChainAnalysis(options, thickness, args.out_dir)
-    rows = analysis.run(engine_frames(frames), args.workers, args.scheduler, batch=max(1, 2 * args.workers))
+    labelled = engine_frames(frames, lambda snapshot: file_labels(snapshot, args)[0])
+    rows = analysis.run(labelled, args.workers, args.scheduler, batch=max(1, 2 * args.workers))
     _print_rows(rows, args.out_dir)
+    for note in getattr(frames, "notes", ()):
+        print(f"note: {note}")
     return 0
 
 

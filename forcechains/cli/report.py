@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 
 from analysis.run_folder import REPORT_DIR
+from forcechains.cli.analyze import alpha_degrees
 
 NAME = "report"
 
@@ -19,7 +20,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of ``forcechains report``."""
     parser.add_argument("runs", nargs="+", type=Path, metavar="RUN", help="analysed run folder(s)")
     parser.add_argument("--out", type=Path, help=f"output folder (default: RUN/{REPORT_DIR} of the first RUN)")
-    parser.add_argument("--alpha", type=float, default=45.0, help="search angle for the maps, degrees (default 45)")
+    parser.add_argument("--alpha", type=alpha_degrees, metavar="DEG",
+                        help="the search angle the analysis must have (default: the analysis' own; the maps "
+                        "redraw its chains, so another angle needs `forcechains analyze RUN --alpha DEG` first)")
 
 
 def run(args: argparse.Namespace) -> int:
