@@ -192,13 +192,15 @@ def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
 
 
 def run_thickness(path: str | Path) -> float | None:
-    """The disk thickness (m) of a run folder's scene, ``[particles] thickness``; None for a 3D scene without one.
+    """The disk thickness (m) of a run folder's scene, ``[particles] thickness``; None without a scene or one.
 
     Raises
     ------
     InputError
         When the scene cannot be read or its thickness is not a positive number.
     """
+    if not (Path(path) / SCENE_FILE).exists():
+        return None
     value = read_run_scene(path).get("particles", {}).get("thickness")
     if value is None:
         return None

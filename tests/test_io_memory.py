@@ -59,7 +59,10 @@ def nbytes(snapshot: Snapshot) -> int:
 
 
 def assert_same(read: Snapshot, expected: Snapshot) -> None:
+    """The same data (`provenance` names the file and the timestep read, which differ)."""
     for name, value in vars(expected).items():
+        if name == "provenance":
+            continue
         np.testing.assert_array_equal(getattr(read, name), value, err_msg=name)
         if isinstance(value, np.ndarray):
             assert getattr(read, name).dtype == value.dtype, name

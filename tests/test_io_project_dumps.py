@@ -173,3 +173,17 @@ def test_3d_project_walls_need_their_z_columns(tmp_path):
     in_plane = read_lammps(only_2d)  # a flat z: a 2D run, whose walls need no z columns
     assert in_plane.dimension == 2 and in_plane.provenance.plane == "xy"
     np.testing.assert_array_equal(in_plane.wall_forces, [[0, 3]])
+
+
+@pytest.mark.engine("lammps")
+def test_force_balance_of_our_own_runs_is_round_off(tiny_run):
+    """The dumps of a run of ours hold every force its particles feel: residuals of 1e-16 (measured: median 4e-17,
+    largest 2.4e-15 of the summed contact force), gravity fitted to the scene's."""
+    from analysis.balance import force_balance
+
+    gravity = read_run_scene(tiny_run)["gravity"]["g"]
+    for stem in stems(tiny_run):
+        balance = force_balance(read_lammps(f"{stem}.atoms.dump", f"{stem}.contacts.dump"))
+        assert balance.checked and balance.n_flagged == 0, stem.name
+        np.testing.assert_allclose(balance.gravity, [0.0, -gravity], rtol=0, atol=1e-9)
+        assert balance.median < 1e-15 and balance.largest < 1e-13, (stem.name, balance.median, balance.largest)

@@ -337,3 +337,49 @@ def test_the_ovito_dump_has_the_analysed_step_and_the_files_boundary(pour, tmp_p
     assert lines[1] == "5000"
     assert lines[4] == "ITEM: BOX BOUNDS ff ff pp"  # the pour's 2D box: boundary f f p
 
+
+
+# ------------------------------------------------------------------------------------------ the README's example
+
+
+README_SCENE = """units si
+dimension 2
+atom_style sphere
+boundary f f p
+comm_modify vel yes
+region box block 0 0.4 0 0.8 -0.5 0.5 units box
+create_box 1 box
+pair_style granular
+pair_coeff * * hooke 2000 3.0 tangential linear_history 1000 0.5 0.3 damping velocity
+neighbor 0.004 bin
+timestep 2.0e-4
+fix grav all gravity 9.81 vector 0 -1 0
+fix integ all nve/sphere disc
+region hopper block 0.02 0.38 0.2 0.78 -0.5 0.5 units box
+fix ins all pour 300 1 4711 region hopper diam poly 3 0.016 0.3 0.020 0.4 0.024 0.3 dens 2500 2500 vol 0.4 100
+fix 2d all enforce2d
+{readme}
+run 10000
+"""
+"""A user's 2D pour, around the lines the README tells a user to add."""
+
+
+def test_the_readmes_worked_example_runs_as_written(tmp_path):
+    """The README's LAMMPS lines in a user's input, then the README's command, word for word."""
+    readme = (VENV_BIN.parents[1] / "README.md").read_text()
+    section = readme[readme.index("**Your own LAMMPS input.**"):]
+    blocks = section.split("```")
+    lammps_lines, command = blocks[1].strip(), blocks[3].removeprefix("sh").strip()
+    (tmp_path / "in.pour").write_text(README_SCENE.format(readme=lammps_lines))
+    run = ("import forcechains; lmp = forcechains.lammps(cmdargs=['-log', 'none', '-screen', 'none', '-nocite']); "
+           "lmp.file('in.pour'); lmp.close()")
+    simulated = subprocess.run([str(VENV_BIN / "python"), "-c", run], cwd=tmp_path, capture_output=True, text=True)
+    assert simulated.returncode == 0, simulated.stderr
+    done = subprocess.run(["bash", "-c", command], cwd=tmp_path, capture_output=True, text=True,
+                          env={"PATH": f"{VENV_BIN}:/usr/bin:/bin"})
+    assert done.returncode == 0, done.stderr
+    document = json.loads((tmp_path / "step-10000.json").read_text())
+    assert document["reading"]["timestep"] == 10000 and document["reading"]["plane"] == "xy"
+    assert document["reading"]["dropped_zero_force"]["pairs"] > 0
+    assert document["force_balance"]["n_flagged"] == 0 and document["force_balance"]["p95"] < 1e-4
+    assert document["stats"]["n_wall_contacts"] > 0 and document["stats"]["n_chains"] > 0

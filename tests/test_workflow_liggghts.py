@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -299,6 +300,12 @@ def test_sigterm_to_liggghts_is_reported_and_the_run_resumes(tiny_run, tmp_path)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and run.poll() is None and not list(folder.glob("snapshots/*.npz")):
         time.sleep(0.05)
+    # LIGGGHTS writes its forced restart from inside a run: wait for a thermo row after the snapshot's commands
+    screen = folder / "screen.log"
+    start = screen.stat().st_size if screen.exists() else 0
+    while time.monotonic() < deadline and run.poll() is None and not re.search(
+            r"^\s*\d+\s+\d+", screen.read_text()[start:] if screen.exists() else "", re.MULTILINE):
+        time.sleep(0.02)
     pid = _liggghts_in(folder)
     assert pid is not None, "LIGGGHTS ended before the first snapshot"
     os.kill(pid, signal.SIGTERM)

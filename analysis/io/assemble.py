@@ -51,7 +51,7 @@ from ..errors import InputError
 from ..projection import PLANES
 from ..snapshot import Labeller, Provenance, Snapshot, Where
 from .blocks import allocate
-from .checks import check_periodic_flags, check_touching, contact_indices, untouched, wrap_lengths
+from .checks import check_periodic_flags, check_touching, contact_indices, untouched_pairs, untouched_walls, wrap_lengths
 from .columns import (
     ColumnMap,
     ColumnSource,
@@ -514,8 +514,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep
         for column, name in enumerate(("id1", "id2")):
             indices[:, column] = contact_indices(ids, pairs.fields[name], pairs.label)
         if not keep_zero_force:
-            drop = untouched(pairs.column(force), positions[indices[:, 1]], positions[indices[:, 0]],
-                             radii[indices[:, 0]] + radii[indices[:, 1]], lengths)
+            drop = untouched_pairs(pairs.column(force), positions, radii, indices, lengths)
             pairs, indices, dropped["pairs"] = pairs.without(drop), indices[~drop], int(np.count_nonzero(drop))
         fields.update(
             pairs=indices,
@@ -529,7 +528,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep
         walls = _kind(contacts["walls"], ["id1", *force, *point, "wall"], [], (force, point))
         touching = contact_indices(ids, walls.fields["id1"], walls.label)
         if not keep_zero_force:
-            drop = untouched(walls.column(force), walls.column(point), positions[touching], radii[touching], lengths)
+            drop = untouched_walls(walls.column(force), walls.column(point), positions, radii, touching, lengths)
             walls, touching, dropped["walls"] = walls.without(drop), touching[~drop], int(np.count_nonzero(drop))
         fields.update(
             wall_particles=touching,

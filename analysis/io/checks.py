@@ -94,15 +94,22 @@ def wrap_lengths(box: np.ndarray | None, periodic: np.ndarray | None, d: int) ->
     return np.where(periodic, box[:, 1] - box[:, 0], 0.0)
 
 
-def distances(points: np.ndarray, centres: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """|points - centres| row by row, minimum image on the axes of non-zero `lengths`, (M,) float64 m, in pieces."""
-    out = np.empty(points.shape[0])
+def _wrapped_norms(separation: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """|separation| row by row, minimum image on the axes of non-zero `lengths` (in place)."""
     wrapped = lengths > 0
-    for start in range(0, points.shape[0], CHECK_ROWS):  # (rows, d) temporaries only
-        separation = points[start : start + CHECK_ROWS] - centres[start : start + CHECK_ROWS]
-        if wrapped.any():
-            separation[:, wrapped] -= lengths[wrapped] * np.rint(separation[:, wrapped] / lengths[wrapped])
-        out[start : start + CHECK_ROWS] = np.sqrt(np.einsum("ij,ij->i", separation, separation))
+    if wrapped.any():
+        separation[:, wrapped] -= lengths[wrapped] * np.rint(separation[:, wrapped] / lengths[wrapped])
+    return np.sqrt(np.einsum("ij,ij->i", separation, separation))
+
+
+def pair_distances(positions: np.ndarray, pairs: np.ndarray, lengths: np.ndarray,
+                   rows: np.ndarray | None = None) -> np.ndarray:
+    """Centre distances (m, minimum image) of the pair contacts `pairs` (M, 2) indices, or of their `rows`, in pieces."""
+    rows = np.arange(pairs.shape[0]) if rows is None else rows
+    out = np.empty(rows.size)
+    for start in range(0, rows.size, CHECK_ROWS):  # (rows, d) temporaries only
+        chunk = pairs[rows[start : start + CHECK_ROWS]]
+        out[start : start + CHECK_ROWS] = _wrapped_norms(positions[chunk[:, 1]] - positions[chunk[:, 0]], lengths)
     return out
 
 
@@ -132,44 +139,70 @@ def check_touching(snapshot: Snapshot, label: Labeller, hint: str, slack: float 
     InputError
         At the first such contact, naming its line, the two ids, the distance and the radii.
     """
-    first, second = snapshot.pairs[:, 0], snapshot.pairs[:, 1]
     lengths = wrap_lengths(snapshot.box, snapshot.periodic, snapshot.dimension)
-    distance = distances(snapshot.positions[second], snapshot.positions[first], lengths)
-    reach = snapshot.radii[first] + snapshot.radii[second]
-    loaded = np.any(snapshot.forces != 0, axis=1)
-    bad = np.flatnonzero((distance > (1.0 + slack) * reach) & loaded)
-    if bad.size:
-        k = int(bad[0])
-        raise InputError(
-            f"{label(k)}: particles {snapshot.ids[first[k]]} and {snapshot.ids[second[k]]} do not touch: their "
-            f"centres are {distance[k]:.6g} m apart, {distance[k] / reach[k]:.4g} times the sum of their radii "
-            f"({reach[k]:.6g} m), and a contact more than {100 * slack:g}% beyond it cannot be one: a minimum image "
-            f"or a unit is wrong ({hint})"
-        )
+    for start in range(0, snapshot.pairs.shape[0], CHECK_ROWS):  # in pieces: (rows, d) temporaries only
+        pairs = snapshot.pairs[start : start + CHECK_ROWS]
+        distance = _wrapped_norms(snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]], lengths)
+        reach = snapshot.radii[pairs[:, 0]] + snapshot.radii[pairs[:, 1]]
+        bad = np.flatnonzero((distance > (1.0 + slack) * reach)
+                             & np.any(snapshot.forces[start : start + CHECK_ROWS] != 0, axis=1))
+        if bad.size:
+            row = int(bad[0])
+            first, second = snapshot.ids[pairs[row]]
+            raise InputError(
+                f"{label(start + row)}: particles {first} and {second} do not touch: their centres are "
+                f"{distance[row]:.6g} m apart, {distance[row] / reach[row]:.4g} times the sum of their radii "
+                f"({reach[row]:.6g} m), and a contact more than {100 * slack:g}% beyond it cannot be one: a minimum "
+                f"image or a unit is wrong ({hint})"
+            )
 
 
-def untouched(forces: np.ndarray, points: np.ndarray, centres: np.ndarray, reach: np.ndarray,
-              lengths: np.ndarray) -> np.ndarray:
-    """Contact rows that are neighbours, not contacts: zero force in every component, and not touching.
+def untouched_pairs(forces: np.ndarray, positions: np.ndarray, radii: np.ndarray, pairs: np.ndarray,
+                    lengths: np.ndarray) -> np.ndarray:
+    """Pair rows that are neighbours, not contacts: zero force in every component, centres at least r_i + r_j apart.
 
     Parameters
     ----------
     forces : (M, d) float64, N
-    points, centres : (M, d) float64, m
-        The other particle's centre (pairs) or the contact point (walls), and the particle's centre.
-    reach : (M,) float64, m
-        The sum of the radii (pairs) or the radius (walls): a row touches
-        when its point is nearer than this (minimum image on periodic axes).
+    positions : (N, d) float64, m
+    radii : (N,) float64, m
+    pairs : (M, 2) int64
+        Indices into the particles.
     lengths : (d,) float64, m
-        `wrap_lengths` of the box.
+        `wrap_lengths` of the box (minimum image).
 
     Returns
     -------
     (M,) bool
-        True where the force is exactly zero and the point is at least `reach` away.
     """
     out = np.zeros(forces.shape[0], dtype=bool)
     rows = np.flatnonzero(np.all(forces == 0, axis=1))
     if rows.size:
-        out[rows] = distances(points[rows], centres[rows], lengths) >= reach[rows]
+        reach = radii[pairs[rows, 0]] + radii[pairs[rows, 1]]
+        out[rows] = pair_distances(positions, pairs, lengths, rows) >= reach
+    return out
+
+
+def untouched_walls(forces: np.ndarray, points: np.ndarray, positions: np.ndarray, radii: np.ndarray,
+                    particles: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Wall rows that do not touch: zero force in every component, contact point at least the radius from the centre.
+
+    Parameters
+    ----------
+    forces, points : (K, d) float64, N and m
+    positions : (N, d) float64, m
+    radii : (N,) float64, m
+    particles : (K,) int64
+        Indices into the particles.
+    lengths : (d,) float64, m
+
+    Returns
+    -------
+    (K,) bool
+    """
+    out = np.zeros(forces.shape[0], dtype=bool)
+    rows = np.flatnonzero(np.all(forces == 0, axis=1))
+    if rows.size:
+        at = particles[rows]
+        out[rows] = _wrapped_norms(points[rows] - positions[at], lengths) >= radii[at]
     return out

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Provenance, Snapshot, Where
-from .checks import check_touching, untouched, wrap_lengths
+from .checks import check_touching, untouched_pairs, untouched_walls, wrap_lengths
 from .table import (
     file_lines,
     ids_to_indices,
@@ -110,12 +110,11 @@ def read_csv(
     dropped = {"pairs": 0, "walls": 0}
     if not keep_zero_force:
         lengths = wrap_lengths(box, periodic, d)
-        centres = positions[first[pair_rows]]
-        drop = untouched(force[pair_rows], positions[partner], centres, radii[first[pair_rows]] + radii[partner], lengths)
+        pairs = np.stack([first[pair_rows], partner], axis=1)
+        drop = untouched_pairs(force[pair_rows], positions, radii, pairs, lengths)
         pair_rows, partner, dropped["pairs"] = pair_rows[~drop], partner[~drop], int(np.count_nonzero(drop))
         if wall_rows.size:
-            at = first[wall_rows]
-            drop = untouched(force[wall_rows], point[wall_rows], positions[at], radii[at], lengths)
+            drop = untouched_walls(force[wall_rows], point[wall_rows], positions, radii, first[wall_rows], lengths)
             wall_rows, dropped["walls"] = wall_rows[~drop], int(np.count_nonzero(drop))
     why = {"pairs": "particles that do not touch", "walls": "particles that do not touch their wall"}
     notes = tuple(f"{contacts_path}: {n:,} {kind[:-1]} rows with zero force dropped: {why[kind]}; "
