@@ -57,12 +57,15 @@ def under_punch_box(scene: dict) -> Box:
 
     Centred on the box, as wide as three punch widths (at most the box) and
     as deep; from that depth below the bed surface up to 5% of the bed height
-    above it. A scene without a ``[punch]`` width takes a fifth of the box width.
+    above it. A scene without a ``[punch]`` width takes a fifth of the box
+    width; ``[box] x0, y0`` (a foreign run's box corner) default to 0.
     """
     width, bed = scene["box"]["width"], scene["box"]["bed_height"]
+    x0, y0 = scene["box"].get("x0", 0.0), scene["box"].get("y0", 0.0)
     punch = scene.get("punch", {}).get("width", 0.2 * width)
     half = min(1.5 * punch, width / 2)
-    return (width / 2 - half, max(0.0, bed - 2 * half)), (width / 2 + half, bed + 0.05 * bed)
+    centre = x0 + width / 2
+    return (centre - half, y0 + max(0.0, bed - 2 * half)), (centre + half, y0 + bed + 0.05 * bed)
 
 
 def chains_mostly_inside(chains: Sequence[np.ndarray], ids: np.ndarray, inside: np.ndarray) -> np.ndarray:

@@ -38,6 +38,15 @@ from typing import TYPE_CHECKING, Any, Iterator
 import numpy as np
 
 from .errors import InputError
+from .foreign_run import (
+    PARTICLES_SUFFIX,
+    RUN_FILE,
+    foreign_scene,
+    foreign_snapshot_files,
+    foreign_snapshot_path,
+    is_foreign,
+    read_foreign_snapshot,
+)
 from .snapshot import ARRAY_FIELDS, Snapshot
 
 if TYPE_CHECKING:
@@ -87,7 +96,9 @@ def snapshot_stem(depth: float) -> str:
 
 
 def snapshot_path(folder: Path, depth: float) -> Path:
-    """The NPZ file of the snapshot at ``depth`` in run ``folder``."""
+    """The NPZ file of the snapshot at ``depth`` in run ``folder`` (a foreign folder's particles CSV)."""
+    if is_foreign(folder):
+        return foreign_snapshot_path(folder, depth)
     return folder / f"{snapshot_stem(depth)}.npz"
 
 
@@ -131,7 +142,13 @@ def write_snapshot(path: Path, snapshot: Snapshot, depth: float, step: int, time
 
 
 def read_snapshot_file(file: Path, thickness: float | None = None) -> tuple[float, Snapshot]:
-    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot with `thickness`, m)."""
+    """One snapshot file: (depth as a fraction of the bed height, validated Snapshot with `thickness`, m).
+
+    A foreign run folder's ``depth-D.particles.csv`` (`analysis.foreign_run`)
+    is read with its contacts file and its ``run.toml`` (thickness, box).
+    """
+    if file.name.endswith(PARTICLES_SUFFIX):
+        return read_foreign_snapshot(file)
     try:
         with np.load(file) as data:
             fields = {name: data[name] for name in _FIELDS if name in data.files}
@@ -156,7 +173,12 @@ def snapshot_files(path: str | Path) -> list[Path]:
         When the folder has no snapshots.
     """
     folder = Path(path)
+    if is_foreign(folder):
+        return foreign_snapshot_files(folder)
     files = sorted(folder.glob(SNAPSHOT_GLOB))
+    if not files and any(folder.glob(f"depth-*{PARTICLES_SUFFIX}")):
+        raise InputError(f"{folder / RUN_FILE}: missing; a foreign run folder (depth-*{PARTICLES_SUFFIX} files) needs "
+                         "it, with at least thickness = ... (m)")
     if not files:
         raise InputError(f"{folder}: no snapshots ({SNAPSHOT_GLOB}); is it a run folder of forcechains simulate?")
     return files
@@ -168,7 +190,8 @@ def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
     Parameters
     ----------
     path : str or Path
-        A run folder written by `forcechains simulate`.
+        A run folder written by `forcechains simulate`, or a foreign run
+        folder (``run.toml`` and CSV snapshots, `analysis.foreign_run`).
 
     Yields
     ------
@@ -199,7 +222,7 @@ def run_thickness(path: str | Path) -> float | None:
     InputError
         When the scene cannot be read or its thickness is not a positive number.
     """
-    if not (Path(path) / SCENE_FILE).exists():
+    if not (Path(path) / SCENE_FILE).exists() and not is_foreign(path):
         return None
     value = read_run_scene(path).get("particles", {}).get("thickness")
     if value is None:
@@ -215,11 +238,16 @@ def run_thickness(path: str | Path) -> float | None:
 def read_run_scene(path: str | Path) -> dict[str, Any]:
     """The parameters of the scene a run folder was made from (``scene.toml``), as a dict.
 
+    A foreign run folder gives the same tables from its ``run.toml`` and
+    files (`analysis.foreign_run.foreign_scene`).
+
     Raises
     ------
     InputError
-        When the folder has no readable ``scene.toml``.
+        When the folder has no readable ``scene.toml`` (nor ``run.toml``).
     """
+    if is_foreign(path):
+        return foreign_scene(path)
     file = Path(path) / SCENE_FILE
     try:
         return tomllib.loads(file.read_text())
@@ -227,6 +255,11 @@ def read_run_scene(path: str | Path) -> dict[str, Any]:
         raise InputError(f"{file}: missing; is {path} a run folder of forcechains simulate?") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{file}: not valid TOML: {error}") from None
+
+
+def scene_file(path: str | Path) -> Path:
+    """The file a run folder's scene comes from: ``scene.toml``, or a foreign folder's ``run.toml``."""
+    return Path(path) / (RUN_FILE if is_foreign(path) else SCENE_FILE)
 
 
 def read_state(path: str | Path) -> dict[str, Any] | None:

@@ -25,13 +25,13 @@ from analysis import plots
 from analysis.errors import InputError
 from analysis.region import under_punch_box
 from analysis.run_folder import (
-    SCENE_FILE,
     analysis_path,
     read_forces,
     read_run_analyses,
     read_run_scene,
     read_snapshot_file,
     read_state,
+    scene_file,
     snapshot_path,
 )
 from analysis.runner import AnalysisOptions
@@ -329,7 +329,8 @@ def _markdown(folders, scene, runs, depths, figures, notes, options, report_seco
     lines += list(sections)
     lines += ["## Figures", ""]
     lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
-    lines += ["", "## Scene", "", "```toml", (folders[0] / SCENE_FILE).read_text().strip(), "```", ""]
+    source = scene_file(folders[0])
+    lines += ["", f"## Scene (`{source.name}`)", "", "```toml", source.read_text().strip(), "```", ""]
     lines += ["## Software and timing", ""]
     lines += [f"* {version}" for version in installed_versions(SOFTWARE)]
     lines.append(f"* {python_and_machine()}")

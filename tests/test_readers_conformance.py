@@ -23,6 +23,7 @@ from analysis.io.columns import PROJECT_WALL_FIELDS
 from analysis.io.lammps import iter_lammps_frames, read_lammps
 from analysis.io.liggghts import LiggghtsLayout, iter_liggghts_frames, liggghts_columns, read_liggghts
 from analysis.projection import project_to_plane
+from analysis.io.csvfile import write_csv as write_interchange
 from analysis.run_folder import read_snapshot_file, write_snapshot
 from builders import random_packing
 from conftest import SHARED_DATA, needs_shared_data
@@ -86,16 +87,8 @@ def in_3d(array: np.ndarray, d: int = 3) -> np.ndarray:
 
 
 def write_csv(snapshot: Snapshot, folder: Path) -> tuple[Path, Path]:
-    d, csv = snapshot.dimension, {"separator": ",", "end": "\n"}
     particles, contacts = folder / "particles.csv", folder / "contacts.csv"
-    rows = number_rows(snapshot.ids, snapshot.positions, snapshot.radii, **csv)
-    particles.write_text(",".join(["id", *AXES[:d], "radius"]) + "\n" + "".join(rows))
-    points = [] if snapshot.contact_points is None else [snapshot.contact_points]
-    names = ["i", "j", *(f"f{a}" for a in AXES[:d]), *(f"c{a}" for a in AXES[:d] if points)]
-    rows = number_rows(snapshot.ids[snapshot.pairs], snapshot.forces, *points, **csv)
-    rows += number_rows(snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces,
-                        snapshot.wall_points, **csv)
-    contacts.write_text(",".join(names) + "\n" + "".join(rows))
+    write_interchange(snapshot, particles, contacts)
     return particles, contacts
 
 

@@ -190,3 +190,50 @@ def _check_points(path: Path, points: np.ndarray, empty: np.ndarray, second: np.
     if partly[row]:
         raise InputError(f"{place}: contact point partly empty: give all of {','.join(names)} or leave all empty")
     raise InputError(f"{place}: contact point is not finite: {points[row].tolist()}")
+
+
+def write_csv(snapshot: Snapshot, particles_path: str | Path, contacts_path: str | Path) -> None:
+    """Write `snapshot` as the CSV interchange that `read_csv` reads back exactly.
+
+    ``particles.csv``: ``id,x,y[,z],radius`` and, where the snapshot has
+    them, ``fx,fy[,fz]`` (total force, N) and ``mass`` (kg).
+    ``contacts.csv``: ``i,j,fx,fy[,fz]`` and ``cx,cy[,cz]`` where any contact
+    has a point (walls always do; a pair without one has empty cells): the
+    pair rows, then the wall rows (``j`` the negative wall id). Values with
+    17 significant digits (``%.17g``: every float64 exactly), SI units.
+    Each file is written under a temporary name and renamed.
+    """
+    d = snapshot.dimension
+    axes = AXES[:d]
+    columns = [snapshot.ids, snapshot.positions, snapshot.radii]
+    names = ["id", *axes, "radius"]
+    if snapshot.total_forces is not None:
+        columns.append(snapshot.total_forces)
+        names += [f"f{a}" for a in axes]
+    if snapshot.masses is not None:
+        columns.append(snapshot.masses)
+        names.append("mass")
+    _write_table(Path(particles_path), names, columns)
+    has_points = snapshot.contact_points is not None or snapshot.wall_particles.size > 0
+    pair_points = snapshot.contact_points if snapshot.contact_points is not None else \
+        np.full((snapshot.pairs.shape[0], d), np.nan)
+    names = ["i", "j", *(f"f{a}" for a in axes), *(f"c{a}" for a in axes if has_points)]
+    pairs = [snapshot.ids[snapshot.pairs], snapshot.forces, *([pair_points] if has_points else [])]
+    walls = [snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces, snapshot.wall_points]
+    _write_table(Path(contacts_path), names, pairs, walls)
+
+
+def _write_table(path: Path, names: list[str], *blocks: list[np.ndarray]) -> None:
+    """A CSV file: the header, then the rows of each block (its columns side by side; NaN as an empty cell)."""
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "w") as stream:
+        stream.write(",".join(names) + "\n")
+        for columns in blocks:
+            if not len(columns[0]):
+                continue
+            parts = [np.asarray(column).reshape(len(column), -1) for column in columns]
+            integer = [part.dtype.kind in "iu" for part in parts for _ in range(part.shape[1])]
+            for row in np.column_stack([part.astype(np.float64) for part in parts]):
+                stream.write(",".join("" if np.isnan(v) else f"{v:.0f}" if whole else f"{v:.17g}"
+                                      for v, whole in zip(row, integer)) + "\n")
+    temporary.replace(path)
