@@ -32,9 +32,10 @@ from the numbers a law gives here (`ContactLaw`), once for every law.
     * rolling: a torsion spring kt R*^2 on the relative rotation, R* = r_i
       r_j / (r_i + r_j) (r_i on a wall), torque capped at mu_roll F_n R*,
       no dashpot;
-    * inertia: LIGGGHTS' ``fix nve/sphere`` has no disk option, so both
-      engines use the sphere moment of inertia 2/5 m r^2, with disk masses
-      rho t pi r^2.
+    * inertia: the disk's, m r^2 / 2, with disk masses rho t pi r^2:
+      LIGGGHTS' ``fix nve/sphere`` takes it in ``dimension 2`` (its
+      ``fix_nve_sphere.cpp``: 0.5 in 2D, 0.4 in 3D, measured), LAMMPS' with
+      ``disc``.
 
     What stays different between the engines (not expressible in the
     other): LAMMPS caps the tangential spring plus dashpot, LIGGGHTS the
@@ -45,6 +46,36 @@ from the numbers a law gives here (`ContactLaw`), once for every law.
     before, LIGGGHTS after the increment, and accumulate the rolling
     history as a displacement (LAMMPS) or a torque (LIGGGHTS): round-off
     per step, so trajectories diverge as DEM does.
+
+``model = "viscoelastic"`` (`Viscoelastic`; LAMMPS, LIGGGHTS and YADE)
+    The law three engines express exactly, with no mass in it:
+
+    * normal: F_n = max(0, kn delta + c_n v), v the approach speed, c_n in
+      N s/m the same for every contact (pairs and walls), set so that two
+      disks of mean radius rebound with the scene's ``restitution`` (the
+      dashpot clipped: no pulling); a lighter pair then rebounds less, a
+      heavier one more. LAMMPS ``hooke kn c_n damping velocity
+      limit_damping``; LIGGGHTS ``hooke/stiffness`` with ``absolute_damping
+      on``, ``gamman_abs`` c_n and ``limitForce on``; YADE ``ViscElMat`` with
+      ``cn``, whose contact force is clipped at zero;
+    * tangential: a spring kt on the accumulated tangential displacement,
+      capped at friction x F_n, no dashpot;
+    * no rolling resistance (YADE's only rolling term is a viscous moment,
+      which neither other engine has): a ``[rolling]`` table is refused;
+    * inertia: the disk's, m r^2 / 2, with disk masses rho t pi r^2 (LAMMPS
+      ``nve/sphere disc``; LIGGGHTS' ``nve/sphere`` in ``dimension 2``; YADE
+      per body).
+
+    YADE combines the two bodies' ``kn``, ``ks`` and ``cn`` in series
+    (1/(1/a_1 + 1/a_2)), so every material is given twice the contact's
+    value, the wall materials too (`workflow.yade`). What stays different:
+    the lever arm of the rotation in the tangential slip velocity (LAMMPS
+    r, LIGGGHTS and YADE r - delta/2); the rotation of the tangential
+    history into the current tangent plane (each engine its own rule,
+    O(theta^2) per step); YADE updates a contact's history in its first
+    evaluation, the other two only from the first step; YADE's leapfrog
+    stores mid-step velocities. Same state, same forces at the first
+    evaluation; trajectories then diverge as DEM does.
 
 ``model = "walton-braun"`` (`WaltonBraun`; LIGGGHTS only)
     Table I's "ratio of loading to unloading modulus 0.1": the normal law of
@@ -71,8 +102,8 @@ from the numbers a law gives here (`ContactLaw`), once for every law.
       (0.316 for Table I), whatever the masses;
     * tangential and rolling as `Matched` (a spring kt capped at friction x
       F_n; a torsion spring kt R*^2 capped at mu_roll F_n R*; no dashpots),
-      sphere inertia 2/5 m r^2. LIGGGHTS' model makes its tangential spring
-      equal to kn, so kt must equal kn there.
+      disk inertia m r^2 / 2 (LIGGGHTS' in 2D). LIGGGHTS' model makes its
+      tangential spring equal to kn, so kt must equal kn there.
 """
 
 from __future__ import annotations
@@ -90,12 +121,11 @@ from .scene import Particles, Scene
 HOOKE_RESTITUTION = "lammps"
 MATCHED = "matched"
 WALTON_BRAUN = "walton-braun"
-MODELS = (HOOKE_RESTITUTION, MATCHED, WALTON_BRAUN)
+VISCOELASTIC = "viscoelastic"
+MODELS = (HOOKE_RESTITUTION, MATCHED, WALTON_BRAUN, VISCOELASTIC)
 """The values of ``[contact] model``."""
 DISK_INERTIA = 0.5
-"""I / (m r^2) of a disk (LAMMPS ``fix nve/sphere disc``)."""
-SPHERE_INERTIA = 0.4
-"""I / (m r^2) of LIGGGHTS' ``fix nve/sphere`` (and LAMMPS' without ``disc``)."""
+"""I / (m r^2) of a disk (LAMMPS ``fix nve/sphere disc``; LIGGGHTS' ``fix nve/sphere`` in ``dimension 2``)."""
 
 
 class _LoadingSpring:
@@ -120,9 +150,9 @@ class _OneNormalBranch(_LoadingSpring):
 
 
 class _SpringRolling:
-    """The tangential and rolling law LIGGGHTS expresses: springs kt and kt R*^2, no dashpots, sphere inertia."""
+    """The tangential and rolling law LIGGGHTS expresses: springs kt and kt R*^2, no dashpots, disk inertia."""
 
-    inertia = SPHERE_INERTIA
+    inertia = DISK_INERTIA
     rolling_remedy = "lower [numerics] timestep"
     tangential_dashpot = None
 
@@ -255,7 +285,40 @@ class WaltonBraun(_LoadingSpring, _SpringRolling):
         return 0.0
 
 
-ContactLaw = HookeRestitution | Matched | WaltonBraun
+@dataclass(frozen=True)
+class Viscoelastic(_OneNormalBranch):
+    """``model = "viscoelastic"``: the law LAMMPS, LIGGGHTS and YADE all express exactly (module docstring).
+
+    Attributes
+    ----------
+    kn, kt : float, N/m
+    damping : float, N s/m
+        c_n, the normal dashpot of every contact (mass-independent).
+    friction, wall_friction, side_friction : float
+    """
+
+    kn: float
+    kt: float
+    damping: float
+    friction: float
+    wall_friction: float
+    side_friction: float
+
+    inertia = DISK_INERTIA
+    rolling_friction = None
+    rolling_remedy = "lower [numerics] timestep"
+    tangential_dashpot = None
+
+    def damping_ratio(self, mass: float) -> float:
+        """c_n / (2 sqrt(kn m*)) for a contact of effective `mass` (kg)."""
+        return self.damping / (2.0 * math.sqrt(self.kn * mass))
+
+    def rolling_torque_stiffness(self, radius: float) -> float | None:
+        """None: no rolling resistance."""
+        return None
+
+
+ContactLaw = HookeRestitution | Matched | WaltonBraun | Viscoelastic
 
 
 def walton_braun_force(delta: np.ndarray, delta_max: np.ndarray, k1: float, k2: float) -> np.ndarray:
@@ -336,6 +399,9 @@ def law_of(scene: Scene) -> ContactLaw:
         return WaltonBraun(unloading_ratio=c.unloading_ratio, **springs_and_friction)
     if c.model == MATCHED:
         return Matched(gamma_n=gamma_n_for(scene), **springs_and_friction)
+    if c.model == VISCOELASTIC:
+        del springs_and_friction["rolling_friction"]
+        return Viscoelastic(damping=gamma_n_for(scene) * reference_mass(scene.particles), **springs_and_friction)
     return HookeRestitution(
         coefficient=lammps_coefficient(c.restitution),
         tangential_damping=c.tangential_damping,

@@ -22,7 +22,7 @@ import numpy as np
 from analysis.errors import InputError
 from analysis.run_folder import POSITIONS_FILE, write_atomically
 
-from .contact import MATCHED, MODELS, WALTON_BRAUN, matched_rolling_stiffness
+from .contact import MATCHED, MODELS, VISCOELASTIC, WALTON_BRAUN, matched_rolling_stiffness
 from .fill import read_packing
 from .restitution import lammps_coefficient
 from .scene import (
@@ -154,6 +154,9 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     contact = _contact(table("contact"), where)
     spring_rolling = contact.model in (MATCHED, WALTON_BRAUN)  # the rolling spring kt R*^2, undamped
     rolling = None
+    if "rolling" in data and contact.model == VISCOELASTIC:
+        raise InputError(f'{where}: [rolling] is not part of model = "viscoelastic": YADE, one of its three engines, '
+                         "has no rolling spring (only a viscous moment); remove the table")
     if "rolling" in data:
         rolling_t = table("rolling")
         if spring_rolling:
@@ -245,7 +248,7 @@ def _contact(contact_t: _Table, where: str) -> Contact:
     model = contact_t.text("model", "lammps")
     if model not in MODELS:
         raise InputError(f"{where}: [contact] model must be one of {', '.join(map(repr, MODELS))}, got {model!r}")
-    matched, ratio = model == MATCHED, None
+    matched, ratio = model in (MATCHED, VISCOELASTIC), None
     kn, kt = contact_t.number("kn"), contact_t.number("kt")
     if model == WALTON_BRAUN:
         for key in ("restitution", "tangential_damping"):
@@ -273,7 +276,7 @@ def _contact(contact_t: _Table, where: str) -> Contact:
     )
     contact_t.done()
     if matched and contact.tangential_damping != 0:
-        raise InputError(f"{where}: [contact] tangential_damping must be 0 (or absent) with model = \"matched\"")
+        raise InputError(f"{where}: [contact] tangential_damping must be 0 (or absent) with model = \"{model}\"")
     try:
         lammps_coefficient(contact.restitution)
     except ValueError as error:

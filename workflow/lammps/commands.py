@@ -20,10 +20,12 @@ with density x thickness gives m = rho t pi r^2 and ``fix nve/sphere disc``
 the disk inertia m r^2 / 2. With ``[contact] model = "matched"``
 (`workflow.contact.Matched`) the model is the one LIGGGHTS expresses too
 (``hooke kn gamma_n damping mass_velocity limit_damping``, no tangential or
-rolling dashpot, ``rolling sds`` with k_roll = kt) and the inertia the
-sphere's, 2/5 m r^2 (``fix nve/sphere`` without ``disc``): LIGGGHTS has no
-disk inertia. ``model = "walton-braun"`` is refused (`lammps_law`): no
-normal model of LAMMPS 2025.7 is linear and hysteretic.
+rolling dashpot, ``rolling sds`` with k_roll = kt), the disk inertia as
+LIGGGHTS' ``nve/sphere`` takes it in 2D; ``model = "viscoelastic"``
+(`workflow.contact.Viscoelastic`) the one LIGGGHTS and YADE express too
+(``hooke kn c_n damping velocity limit_damping``, no rolling).
+``model = "walton-braun"`` is refused (`lammps_law`): no normal model of
+LAMMPS 2025.7 is linear and hysteretic.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from analysis.errors import InputError
 from analysis.run_folder import snapshot_stem
 
 from .. import script
-from ..contact import DISK_INERTIA, HookeRestitution, Matched, WaltonBraun, law_of
+from ..contact import DISK_INERTIA, HookeRestitution, Matched, Viscoelastic, WaltonBraun, law_of
 from ..engine import depth_steps
 from ..fill import fill_positions
 from ..scene import Scene
@@ -59,7 +61,7 @@ class Names:
 NAMES = Names()
 
 
-def lammps_law(scene: Scene) -> HookeRestitution | Matched:
+def lammps_law(scene: Scene) -> HookeRestitution | Matched | Viscoelastic:
     """The law LAMMPS runs `scene` with.
 
     Raises
@@ -81,6 +83,9 @@ def lammps_law(scene: Scene) -> HookeRestitution | Matched:
 def granular_model(scene: Scene, friction: float) -> str:
     """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction, under the scene's contact law."""
     law = lammps_law(scene)
+    if isinstance(law, Viscoelastic):
+        return (f"hooke {law.kn!r} {law.damping!r} damping velocity limit_damping "
+                f"tangential linear_history {law.kt!r} 0.0 {friction!r}")
     if isinstance(law, Matched):
         model = (
             f"hooke {law.kn!r} {law.gamma_n!r} damping mass_velocity limit_damping "

@@ -9,8 +9,9 @@ are emitted, as in `workflow.lammps.commands`. The indent is a new simulation
 wall/gran/local`` must be defined, after its mesh wall, before a
 simulation's first run.
 
-Contact model: the engine-matched one (`workflow.contact.Matched`) or
-Walton-Braun (`workflow.contact.WaltonBraun`), as `workflow.liggghts.models`
+Contact model: the engine-matched one (`workflow.contact.Matched`), the
+three engines' (`workflow.contact.Viscoelastic`) or Walton-Braun
+(`workflow.contact.WaltonBraun`), as `workflow.liggghts.models`
 writes them (``pair_style gran``, ``fix wall/gran``, ``fix property/global
 ... peratomtypepair N``; a Walton-Braun run also switches atom sorting off
 in every header). True 2D: ``dimension 2``, ``fix enforce2d``;
@@ -97,7 +98,7 @@ def interactions(scene: Scene, law: LiggghtsLaw) -> list[str]:
         "pair_coeff * *",
         *properties(scene, law),
         f"timestep {float_text(scene.numerics.timestep)}",
-        "fix integrate all nve/sphere  # sphere inertia 2/5 m r^2 (LIGGGHTS has no disk option)",
+        "fix integrate all nve/sphere  # disk inertia m r^2 / 2: LIGGGHTS 3.8 takes it in dimension 2",
     ]
     if scene.gravity is not None:
         cmds.append(f"fix gravity all gravity {float_text(scene.gravity)} vector 0 -1 0")

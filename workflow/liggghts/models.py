@@ -1,11 +1,16 @@
 """The contact laws LIGGGHTS runs, as its commands: model keywords, their settings, material properties.
 
-LIGGGHTS expresses two laws of `workflow.contact` exactly:
+LIGGGHTS expresses three laws of `workflow.contact` exactly:
 
 * ``model = "matched"`` (`Matched`): ``model hooke/stiffness tangential
   history [rolling_friction epsd2]`` with ``limitForce on`` (the dashpot
   never pulls) and properties ``kn kt gamman gammat coefficientFriction
   [coefficientRollingFriction]``;
+* ``model = "viscoelastic"`` (`Viscoelastic`): ``model hooke/stiffness
+  tangential history`` with ``absolute_damping on tangential_damping off
+  limitForce on`` (the dashpot gamman_abs in N s/m, not per unit mass) and
+  properties ``kn kt gamman_abs gammat_abs coefficientFriction``
+  (``src/normal_model_hooke_stiffness.h``: gamman_abs is used as it is);
 * ``model = "walton-braun"`` (`WaltonBraun`): ``model edinburgh/stiffness
   tangential history [rolling_friction epsd2]`` in its linear, non-adhesive
   limit, with ``fixKc on tangential_damping off limitForce on``:
@@ -36,12 +41,12 @@ from __future__ import annotations
 
 from analysis.errors import InputError
 
-from ..contact import HookeRestitution, Matched, WaltonBraun, law_of
+from ..contact import HookeRestitution, Matched, Viscoelastic, WaltonBraun, law_of
 from ..scene import Scene
 from ..script import float_text
 from .data import DISK_TYPE, SIDE_TYPE, atom_types
 
-LiggghtsLaw = Matched | WaltonBraun
+LiggghtsLaw = Matched | WaltonBraun | Viscoelastic
 
 
 def liggghts_law(scene: Scene) -> LiggghtsLaw:
@@ -80,6 +85,12 @@ def header_comments(scene: Scene, law: LiggghtsLaw) -> list[str]:
             "# Contact model: engine-matched (workflow/contact.py); type 1 disks, type 2 walls.",
             f"# gamma_n = {law.gamma_n:.6g} 1/s: two disks of mean radius rebound with e = {scene.contact.restitution:.6g}",
         ]
+    if isinstance(law, Viscoelastic):
+        return [
+            "# Contact model: viscoelastic, the law of LAMMPS, LIGGGHTS and YADE (workflow/contact.py); type 1 disks,",
+            f"# type 2 walls. c_n = {law.damping:.6g} N s/m for every contact: two disks of mean radius rebound with "
+            f"e = {scene.contact.restitution:.6g}",
+        ]
     return [
         "# Contact model: walton-braun (workflow/contact.py), edinburgh/stiffness in its linear, non-adhesive limit;",
         f"# k1 = {law.kn:.6g} N/m loading, k2 = {law.unloading_stiffness:.6g} N/m un/reloading, no dashpot "
@@ -90,15 +101,15 @@ def header_comments(scene: Scene, law: LiggghtsLaw) -> list[str]:
 
 def header_settings(law: LiggghtsLaw) -> str:
     """The ``atom_modify`` line of the header (every simulation, so again after ``clear``)."""
-    if isinstance(law, Matched):
-        return "atom_modify map array"
-    return "atom_modify map array sort 0 0  # no spatial sort: a reordered pair would lose its deltaMax"
+    if isinstance(law, WaltonBraun):
+        return "atom_modify map array sort 0 0  # no spatial sort: a reordered pair would lose its deltaMax"
+    return "atom_modify map array"
 
 
 def model(law: LiggghtsLaw) -> str:
     """Contact model arguments of ``pair_style gran`` and ``fix wall/gran``."""
     rolling = " rolling_friction epsd2" if law.rolling_friction is not None else ""
-    normal = "hooke/stiffness" if isinstance(law, Matched) else "edinburgh/stiffness"
+    normal = "edinburgh/stiffness" if isinstance(law, WaltonBraun) else "hooke/stiffness"
     return f"model {normal} tangential history{rolling}"
 
 
@@ -106,6 +117,8 @@ def settings(law: LiggghtsLaw) -> str:
     """The model settings, after everything else on a ``pair_style gran`` or ``fix wall/gran`` line."""
     if isinstance(law, Matched):
         return "limitForce on"
+    if isinstance(law, Viscoelastic):
+        return "absolute_damping on tangential_damping off limitForce on"
     return "fixKc on tangential_damping off limitForce on"
 
 
@@ -136,6 +149,13 @@ def properties(scene: Scene, law: LiggghtsLaw) -> list[str]:
             _same("kt", types, law.kt),
             _same("gamman", types, law.gamma_n),
             _same("gammat", types, 0.0) + "  # no tangential dashpot (dumped forces would not match the applied ones)",
+        ]
+    elif isinstance(law, Viscoelastic):
+        cmds = [
+            _same("kn", types, law.kn),
+            _same("kt", types, law.kt),
+            _same("gamman_abs", types, law.damping) + "  # N s/m, the same for every contact",
+            _same("gammat_abs", types, 0.0) + "  # no tangential dashpot (the model still reads it)",
         ]
     else:
         cmds = [

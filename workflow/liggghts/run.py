@@ -71,7 +71,9 @@ def initial_energy(scene: Scene) -> float:
 
 
 def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
-    """Run (or resume) `scene` (``[contact] model = "matched"`` or ``"walton-braun"``) with LIGGGHTS in run `folder`.
+    """Run (or resume) `scene` with LIGGGHTS in run `folder`.
+
+    ``[contact] model`` must be ``"matched"``, ``"viscoelastic"`` or ``"walton-braun"``.
 
     As `workflow.engine.Engine.simulate`; raises `analysis.errors.InputError`
     also for a Walton-Braun scene on more than one rank, or when LIGGGHTS is
@@ -169,7 +171,7 @@ class LiggghtsEngine(Engine):
         return commands.input_script(scene, self.law(scene))
 
     def law(self, scene: Scene) -> LiggghtsLaw:
-        """The engine-matched or the Walton-Braun law (`workflow.liggghts.models.liggghts_law` refuses the others)."""
+        """The matched, viscoelastic or Walton-Braun law (`workflow.liggghts.models.liggghts_law` refuses the others)."""
         return liggghts_law(scene)
 
     def rank(self) -> int:
