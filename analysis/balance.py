@@ -13,10 +13,16 @@ forces), so for each particle i
 the total force minus its contact forces (pairs with the sign of Newton's
 third law, walls) minus its weight, is zero to round-off when every contact
 is in the files. It is reported relative to the particle's summed contact
-force magnitude, ``|r_i| / sum_c |f_c|`` (particles without contacts are
-not checked), and a particle above `TOLERANCE` says a force is missing (or
-the dumped state is not the one the forces were computed in, as in a
-moving bed dumped between a step's force evaluation and its end).
+force magnitude, ``|r_i| / sum_c |f_c|``, or its weight m_i |g| where that
+is larger (a particle on a grazing contact; particles without contacts are
+not checked). A few particles above `TOLERANCE` say a force is missing; many
+(more than `MANY` of them, and `MANY_COUNT` at least) say that the dumped state is not the one the
+forces were computed in: LAMMPS' ``compute pair/local`` recomputes the pair
+forces at the dump with the end-of-step velocities, while the force loop
+used the half-step ones, so the dashpot forces of a moving bed differ
+(measured: 1e-7 of the contact force on a settled bed, 5e-3 on a cohesive
+JKR bed). Dumps written after a ``run 0`` (a set-up evaluates every force
+from one state) balance to round-off.
 
 Gravity: given (m/s^2), or, where the file has masses, fitted as the
 median of ``(F_i - sum_c f_c) / m_i`` over the checked particles (a uniform
@@ -37,6 +43,10 @@ TOLERANCE = 0.01
 """Relative residual (of the summed contact force) above which a particle is named: a force is missing."""
 SHOWN_IDS = 10
 """Ids of flagged particles kept in the result (the largest residuals first)."""
+MANY = 0.05
+"""A share of flagged particles above which (and at least `MANY_COUNT` of them) the residuals say the dumped
+state, not a missing contact."""
+MANY_COUNT = 10
 
 
 @dataclass(frozen=True)
@@ -52,7 +62,7 @@ class ForceBalance:
     n_checked : int
         Particles with at least one contact (the others cannot be checked).
     median, p95, largest : float or None
-        Median, 95th percentile and largest relative residual ``|r_i| / sum_c |f_c|``.
+        Median, 95th percentile and largest relative residual ``|r_i| / max(sum_c |f_c|, m_i |g|)``.
     tolerance : float
         The relative residual above which a particle is flagged.
     n_flagged : int
@@ -103,9 +113,13 @@ class ForceBalance:
         if not self.n_flagged:
             return line + f"; none above {self.tolerance:g}"
         ids = ", ".join(map(str, self.flagged_ids.tolist())) + (", ..." if self.n_flagged > self.flagged_ids.size else "")
-        return (line + f"; {self.n_flagged} above {self.tolerance:g} (ids {ids}): a force is missing from the files "
-                "(e.g. a second wall contact, which fix wall/gran contacts cannot hold, or a wall fix not read), or "
-                "the dumped state is not the one its forces were computed in")
+        above = f"; {self.n_flagged} above {self.tolerance:g} (ids {ids})"
+        if self.n_flagged > MANY * self.n_checked and self.n_flagged >= MANY_COUNT:
+            return (line + above + f": {100 * self.n_flagged / self.n_checked:.0f}% of the particles, so the dumped "
+                    "forces are not those of the dumped state (compute pair/local recomputes the dashpots with the "
+                    "end-of-step velocities: a moving or damped bed); dump after a 'run 0' for an exact balance")
+        return (line + above + ": a force is missing from the files (e.g. a second wall contact, which fix wall/gran "
+                "contacts cannot hold, or a wall fix not read)")
 
 
 def contact_force_sums(snapshot: Snapshot) -> tuple[np.ndarray, np.ndarray]:
@@ -174,7 +188,10 @@ def force_balance(snapshot: Snapshot, gravity: np.ndarray | None = None, toleran
         rest = rest - snapshot.masses[:, None] * gravity
     if not touched.size:
         return ForceBalance(True, tolerance=tolerance, gravity=gravity, gravity_source=source)
-    relative = np.linalg.norm(rest[touched], axis=1) / magnitude[touched]
+    scale = magnitude[touched]
+    if gravity is not None:
+        scale = np.maximum(scale, snapshot.masses[touched] * np.linalg.norm(gravity))
+    relative = np.linalg.norm(rest[touched], axis=1) / scale
     above = np.flatnonzero(relative > tolerance)
     worst = above[np.argsort(-relative[above], kind="stable")][:SHOWN_IDS]
     return ForceBalance(

@@ -16,26 +16,18 @@
 
 from __future__ import annotations
 
-import contextlib
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from analysis.snapshot import Snapshot
-from analysis.run_folder import RESTART_DIR
-from workflow.lammps import commands as lammps_commands
-from workflow.liggghts import commands as liggghts_commands
-from workflow.liggghts import data as liggghts_data
-from workflow.liggghts.process import SCREEN_FILE
-from workflow.liggghts.snapshots import read_snapshot
+from workflow.lammps.state import evaluate_state as lammps_state
+from workflow.liggghts.state import evaluate_state as liggghts_state
 
 from workflow_fixtures import (
     assert_run_equals_generic_readers,
     keyed_pairs,
     keyed_walls,
-    lammps_session,
     read_matched_scene,
     variant,
 )
@@ -79,49 +71,6 @@ def punch_face(scene, centres: np.ndarray, radii: np.ndarray) -> float:
     return float(np.max((centres[:, 1] + radii)[under])) - 0.3 * RADII[0]
 
 
-def liggghts_snapshot(scene, matched, folder: Path, centres, radii, y0: float, steps: int) -> Snapshot:
-    """The bed in LIGGGHTS after `steps` steps from rest: its snapshot dumps, read back."""
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / RESTART_DIR).mkdir(exist_ok=True)
-    liggghts_data.write_data_file(folder / liggghts_data.DATA_FILE, scene, centres, radii)
-    liggghts_data.write_punch_stl(folder / liggghts_data.PUNCH_STL, scene)
-    lines = [*liggghts_commands.fresh(scene, matched), f"variable punch_y0 equal {y0!r}", *liggghts_commands.punch(scene, matched, "${punch_y0}")]
-    lines += [f"run {steps}", "run 0", *liggghts_commands.dumps(scene, "bed")]  # the set-up: every force from the full-step velocities
-    (folder / "in.liggghts").write_text("\n".join(lines) + "\n")
-    result = subprocess.run(
-        ["stdbuf", "-oL", "liggghts", "-in", "in.liggghts", "-screen", SCREEN_FILE, "-log", "log.liggghts"],
-        cwd=folder,
-        capture_output=True,
-        text=True,
-    )
-    assert result.returncode == 0, (folder / SCREEN_FILE).read_text()[-2000:]
-    return read_snapshot(scene, folder / "bed")[1]
-
-
-def lammps_snapshot(scene, matched, folder: Path, centres, radii, y0: float, steps: int) -> Snapshot:
-    """The bed in LAMMPS (the matched model as `workflow.lammps.commands.granular_model` writes it) after `steps` steps from rest."""
-    from workflow.lammps.extract import box_of, local_atoms, local_pairs, local_walls, merge
-
-    folder.mkdir(parents=True, exist_ok=True)
-    data = folder / lammps_commands.DATA_FILE
-    lines = ["bed", "", f"{len(radii)} atoms", "1 atom types", "", f"0 {scene.box.width!r} xlo xhi"]
-    lines += [f"0 {scene.box.fill_height!r} ylo yhi", "-0.01 0.01 zlo zhi", "", "Atoms # sphere", ""]
-    lines += [f"{k + 1} 1 {2 * r:.17g} 1.0 {x:.17g} {y:.17g} 0" for k, (r, (x, y)) in enumerate(zip(radii, centres))]
-    data.write_text("\n".join(lines) + "\n")
-    lmp = lammps_session(folder)
-    try:
-        with contextlib.chdir(folder):
-            commands = lammps_commands.header(scene) + lammps_commands.create(scene) + lammps_commands.interactions(scene) + lammps_commands.punch(scene, repr(y0), "0")
-            for command in commands + [lammps_commands.run_command(steps, pre=True), lammps_commands.run_command(0, pre=True)]:
-                lmp.command(command)
-            walls = ["punch", *lammps_commands.fixed_walls(scene)]
-            part = local_atoms(lmp) | local_walls(lmp, walls) | local_pairs(lmp)
-            box, periodic = box_of(lmp)
-    finally:
-        lmp.close()
-    return merge([part], box, periodic).validate()
-
-
 def relative_difference(a: dict, b: dict) -> float:
     """Largest |a - b| / |a| over the keys of `a`."""
     return max(np.linalg.norm(a[k] - b[k]) / np.linalg.norm(a[k]) for k in a)
@@ -131,13 +80,13 @@ def relative_difference(a: dict, b: dict) -> float:
 def engines(tmp_path_factory):
     """The compressed bed in both engines: snapshots after 0 and 1 steps."""
     root = tmp_path_factory.mktemp("crosscheck")
-    scene, matched = matched_scene(root)
+    scene, _ = matched_scene(root)
     centres, radii = compressed_bed()
     y0 = punch_face(scene, centres, radii)
     return {
         steps: (
-            lammps_snapshot(scene, matched, root / f"lammps-{steps}", centres, radii, y0, steps),
-            liggghts_snapshot(scene, matched, root / f"liggghts-{steps}", centres, radii, y0, steps),
+            lammps_state(scene, root / f"lammps-{steps}", centres, radii, y0, steps),
+            liggghts_state(scene, root / f"liggghts-{steps}", centres, radii, y0, steps),
         )
         for steps in (0, 1)
     }

@@ -292,16 +292,13 @@ def _liggghts_in(folder: Path) -> int | None:
     return None
 
 
-@pytest.mark.engine("liggghts")
-def test_sigterm_to_liggghts_is_reported_and_the_run_resumes(tiny_run, tmp_path):
-    """LIGGGHTS traps SIGTERM, writes its own restart and exits 0: the driver must call that a stop, not the end."""
-    scene_file, folder = tiny_run / "scene.toml", tmp_path / "run"
+def sigterm_after_first_snapshot(scene_file: Path, folder: Path) -> str:
+    """Run `scene_file` into `folder`, send LIGGGHTS SIGTERM once it is in a run after the first snapshot; the stderr."""
     run = simulate_in_subprocess(scene_file, folder, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and run.poll() is None and not list(folder.glob("snapshots/*.npz")):
         time.sleep(0.05)
-    # LIGGGHTS writes its forced restart from inside a run: wait for a thermo row after the snapshot's commands
-    screen = folder / "screen.log"
+    screen = folder / "screen.log"  # wait for a thermo row after the snapshot's commands: a run under way
     start = screen.stat().st_size if screen.exists() else 0
     while time.monotonic() < deadline and run.poll() is None and not re.search(
             r"^\s*\d+\s+\d+", screen.read_text()[start:] if screen.exists() else "", re.MULTILINE):
@@ -311,8 +308,26 @@ def test_sigterm_to_liggghts_is_reported_and_the_run_resumes(tiny_run, tmp_path)
     os.kill(pid, signal.SIGTERM)
     _, stderr = run.communicate(timeout=120)
     assert run.returncode != 0
-    assert "with status 0 before the end of the run (was it sent SIGTERM?)" in stderr
-    assert list(folder.glob("restart_forced_liggghts_*.data")), "LIGGGHTS no longer writes its forced restart"
+    return stderr
+
+
+@pytest.mark.engine("liggghts")
+def test_sigterm_to_liggghts_is_reported_and_the_run_resumes(tiny_run, tmp_path):
+    """LIGGGHTS traps SIGTERM, writes its own restart and exits 0: the driver must call that a stop, not the end.
+
+    LIGGGHTS writes the forced restart at its next neighbour decision inside a run (its ``output.cpp``,
+    ``restart_requested``): a signal that lands between two runs (the commands after a snapshot, the end of
+    a run) quits without one. Each attempt must be reported as a stop; up to three attempts must show the file.
+    """
+    scene_file = tiny_run / "scene.toml"
+    for attempt in range(3):
+        folder = tmp_path / f"run-{attempt}"
+        stderr = sigterm_after_first_snapshot(scene_file, folder)
+        assert "with status 0 before the end of the run (was it sent SIGTERM?)" in stderr
+        if list(folder.glob("restart_forced_liggghts_*.data")):
+            break
+    else:
+        pytest.fail("LIGGGHTS no longer writes its forced restart (three SIGTERMs inside a run)")
     scene, _ = read_matched_scene(scene_file)
     assert simulate(scene, folder, resume=True, options=Options(progress=False)).phase == "done"
     assert list(dict(read_run(folder))) == list(dict(read_run(tiny_run)))

@@ -14,6 +14,7 @@ import tomli_w
 from conftest import INPUTS
 
 from analysis.snapshot import Snapshot
+from forcechains.same_state import keyed_pairs, keyed_walls
 from workflow.liggghts import data as liggghts_data
 
 
@@ -152,22 +153,6 @@ def read_matched_scene(path: Path):
 
     scene = read_scene(path)
     return scene, matched_model(scene)
-
-
-def keyed_pairs(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
-    """Pair contact (lower id, higher id) -> force on the lower-id disk."""
-    out = {}
-    for (a, b), force in zip(snapshot.ids[snapshot.pairs], snapshot.forces):
-        out[(a, b) if a < b else (b, a)] = force if a < b else -force
-    return out
-
-
-def keyed_walls(snapshot: Snapshot) -> dict[tuple[int, int], np.ndarray]:
-    """Wall contact (disk id, wall id) -> force on the disk (summed over a mesh's triangles)."""
-    out: dict[tuple[int, int], np.ndarray] = {}
-    for particle, wall, force in zip(snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces):
-        out[(int(particle), int(wall))] = out.get((int(particle), int(wall)), 0.0) + force
-    return out
 
 
 def generic_snapshot(scene, stem: Path) -> Snapshot:

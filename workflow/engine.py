@@ -6,8 +6,10 @@ it says which contact law it runs the scene with (or refuses it), checks the
 time step, writes its input script, and runs or resumes the phases fill,
 settle, level, settle, indent with snapshots at each depth. Both drivers
 keep ``forces.csv`` (`ForcesLog`), guard the kinetic energy
-(`check_energy`), log to ``simulate.log`` (`run_logger`) and show progress
-bars (`progress_bar`) in the same way.
+(`check_energy`, from `initial_energy`), log to ``simulate.log``
+(`run_logger`) and show progress bars (`progress_bar`) in the same way; the
+engines run as a subprocess (LIGGGHTS, YADE) are followed through their
+log (`run_following`).
 
 ``forces.csv`` columns: step, time (s), depth (fraction of the bed height),
 then for the punch and each fixed wall the force of the bed on it (N, x and
@@ -18,18 +20,24 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import signal
+import subprocess
 import sys
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from analysis.run_folder import FORCES_FILE, LOG_FILE, snapshot_path, write_snapshot
 from analysis.snapshot import Snapshot
 
 from .contact import ContactLaw
+from .fill import fill_positions
 from .runstate import RunState
 from .scene import Scene
 from .stability import Stability, check_stability
@@ -91,6 +99,15 @@ class Engine(ABC):
     @abstractmethod
     def rank(self) -> int:
         """This process's rank (0 writes the files and prints)."""
+
+    def evaluate_state(self, scene: Scene, folder: Path, centres, radii, punch_y: float | None, steps: int) -> Snapshot:
+        """The snapshot of disks started at rest at `centres` (m) after `steps` steps, 0: the first evaluation.
+
+        For the same-state cross-check (`forcechains.same_state`): `scene`'s
+        law, walls and gravity, the punch face at `punch_y` (m; None: no
+        punch), the engine's files in `folder`.
+        """
+        raise NotImplementedError(f"{self.name} cannot evaluate a given state")
 
     @abstractmethod
     def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
@@ -180,6 +197,15 @@ def add_punch_work(state: RunState, scene: Scene, punch_force_y: float, steps: i
     state.energy_budget += 2.0 * work
 
 
+def initial_energy(scene: Scene) -> float:
+    """Potential energy of the fill grid, J (it starts at rest)."""
+    if scene.gravity is None:
+        return 0.0
+    centres, radii = fill_positions(scene)
+    p = scene.particles
+    return float(np.sum(p.density * p.thickness * math.pi * radii**2 * centres[:, 1])) * scene.gravity
+
+
 def log_settled(log: logging.Logger, scene: Scene, phase: str, mean_kinetic: float, seconds: float) -> None:
     """Say how a settle phase ended: below the scene's mean kinetic energy per disk (J), or at its maximum time."""
     settle = scene.settle
@@ -261,3 +287,51 @@ def progress_bar(options: Options, description: str, total: float, unit: str, sh
     else:
         disable = None if options.progress is None else False
     return tqdm(total=total, desc=description, unit=unit, disable=disable, leave=True)
+
+
+FOLLOW_POLL_SECONDS = 0.2
+"""How often `run_following` reads the log of the engine it runs."""
+
+
+def run_following(cmd: list[str], folder: Path, log: Path, on_line: Callable[[str], None], stderr_file: str,
+                  env: dict[str, str] | None = None) -> subprocess.Popen:
+    """Run `cmd` in `folder`, calling `on_line` on every line of `log` as it is written; return the ended process.
+
+    The engine runs in a session of its own (a kill takes its ranks too),
+    its standard error goes to `stderr_file` in `folder`, its standard
+    output nowhere, with environment `env` (None: this process's). If
+    `on_line` (or anything else) raises, the process and its ranks are
+    killed before the exception goes on.
+    """
+    log.unlink(missing_ok=True)
+    with open(folder / stderr_file, "w") as stderr:
+        process = subprocess.Popen(cmd, cwd=folder, stdout=subprocess.DEVNULL, stderr=stderr, start_new_session=True,
+                                   env=env)
+    try:
+        _follow(process, log, on_line)
+    except BaseException:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)  # its own session: the engine, or mpirun and its ranks
+        process.wait()
+        raise
+    return process
+
+
+def _follow(process: subprocess.Popen, log: Path, on_line: Callable[[str], None]) -> None:
+    offset, pending = 0, ""
+    while True:
+        finished = process.poll() is not None
+        if log.exists():
+            with open(log, errors="replace") as stream:
+                stream.seek(offset)
+                text = stream.read()
+                offset = stream.tell()
+            pending += text
+            *lines, pending = pending.split("\n")
+            for line in lines:
+                on_line(line)
+        if finished:
+            if pending:
+                on_line(pending)
+            return
+        time.sleep(FOLLOW_POLL_SECONDS)

@@ -51,7 +51,15 @@ from ..errors import InputError
 from ..projection import PLANES
 from ..snapshot import Labeller, Provenance, Snapshot, Where
 from .blocks import allocate
-from .checks import check_periodic_flags, check_touching, contact_indices, untouched_pairs, untouched_walls, wrap_lengths
+from .checks import (
+    TOUCHING_SLACK,
+    check_periodic_flags,
+    check_touching,
+    contact_indices,
+    untouched_pairs,
+    untouched_walls,
+    wrap_lengths,
+)
 from .columns import (
     ColumnMap,
     ColumnSource,
@@ -72,8 +80,7 @@ AUTO = "auto"
 """The plane rule of the readers: 2D where the file's z is the same for every particle, else the file's dimension."""
 PLANE_CHOICES = (AUTO, *PLANES, None)
 """What the readers' ``plane`` takes: `AUTO`, a plane of `analysis.projection.PLANES`, or None (the file's dimension)."""
-TOUCHING_HINT = ("a periodic box needs its box and periodic axes; positions and radii must be in m, forces in N; "
-                 "or the contact's particle ids are wrong")
+TOUCHING_HINT = "a periodic box needs its box and periodic axes; positions and radii in one length unit"
 
 
 class Frame(NamedTuple):
@@ -128,8 +135,9 @@ def wall_sources(walls: object, wall_columns: object) -> tuple[WallSource, ...]:
         mappings = mappings * len(paths)
     if len(paths) != len(mappings):
         raise InputError(
-            f"{len(paths)} wall files and {len(mappings)} wall column mappings: give one mapping per file, "
-            "one file for every mapping, or one mapping for every file"
+            f"{len(paths)} wall files and {len(mappings)} wall column mappings: give as many --walls as "
+            "--wall-columns (the k-th mapping reads the k-th file), or one --walls that all the mappings read, "
+            "or one --wall-columns that every file is read with"
         )
     return tuple(WallSource(path, column_source(mapping)) for path, mapping in zip(paths, mappings))
 
@@ -150,8 +158,11 @@ class ContactFiles:
         Where `walls` is empty, the wall contacts of the per-atom frame's
         columns of this project's layout (`analysis.io.columns.project_wall_columns`).
     keep_zero_force : bool
-        Keep contact rows whose force is exactly zero in every component
-        (default: drop them, they are neighbours that do not touch).
+        Keep contact rows whose force is exactly zero in every component and
+        whose particles do not touch (default: drop them, they are neighbours).
+    touching_tolerance : float
+        How far beyond the sum of the radii (relative) a pair contact may
+        reach before it is refused (`analysis.io.checks.check_touching`).
     """
 
     pairs: str | Path | None = None
@@ -159,11 +170,12 @@ class ContactFiles:
     walls: tuple[WallSource, ...] = ()
     walls_of_particles: bool = False
     keep_zero_force: bool = False
+    touching_tolerance: float = TOUCHING_SLACK
 
     @classmethod
     def mapped(
         cls, pairs: str | Path | None, columns: ColumnSpec, walls: object, wall_columns: object,
-        keep_zero_force: bool = False,
+        keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
     ) -> ContactFiles:
         """Contact files with mappings as the readers take them (`column_source`, `wall_sources`).
 
@@ -171,7 +183,8 @@ class ContactFiles:
         `wall_columns`: `walls_of_particles`.
         """
         return cls(pairs, column_source(columns, DefaultPairColumns()), wall_sources(walls, wall_columns),
-                   walls_of_particles=walls is None and wall_columns is None, keep_zero_force=keep_zero_force)
+                   walls_of_particles=walls is None and wall_columns is None, keep_zero_force=keep_zero_force,
+                   touching_tolerance=touching_tolerance)
 
     def paths(self) -> list[Path]:
         """The distinct contact files (not the per-atom file), in the order given."""
@@ -358,7 +371,7 @@ def iter_frames(
                     continue
                 read = particle_fields(atoms, header, plane)
                 contacts = contact_frames(files, indexes, atoms, header, read)
-                yield Frame(header.timestep, assemble(read, contacts, files.keep_zero_force))
+                yield Frame(header.timestep, assemble(read, contacts, files))
                 yielded += 1
             if not yielded and (stream.missing or stream.empty):
                 have = "; ".join(f"{path} has {index.describe()}" for path, index in indexes.items())
@@ -427,7 +440,7 @@ def with_contacts(particles: Particles, atoms_path: Path, files: ContactFiles) -
         header = next((h for h in atoms.headers() if h.timestep == particles.timestep), None)
         if header is None:
             raise InputError(f"{atoms_path}: no frame at timestep {particles.timestep}")
-        return assemble(particles, contact_frames(files, indexes, atoms, header, particles), files.keep_zero_force)
+        return assemble(particles, contact_frames(files, indexes, atoms, header, particles), files)
 
 
 def first_snapshot(frames: FrameStream, particles: str | Path, timestep: int | None) -> Snapshot:
@@ -482,7 +495,7 @@ class _Contacts:
         return _Contacts({name: np.concatenate([part.fields[name] for part in parts]) for name in names}, label)
 
 
-def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep_zero_force: bool = False) -> Snapshot:
+def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], files: ContactFiles) -> Snapshot:
     """A validated `Snapshot` from the particles and the frames of the contact files of their timestep.
 
     Parameters
@@ -490,8 +503,8 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep
     particles : Particles
     contacts : dict
         ``"pairs"`` and/or ``"walls"``: the `ContactFrame` list of each kind.
-    keep_zero_force : bool
-        Keep rows whose force is exactly zero (default: drop and count them).
+    files : ContactFiles
+        Their rules: ``keep_zero_force``, ``touching_tolerance``.
 
     Returns
     -------
@@ -513,7 +526,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep
         indices = np.empty((pairs.rows, 2), dtype=np.int64)
         for column, name in enumerate(("id1", "id2")):
             indices[:, column] = contact_indices(ids, pairs.fields[name], pairs.label)
-        if not keep_zero_force:
+        if not files.keep_zero_force:
             drop = untouched_pairs(pairs.column(force), positions, radii, indices, lengths)
             pairs, indices, dropped["pairs"] = pairs.without(drop), indices[~drop], int(np.count_nonzero(drop))
         fields.update(
@@ -527,7 +540,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep
     if "walls" in contacts:
         walls = _kind(contacts["walls"], ["id1", *force, *point, "wall"], [], (force, point))
         touching = contact_indices(ids, walls.fields["id1"], walls.label)
-        if not keep_zero_force:
+        if not files.keep_zero_force:
             drop = untouched_walls(walls.column(force), walls.column(point), positions, radii, touching, lengths)
             walls, touching, dropped["walls"] = walls.without(drop), touching[~drop], int(np.count_nonzero(drop))
         fields.update(
@@ -542,7 +555,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], keep
                             dropped_zero_force={kind: n for kind, n in dropped.items() if n}, plane=particles.plane)
     snapshot = Snapshot(**fields, provenance=provenance).validate(where)
     if pairs is not None:
-        check_touching(snapshot, pairs.label, TOUCHING_HINT)
+        check_touching(snapshot, pairs.label, TOUCHING_HINT, files.touching_tolerance)
         if "periodic" in pairs.fields:
             check_periodic_flags(snapshot, pairs.fields["periodic"], pairs.label)
     return snapshot

@@ -84,7 +84,8 @@ def check_periodic_flags(snapshot: Snapshot, flags: np.ndarray, label: Labeller)
 
 
 TOUCHING_SLACK = 0.01
-"""How far (relative) a contact's centre distance may exceed the sum of the radii before it is refused."""
+"""How far (relative) a contact's centre distance may exceed the sum of the radii before it is refused (the
+readers' ``touching_tolerance``; a cohesive law may need more)."""
 
 
 def wrap_lengths(box: np.ndarray | None, periodic: np.ndarray | None, d: int) -> np.ndarray:
@@ -151,9 +152,10 @@ def check_touching(snapshot: Snapshot, label: Labeller, hint: str, slack: float 
             first, second = snapshot.ids[pairs[row]]
             raise InputError(
                 f"{label(start + row)}: particles {first} and {second} do not touch: their centres are "
-                f"{distance[row]:.6g} m apart, {distance[row] / reach[row]:.4g} times the sum of their radii "
-                f"({reach[row]:.6g} m), and a contact more than {100 * slack:g}% beyond it cannot be one: a minimum "
-                f"image or a unit is wrong ({hint})"
+                f"{distance[row]:.6g} apart, {distance[row] / reach[row]:.4g} times the sum of their radii "
+                f"({reach[row]:.6g}), beyond the {100 * slack:g}% a contact may reach: a minimum image, a unit or an "
+                f"id is wrong ({hint}); a cohesive law (JKR, DMT) holds contacts further out: allow them with "
+                f"--touching-tolerance (Python: touching_tolerance=), e.g. 0.1 for 10%"
             )
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Provenance, Snapshot, Where
-from .checks import check_touching, untouched_pairs, untouched_walls, wrap_lengths
+from .checks import TOUCHING_SLACK, check_touching, untouched_pairs, untouched_walls, wrap_lengths
 from .table import (
     file_lines,
     ids_to_indices,
@@ -44,7 +44,7 @@ AXES = ("x", "y", "z")
 
 def read_csv(
     particles_path: str | Path, contacts_path: str | Path, box: np.ndarray | None = None,
-    periodic: Sequence[bool] | None = None, keep_zero_force: bool = False,
+    periodic: Sequence[bool] | None = None, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> Snapshot:
     """Read a particle file and a contact file into a validated `Snapshot`.
 
@@ -60,6 +60,9 @@ def read_csv(
         Keep contact rows whose force is exactly zero in every component
         (default: dropped, they are not contacts; the snapshot's
         ``provenance`` counts them).
+    touching_tolerance : float
+        How far beyond touching (relative to the sum of the radii) a pair may
+        reach before it is refused: 0.01; a cohesive law (JKR) may need 0.1.
 
     Raises
     ------
@@ -143,7 +146,7 @@ def read_csv(
     )
     snapshot.validate(where)
     check_touching(snapshot, where.pair, "a periodic box needs --box and --periodic (Python: box=, periodic=); "
-                   "positions and radii must be in m, forces in N; or the row's ids are wrong")
+                   "positions and radii in m", touching_tolerance)
     return snapshot
 
 

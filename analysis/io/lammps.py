@@ -63,6 +63,7 @@ from pathlib import Path
 
 from ..snapshot import Snapshot
 from .assemble import AUTO, ContactFiles, Frame, FrameStream, first_snapshot, iter_frames
+from .checks import TOUCHING_SLACK
 from .columns import ColumnSpec, parse_columns
 
 __all__ = ["Frame", "iter_lammps_frames", "parse_columns", "read_lammps"]
@@ -74,7 +75,7 @@ WallSpec = str | Path | list | tuple | None
 def iter_lammps_frames(
     particles: str | Path, contacts: str | Path | None = None, columns: ColumnSpec = None,
     walls: WallSpec = None, wall_columns: ColumnSpec | list | tuple = None, timesteps: Collection[int] | None = None,
-    plane: str | None = AUTO, keep_zero_force: bool = False,
+    plane: str | None = AUTO, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> FrameStream:
     """Frames of a per-atom dump with their contacts, lazily, one validated `Snapshot` each.
 
@@ -104,7 +105,10 @@ def iter_lammps_frames(
     plane : {"auto", "xy", "xz", "yz", None}
         ``"auto"``: a flat z is a 2D run, read in xy; a plane: read in it; None: the file's dimension.
     keep_zero_force : bool
-        Keep contact rows whose force is exactly zero (not touching).
+        Keep contact rows whose force is exactly zero and that do not touch.
+    touching_tolerance : float
+        How far beyond touching (relative to the sum of the radii) a pair may
+        reach before it is refused: 0.01; a cohesive law (JKR) may need 0.1.
 
     Returns
     -------
@@ -120,14 +124,14 @@ def iter_lammps_frames(
         `analysis.io.dump.DumpFile.read`, `Snapshot.validate`,
         `analysis.io.assemble.iter_frames`).
     """
-    files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force)
+    files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force, touching_tolerance)
     return iter_frames(particles, files, timesteps, plane)
 
 
 def read_lammps(
     particles: str | Path, contacts: str | Path | None = None, columns: ColumnSpec = None,
     walls: WallSpec = None, wall_columns: ColumnSpec | list | tuple = None, timestep: int | None = None,
-    plane: str | None = AUTO, keep_zero_force: bool = False,
+    plane: str | None = AUTO, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame of the particle file with atoms, or the one at `timestep`.
 
@@ -141,5 +145,6 @@ def read_lammps(
         (naming it and the timesteps it has).
     """
     wanted = None if timestep is None else {timestep}
-    frames = iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted, plane, keep_zero_force)
+    frames = iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted, plane, keep_zero_force,
+                                touching_tolerance)
     return first_snapshot(frames, particles, timestep)

@@ -52,6 +52,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..snapshot import Snapshot
 from .assemble import AUTO, ContactFiles, Frame, FrameStream, WallSource, first_snapshot, iter_frames
+from .checks import TOUCHING_SLACK
 from .columns import Source
 from .dump import AXES, FrameHeader
 
@@ -177,7 +178,7 @@ def iter_liggghts_frames(
     particles: str | Path, pairs: str | Path | None, walls: str | Path | Sequence[str | Path] | None = None,
     keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
     wall_history: int | None = None, timesteps: Collection[int] | None = None, first_wall_id: int = -1,
-    plane: str | None = AUTO, keep_zero_force: bool = False,
+    plane: str | None = AUTO, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> FrameStream:
     """Frames of a LIGGGHTS per-atom dump with its pair and wall contact dumps, lazily.
 
@@ -201,7 +202,7 @@ def iter_liggghts_frames(
     first_wall_id : int
         Wall id of mesh 0 of each wall dump (mesh m: ``first_wall_id - m``);
         -3 reads a run of this project, whose only mesh is the punch.
-    plane, keep_zero_force
+    plane, keep_zero_force, touching_tolerance
         As `analysis.io.lammps.iter_lammps_frames`.
 
     Returns
@@ -214,7 +215,7 @@ def iter_liggghts_frames(
                                  first_wall_id=first_wall_id)
     paths = [] if walls is None else [walls] if isinstance(walls, (str, Path)) else list(walls)
     files = ContactFiles(pairs, pair_layout, tuple(WallSource(Path(path), wall_layout) for path in paths),
-                         keep_zero_force=keep_zero_force)
+                         keep_zero_force=keep_zero_force, touching_tolerance=touching_tolerance)
     return iter_frames(particles, files, timesteps, plane)
 
 
@@ -222,7 +223,7 @@ def read_liggghts(
     particles: str | Path, pairs: str | Path | None, walls: str | Path | Sequence[str | Path] | None = None,
     keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
     wall_history: int | None = None, timestep: int | None = None, first_wall_id: int = -1,
-    plane: str | None = AUTO, keep_zero_force: bool = False,
+    plane: str | None = AUTO, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame with atoms, or the one at `timestep`.
 
@@ -235,5 +236,5 @@ def read_liggghts(
     """
     wanted = None if timestep is None else {timestep}
     frames = iter_liggghts_frames(particles, pairs, walls, keywords, wall_keywords, history, wall_history, wanted,
-                                  first_wall_id, plane, keep_zero_force)
+                                  first_wall_id, plane, keep_zero_force, touching_tolerance)
     return first_snapshot(frames, particles, timestep)

@@ -45,6 +45,7 @@ import numpy as np
 from ..errors import InputError
 from ..snapshot import Snapshot
 from .assemble import AUTO, ContactFiles, Frame, describe_steps, in_plane, with_contacts
+from .checks import TOUCHING_SLACK
 from .columns import ColumnSpec
 from .dump import DumpFile, FrameHeader
 
@@ -87,7 +88,7 @@ def _changing_count(path: str | Path, first: FrameHeader, other: FrameHeader) ->
 def read_mdanalysis(
     universe: Any, contacts: str | Path | None = None, columns: ColumnSpec = None, walls: object = None,
     wall_columns: object = None, frame: int | None = None, timestep: int | None = None, plane: str | None = AUTO,
-    keep_zero_force: bool = False,
+    keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> Snapshot:
     """A validated `Snapshot` of one frame of an MDAnalysis ``Universe`` and its contact files.
 
@@ -106,7 +107,7 @@ def read_mdanalysis(
     timestep : int, optional
         Move the Universe to the frame of this timestep instead (an error
         naming the timesteps there are where it has none).
-    plane, keep_zero_force
+    plane, keep_zero_force, touching_tolerance
         As `analysis.io.lammps.iter_lammps_frames`.
 
     Returns
@@ -156,7 +157,7 @@ def read_mdanalysis(
     }
     label = lambda k: f"{trajectory.filename}, frame {ts.frame}, atom id {ids[k]}"  # noqa: E731
     particles = in_plane(fields, label, header.timestep, header.flags, plane, Path(trajectory.filename))
-    files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force)
+    files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force, touching_tolerance)
     return with_contacts(particles, Path(trajectory.filename), files)
 
 
@@ -167,7 +168,7 @@ def iter_mdanalysis_frames(universe: Any, **readings: Any) -> Iterator[Frame]:
     ----------
     universe : MDAnalysis.Universe, str or Path
     **readings
-        `read_mdanalysis`'s contact files, mappings, ``plane`` and ``keep_zero_force``.
+        `read_mdanalysis`'s contact files, mappings, ``plane``, ``keep_zero_force`` and ``touching_tolerance``.
     """
     if isinstance(universe, (str, Path)):
         universe = universe_from_dump(universe)

@@ -313,18 +313,26 @@ def input_script(scene: Scene) -> str:
     return "\n".join(lines)
 
 
-def write_data_file(path: Path, scene: Scene) -> int:
-    """Write the initial disks (`fill_positions`) as a LAMMPS ``atom_style sphere`` data file.
+def write_data_file(path: Path, scene: Scene, centres=None, radii=None) -> int:
+    """Write the initial disks (`fill_positions`, or the given ones) as a LAMMPS ``atom_style sphere`` data file.
 
     The per-atom density column is the material density; the input script
     then sets disk masses with ``set density/disc`` (density x thickness).
+
+    Parameters
+    ----------
+    path : Path
+    scene : Scene
+    centres, radii : (N, 2) and (N,) float64, m, optional
+        The disks; by default the scene's fill.
 
     Returns
     -------
     int
         The number of disks written.
     """
-    centres, radii = fill_positions(scene)
+    if centres is None:
+        centres, radii = fill_positions(scene)
     half_z = scene.particles.radius_max
     origin = f"disks of {scene.fill.positions.path.name}" if scene.fill.positions else f"seed {scene.seed}"
     lines = [

@@ -27,6 +27,7 @@ from ..stability import check_stability
 from . import commands
 from .driver import Driver
 from .mpi import world
+from .state import evaluate_state
 
 INPUT_FILE = ENGINES["lammps"].input_file
 
@@ -79,6 +80,10 @@ class LammpsEngine(Engine):
 
     def rank(self) -> int:
         return world().Get_rank()
+
+    def evaluate_state(self, scene: Scene, folder: Path, centres, radii, punch_y: float | None, steps: int):
+        """`workflow.lammps.state.evaluate_state`, in this process."""
+        return evaluate_state(scene, folder, centres, radii, punch_y, steps)
 
     def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
         return simulate(scene, folder, resume, options)

@@ -4,7 +4,7 @@ LIGGGHTS ends the process on any error (``exit()``), so it never runs inside
 Python: it runs as ``stdbuf -oL liggghts -in SCRIPT -screen screen.log -log
 LOG`` in the run folder (under Debian's ``mpirun -np K`` for K ranks), in a
 session of its own so that a kill takes its ranks too, and its log is read
-as it grows. Any ``ERROR`` line becomes one message (`error_message`).
+as it grows (`workflow.engine.run_following`). Any ``ERROR`` line becomes one message (`error_message`).
 """
 
 from __future__ import annotations
@@ -12,10 +12,6 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import signal
-import subprocess
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 from analysis.errors import InputError
@@ -25,7 +21,6 @@ MPIRUN = "/usr/bin/mpirun"
 """Debian's OpenMPI launcher, which the Debian ``liggghts`` is built against (not the venv's MPICH)."""
 SCREEN_FILE = "screen.log"
 STDERR_FILE = "stderr.log"
-POLL_SECONDS = 0.2
 
 
 def liggghts_path() -> str:
@@ -52,45 +47,6 @@ def command_line(script: str, log: str, ranks: int) -> list[str]:
         return run
     root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
     return [MPIRUN, *root, "-np", str(ranks), *run]
-
-
-def run_following(cmd: list[str], folder: Path, log: Path, on_line: Callable[[str], None]) -> subprocess.Popen:
-    """Run `cmd` in `folder`, calling `on_line` on every line of `log` as it is written; return the ended process.
-
-    If `on_line` (or anything else) raises, the process and its ranks are
-    killed before the exception goes on.
-    """
-    log.unlink(missing_ok=True)
-    with open(folder / STDERR_FILE, "w") as stderr:
-        process = subprocess.Popen(cmd, cwd=folder, stdout=subprocess.DEVNULL, stderr=stderr, start_new_session=True)
-    try:
-        _follow(process, log, on_line)
-    except BaseException:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)  # its own session: LIGGGHTS, or mpirun and its ranks
-        process.wait()
-        raise
-    return process
-
-
-def _follow(process: subprocess.Popen, log: Path, on_line: Callable[[str], None]) -> None:
-    offset, pending = 0, ""
-    while True:
-        finished = process.poll() is not None
-        if log.exists():
-            with open(log, errors="replace") as stream:
-                stream.seek(offset)
-                text = stream.read()
-                offset = stream.tell()
-            pending += text
-            *lines, pending = pending.split("\n")
-            for line in lines:
-                on_line(line)
-        if finished:
-            if pending:
-                on_line(pending)
-            return
-        time.sleep(POLL_SECONDS)
 
 
 def error_message(folder: Path, log: Path, returncode: int, where: str) -> str:

@@ -25,7 +25,7 @@ from analysis.errors import InputError
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
 
 from ..contact import WaltonBraun
-from ..engine import Engine, ForcesLog, Options, SimulationError, close_logger, run_logger
+from ..engine import Engine, ForcesLog, Options, SimulationError, close_logger, initial_energy, run_logger, run_following
 from ..engines import ENGINES
 from ..fill import fill_positions, overlap_energy
 from ..runstate import RunState
@@ -35,7 +35,8 @@ from ..stability import check_stability
 from . import commands, data
 from .follower import Follower
 from .models import LiggghtsLaw, liggghts_law
-from .process import command_line, error_message, run_following
+from .process import STDERR_FILE, command_line, error_message
+from .state import evaluate_state
 
 INPUT_FILE = ENGINES["liggghts"].input_file
 RESUME_FILE = "in.resume.liggghts"
@@ -59,15 +60,6 @@ def prepare_folder(scene: Scene, law: LiggghtsLaw, folder: Path, snapshots: bool
     data.write_data_file(folder / data.DATA_FILE, scene)
     if scene.punch is not None:
         data.write_punch_stl(folder / data.PUNCH_STL, scene)
-
-
-def initial_energy(scene: Scene) -> float:
-    """Potential energy of the fill grid, J (it starts at rest)."""
-    if scene.gravity is None:
-        return 0.0
-    centres, radii = fill_positions(scene)
-    p = scene.particles
-    return float(np.sum(p.density * p.thickness * math.pi * radii**2 * centres[:, 1])) * scene.gravity
 
 
 def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
@@ -123,7 +115,7 @@ def _run(scene: Scene, folder: Path, state: RunState, options: Options, report: 
     logger.info("running %s in %s", " ".join(cmd), folder)
     started = time.monotonic()
     try:
-        process = run_following(cmd, folder, log, follower.line)
+        process = run_following(cmd, folder, log, follower.line, STDERR_FILE)
         if process.returncode != 0:
             raise SimulationError(error_message(folder, log, process.returncode, f"step {state.step} ({'; '.join(report)})"))
         if follower.loop_seconds > 0:
@@ -176,6 +168,10 @@ class LiggghtsEngine(Engine):
 
     def rank(self) -> int:
         return 0  # a subprocess: this process is its only driver
+
+    def evaluate_state(self, scene: Scene, folder: Path, centres, radii, punch_y: float | None, steps: int):
+        """`workflow.liggghts.state.evaluate_state`, a LIGGGHTS subprocess in `folder`."""
+        return evaluate_state(scene, folder, centres, radii, punch_y, steps)
 
     def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
         return simulate(scene, folder, resume, options)
