@@ -140,17 +140,41 @@ class Punch:
 class Packing:
     """Given initial disks (``[fill] positions``), as read and checked by `workflow.fill.read_packing`.
 
+    A state (``[fill] state``, `workflow.fill.read_state`: a bed exported by
+    ``forcechains export``) also gives each disk's id, velocity and spin, and
+    the punch face's height: the run continues it, from the indent.
+
     Attributes
     ----------
     path : Path
-        The CSV file (header ``x,y,radius``, m).
+        The CSV file (header ``x,y,radius``, m), or a state's folder.
     centres : (N, 2) float64, m
     radii : (N,) float64, m
+    ids : (N,) int64 or None
+        A state's particle ids (kept by the engines).
+    velocities : (N, 2) float64, m/s, or None
+    spins : (N,) float64, rad/s, or None
+        Angular velocities about +z.
+    punch_face : float or None, m
+        A state's punch face height (None: the punch starts on the highest disk under it).
+    radius_range : (float, float) or None, m
+        A state's radius distribution (its scene's ``[particles]``, which the
+        law's mean-disk numbers are set from); None: the disks' own extremes.
     """
 
     path: Path
     centres: np.ndarray
     radii: np.ndarray
+    ids: np.ndarray | None = None
+    velocities: np.ndarray | None = None
+    spins: np.ndarray | None = None
+    punch_face: float | None = None
+    radius_range: tuple[float, float] | None = None
+
+    @property
+    def is_state(self) -> bool:
+        """Whether the run continues this bed from the indent (``[fill] state``)."""
+        return self.velocities is not None
 
 
 @dataclass(frozen=True)

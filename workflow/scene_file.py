@@ -23,7 +23,7 @@ from analysis.errors import InputError
 from analysis.run_folder import POSITIONS_FILE, write_atomically
 
 from .contact import MATCHED, MODELS, VISCOELASTIC, WALTON_BRAUN, matched_rolling_stiffness
-from .fill import read_packing
+from .fill import read_packing, read_state
 from .restitution import lammps_coefficient
 from .scene import (
     GRID_JITTER,
@@ -301,7 +301,22 @@ def _check_punch_over_disks(scene: Scene, where: str) -> None:
 
 
 def _fill(fill_t: _Table, box: Box, where: str, source: Path | None) -> Fill:
-    """``[fill]``: the grid's spacing and jitter, or ``positions``, a CSV file relative to the scene file; ``friction``."""
+    """``[fill]``: the grid's spacing and jitter, or ``positions``, a CSV file relative to the scene file; ``friction``.
+
+    Or ``state``, a folder of ``forcechains export`` relative to the scene file
+    (`workflow.fill.read_state`): the run continues that bed from the indent,
+    so no other ``[fill]`` key applies.
+    """
+    if "state" in fill_t.data:
+        others = sorted(set(fill_t.data) - {"state"})
+        if others:
+            raise InputError(f"{where}: [fill] {others[0]} does not apply with state (the run continues the exported "
+                             "bed from the indent: no pour, no settle)")
+        path = Path(fill_t.text("state"))
+        fill_t.done()
+        if not path.is_absolute() and source is not None:
+            path = source.parent / path
+        return Fill(spacing=GRID_SPACING, jitter=GRID_JITTER, positions=read_state(path, box, where))
     friction = fill_t.number("friction", positive=False) if "friction" in fill_t.data else None
     if "positions" not in fill_t.data:
         jitter = fill_t.number("jitter", GRID_JITTER, positive=False, at_most=1.0)
@@ -329,7 +344,8 @@ def _particles(particles_t: _Table, packing: Packing | None, where: str) -> Part
             particles_t.number("radius_max"),
         )
     else:
-        count, radius_min, radius_max = len(packing.radii), float(packing.radii.min()), float(packing.radii.max())
+        count, (radius_min, radius_max) = len(packing.radii), packing.radius_range or (float(packing.radii.min()),
+                                                                                       float(packing.radii.max()))
         for key, value in (("count", count), ("radius_min", radius_min), ("radius_max", radius_max)):
             if key in particles_t.data:
                 given = particles_t.integer(key) if key == "count" else particles_t.number(key)
@@ -352,6 +368,9 @@ def _particles(particles_t: _Table, packing: Packing | None, where: str) -> Part
 
 
 _POSITIONS_KEY = re.compile(r"""(?m)^(\s*positions\s*=\s*)("[^"\n]*"|'[^'\n]*')""")
+_STATE_KEY = re.compile(r"""(?m)^(\s*state\s*=\s*)("[^"\n]*"|'[^'\n]*')""")
+STATE_DIR = "state"
+"""The run folder's copy of a ``[fill] state`` folder."""
 
 
 def copy_scene(scene: Scene, path: Path) -> None:
@@ -372,14 +391,19 @@ def copy_scene(scene: Scene, path: Path) -> None:
     if packing is None:
         shutil.copyfile(scene.source, path)
         return
-    shutil.copyfile(packing.path, path.parent / POSITIONS_FILE)
-    text, count = _POSITIONS_KEY.subn(lambda m: f'{m.group(1)}"{POSITIONS_FILE}"', scene.source.read_text())
+    key, pattern, copied = ("state", _STATE_KEY, STATE_DIR) if packing.is_state else \
+        ("positions", _POSITIONS_KEY, POSITIONS_FILE)
+    if packing.is_state:
+        shutil.copytree(packing.path, path.parent / STATE_DIR, dirs_exist_ok=True)
+    else:
+        shutil.copyfile(packing.path, path.parent / POSITIONS_FILE)
+    text, count = pattern.subn(lambda m: f'{m.group(1)}"{copied}"', scene.source.read_text())
     path.write_text(text)
     copy = read_scene(path).fill.positions if count == 1 else None
-    if copy is None or copy.path != path.parent / POSITIONS_FILE:
+    if copy is None or copy.path != path.parent / copied:
         raise InputError(
-            f"{scene.source}: [fill] positions must be written positions = \"file.csv\" on a line of its own "
-            "(the run folder's copy of the scene points it at its copy of the file)"
+            f"{scene.source}: [fill] {key} must be written {key} = \"...\" on a line of its own "
+            "(the run folder's copy of the scene points it at its copy)"
         )
 
 

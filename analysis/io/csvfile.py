@@ -195,17 +195,24 @@ def _check_points(path: Path, points: np.ndarray, empty: np.ndarray, second: np.
     raise InputError(f"{place}: contact point is not finite: {points[row].tolist()}")
 
 
-def write_csv(snapshot: Snapshot, particles_path: str | Path, contacts_path: str | Path) -> None:
+def write_csv(
+    snapshot: Snapshot, particles_path: str | Path, contacts_path: str | Path,
+    particle_columns: dict[str, np.ndarray] | None = None,
+    contact_columns: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
+) -> None:
     """Write `snapshot` as the CSV interchange that `read_csv` reads back exactly.
 
     ``particles.csv``: ``id,x,y[,z],radius`` and, where the snapshot has
-    them, ``fx,fy[,fz]`` (total force, N) and ``mass`` (kg).
+    them, ``fx,fy[,fz]`` (total force, N) and ``mass`` (kg), then
+    `particle_columns` (name -> (N,) values, which `read_csv` ignores).
     ``contacts.csv``: ``i,j,fx,fy[,fz]`` and ``cx,cy[,cz]`` where any contact
     has a point (walls always do; a pair without one has empty cells): the
-    pair rows, then the wall rows (``j`` the negative wall id). Values with
-    17 significant digits (``%.17g``: every float64 exactly), SI units.
+    pair rows, then the wall rows (``j`` the negative wall id), then
+    `contact_columns` (name -> (pair values (M,), wall values (K,))). Values
+    with 17 significant digits (``%.17g``: every float64 exactly), SI units.
     Each file is written under a temporary name and renamed.
     """
+    particle_columns, contact_columns = particle_columns or {}, contact_columns or {}
     d = snapshot.dimension
     axes = AXES[:d]
     columns = [snapshot.ids, snapshot.positions, snapshot.radii]
@@ -216,13 +223,17 @@ def write_csv(snapshot: Snapshot, particles_path: str | Path, contacts_path: str
     if snapshot.masses is not None:
         columns.append(snapshot.masses)
         names.append("mass")
+    columns += list(particle_columns.values())
+    names += list(particle_columns)
     _write_table(Path(particles_path), names, columns)
     has_points = snapshot.contact_points is not None or snapshot.wall_particles.size > 0
     pair_points = snapshot.contact_points if snapshot.contact_points is not None else \
         np.full((snapshot.pairs.shape[0], d), np.nan)
-    names = ["i", "j", *(f"f{a}" for a in axes), *(f"c{a}" for a in axes if has_points)]
-    pairs = [snapshot.ids[snapshot.pairs], snapshot.forces, *([pair_points] if has_points else [])]
-    walls = [snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces, snapshot.wall_points]
+    names = ["i", "j", *(f"f{a}" for a in axes), *(f"c{a}" for a in axes if has_points), *contact_columns]
+    pairs = [snapshot.ids[snapshot.pairs], snapshot.forces, *([pair_points] if has_points else []),
+             *(values[0] for values in contact_columns.values())]
+    walls = [snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces, snapshot.wall_points,
+             *(values[1] for values in contact_columns.values())]
     _write_table(Path(contacts_path), names, pairs, walls)
 
 

@@ -17,9 +17,9 @@ from typing import Sequence
 
 from analysis.errors import InputError
 
-from . import analyze, compare, crosscheck, pipeline, report, simulate, study, track
+from . import analyze, compare, crosscheck, export, pipeline, report, simulate, study, track
 
-SUBCOMMANDS = (analyze, simulate, pipeline, track, compare, report, study, crosscheck)
+SUBCOMMANDS = (analyze, simulate, pipeline, track, compare, report, study, crosscheck, export)
 
 
 def build_parser() -> argparse.ArgumentParser:

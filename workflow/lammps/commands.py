@@ -286,22 +286,30 @@ def input_script(scene: Scene) -> str:
         *header(scene),
         *create(scene),
         *interactions(scene),
-        "",
-        "# fill and settle under gravity",
-        *settle_phase(scene, "settle_fill"),
-        "",
-        "# level the surface, settle again",
-        *level(scene),
-        *settle_phase(scene, "settle_level"),
-        "write_restart settled.restart",
     ]
-    if scene.punch is not None:
+    packing = scene.fill.positions
+    state = packing is not None and packing.is_state
+    if not state:
         lines += [
             "",
-            "# indent: the punch starts on the highest disk under its face",
-            *thermo_style(["step", f"c_{NAMES.top}"]),
-            run_command(0, pre=True),
-            *punch(scene, f"$(c_{NAMES.top})", "$(step)"),
+            "# fill and settle under gravity",
+            *settle_phase(scene, "settle_fill"),
+            "",
+            "# level the surface, settle again",
+            *level(scene),
+            *settle_phase(scene, "settle_level"),
+            "write_restart settled.restart",
+        ]
+    if scene.punch is not None:
+        if state and packing.punch_face is not None:
+            start = ["", f"# indent: the exported bed of {packing.path.name} continues, the punch face where it was",
+                     *punch(scene, repr(packing.punch_face), "$(step)")]
+        else:
+            start = ["", "# indent: the punch starts on the highest disk under its face",
+                     *thermo_style(["step", f"c_{NAMES.top}"]), run_command(0, pre=True),
+                     *punch(scene, f"$(c_{NAMES.top})", "$(step)")]
+        lines += [
+            *start,
             "# each depth: run there, then run 0 evaluates all forces of that state for the dumps",
             "# (forcechains simulate reads pair contacts from a copy: compute pair/local alters sliding contacts)",
         ]
@@ -317,7 +325,8 @@ def write_data_file(path: Path, scene: Scene, centres=None, radii=None) -> int:
     """Write the initial disks (`fill_positions`, or the given ones) as a LAMMPS ``atom_style sphere`` data file.
 
     The per-atom density column is the material density; the input script
-    then sets disk masses with ``set density/disc`` (density x thickness).
+    then sets disk masses with ``set density/disc`` (density x thickness). A
+    ``[fill] state`` keeps its ids and gets a ``Velocities`` section.
 
     Parameters
     ----------
@@ -331,8 +340,11 @@ def write_data_file(path: Path, scene: Scene, centres=None, radii=None) -> int:
     int
         The number of disks written.
     """
+    packing = scene.fill.positions
+    state = centres is None and packing is not None and packing.is_state
     if centres is None:
         centres, radii = fill_positions(scene)
+    ids = packing.ids if state else range(1, len(radii) + 1)
     half_z = scene.particles.radius_max
     origin = f"disks of {scene.fill.positions.path.name}" if scene.fill.positions else f"seed {scene.seed}"
     lines = [
@@ -349,9 +361,9 @@ def write_data_file(path: Path, scene: Scene, centres=None, radii=None) -> int:
         "",
     ]
     density = scene.particles.density
-    lines += [
-        f"{k + 1} 1 {2 * r:.17g} {density:.17g} {x:.17g} {y:.17g} 0"
-        for k, (r, (x, y)) in enumerate(zip(radii, centres))
-    ]
+    lines += [f"{i} 1 {2 * r:.17g} {density:.17g} {x:.17g} {y:.17g} 0" for i, r, (x, y) in zip(ids, radii, centres)]
+    if state:  # the exported velocities and spins: LAMMPS' Velocities of atom_style sphere, vx vy vz wx wy wz
+        lines += ["", "Velocities", ""]
+        lines += [f"{i} {vx:.17g} {vy:.17g} 0 0 0 {w:.17g}" for i, (vx, vy), w in zip(ids, packing.velocities, packing.spins)]
     path.write_text("\n".join(lines) + "\n")
     return len(radii)

@@ -113,9 +113,16 @@ class Driver:
         names = commands.NAMES
         s.energy_budget = 2.0 * (initial + session.scalar(names.ke) + session.scalar(names.rot))
         s.particles = session.natoms
+        packing = self.scene.fill.positions
+        if packing is not None and packing.is_state:  # an exported bed continues from the indent
+            s.phase = "indent" if self.scene.punch is not None else "done"
+            if packing.punch_face is not None:
+                s.punch_y0, s.punch_step0 = packing.punch_face, session.step
         if self.rank == 0:
             s.save(self.folder)
-        self.log.info("filled %d disks (%s)", s.particles, commands.DATA_FILE)
+        self.log.info("filled %d disks (%s)%s", s.particles, commands.DATA_FILE,
+                      f"; the state of {packing.path}, from the indent" if packing is not None and packing.is_state
+                      else "")
 
     def advance(self, steps: int, pre: bool = False) -> None:
         """Run ``steps`` steps (with a full set-up if asked or required), count them, check the guard."""
