@@ -93,6 +93,23 @@ def test_bad_state_folders_and_engines_are_refused(round_trip, tmp_path):
     (other / "bed.json").write_text(json.dumps(document))
     with pytest.raises(InputError, match=r"the state's box is 1.0 m wide, the scene's \[box\] width 0.1016 m"):
         read_scene(state_scene(tmp_path / "b.toml", other))
-    scene_file = state_scene(tmp_path / "c.toml", bed)
-    refused = forcechains("simulate", "--engine", "liggghts", scene_file, "--out", tmp_path / "run", "--dry-run")
-    assert refused.returncode == 2 and "[fill] state" in refused.stderr and refused.stderr.count("\n") == 1
+    other.joinpath("bed.json").write_text((bed / "bed.json").read_text())
+    lines = (bed / "particles.csv").read_text().splitlines(keepends=True)
+    (other / "particles.csv").write_text("".join(lines[:1] + [lines[1].replace(lines[1].split(",")[2], "-1.0", 1)]
+                                                 + lines[2:]))
+    with pytest.raises(InputError, match=r"particles.csv: line 2: the disk at .* reaches the bottom y = 0"):
+        read_scene(state_scene(tmp_path / "c.toml", other))
+
+
+@pytest.mark.engine("liggghts")
+def test_liggghts_continues_the_same_bed(round_trip, tmp_path):
+    done = forcechains("simulate", "--engine", "liggghts", state_scene(tmp_path / "state.toml", round_trip / "bed"),
+                       "--out", tmp_path / "liggghts")
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert forcechains("export", tmp_path / "liggghts", "--depth", "0", "--out", tmp_path / "again").returncode == 0
+    assert (round_trip / "bed" / "particles.csv").read_bytes() == (tmp_path / "again" / "particles.csv").read_bytes()
+    _, exported = read_snapshot_file(round_trip / "first" / "snapshots" / "depth-0.0500.npz")
+    _, started = read_snapshot_file(tmp_path / "liggghts" / "snapshots" / "depth-0.0000.npz")
+    differences = pair_differences(exported, started)
+    assert not differences["only_in_first"] and not differences["only_in_other"]
+    assert differences["max_rel_normal"] < 1e-10

@@ -291,10 +291,31 @@ def input_script(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset())
         *header_comments(scene, law),
         "",
         *fresh(scene, law),
-        *phases(scene, law, "settle_fill", done),
+        *(state_start(scene, law, done) if _is_state(scene) else phases(scene, law, "settle_fill", done)),
         "",
     ]
     return "\n".join(lines)
+
+
+def _is_state(scene: Scene) -> bool:
+    return scene.fill.positions is not None and scene.fill.positions.is_state
+
+
+def state_start(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset()) -> list[str]:
+    """A ``[fill] state`` run: no pour, no settle: both settle phases end at once, then the indent.
+
+    The punch face is the state's (or, without one, on the highest disk under it).
+    """
+    lines = ["", "# the exported bed continues: no pour, no settle", *end_phase("settle_fill"), *end_phase("settle_level")]
+    if scene.punch is None:
+        return lines
+    face = scene.fill.positions.punch_face
+    if face is None:
+        lines += punch_start()
+    else:
+        lines += [f"variable punch_y0 equal {face!r}", "variable now equal step", "variable punch_step0 equal ${now}",
+                  marker("punch", "punch_y0", "punch_step0")]
+    return lines + ["", "clear", *indent_block(scene, law, done)]
 
 
 def resume_script(

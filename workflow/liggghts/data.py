@@ -61,6 +61,8 @@ def primitive_walls(scene: Scene) -> dict[str, float]:
 def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None, radii: np.ndarray | None = None) -> int:
     """Disks as a LIGGGHTS ``atom_style granular`` data file: the fill grid, or the given ones.
 
+    A ``[fill] state`` keeps its ids and gets a ``Velocities`` section.
+
     The density column is rho x thickness (kg/m^2): LIGGGHTS' 2D ``read_data``
     sets the mass to pi r^2 times it. Atom types: disks (1), walls (2) and,
     with a side-wall friction of their own, side walls (3) (`atom_types`).
@@ -77,8 +79,11 @@ def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None,
     int
         The number of disks written.
     """
+    packing = scene.fill.positions
+    state = centres is None and packing is not None and packing.is_state
     if centres is None or radii is None:
         centres, radii = fill_positions(scene)
+    ids = packing.ids if state else range(1, len(radii) + 1)
     areal = scene.particles.density * scene.particles.thickness
     lines = [
         f"forcechains disks of scene {scene.name} (seed {scene.seed}); density column = rho x thickness, kg/m^2",
@@ -93,10 +98,10 @@ def write_data_file(path: Path, scene: Scene, centres: np.ndarray | None = None,
         "Atoms",
         "",
     ]
-    lines += [
-        f"{k + 1} {DISK_TYPE} {2 * r:.17g} {areal:.17g} {x:.17g} {y:.17g} 0"
-        for k, (r, (x, y)) in enumerate(zip(radii, centres))
-    ]
+    lines += [f"{i} {DISK_TYPE} {2 * r:.17g} {areal:.17g} {x:.17g} {y:.17g} 0" for i, r, (x, y) in zip(ids, radii, centres)]
+    if state:  # a [fill] state's velocities and spins: vx vy vz omegax omegay omegaz
+        lines += ["", "Velocities", ""]
+        lines += [f"{i} {vx:.17g} {vy:.17g} 0 0 0 {w:.17g}" for i, (vx, vy), w in zip(ids, packing.velocities, packing.spins)]
     path.write_text("\n".join(lines) + "\n")
     return len(radii)
 

@@ -66,10 +66,8 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
             "(restitution then holds for two mean disks), it has no tangential dashpot and its rolling spring is "
             "kt R*^2 (see workflow.contact)"
         )
-    state = scene.fill.positions is not None and scene.fill.positions.is_state
     lammps_only = [name for name, given in (("[fill] friction", scene.fill.friction is not None),
-                                            ("[settle] damping", scene.settle.damping > 0),
-                                            ("[fill] state", state)) if given]
+                                            ("[settle] damping", scene.settle.damping > 0)) if given]
     if lammps_only:
         raise InputError(f"{where}: {' and '.join(lammps_only)} run in LAMMPS only; use --engine lammps or drop them")
     if isinstance(law, WaltonBraun) and law.kt != law.kn:
