@@ -22,6 +22,7 @@ FUNCTION(link_mark)
 FUNCTION(link_fill)
 FUNCTION(sort_links)
 FUNCTION(walk)
+FUNCTION(components)
 
 /* The module's functions: each calls its kernel, and takes its name and doc from it. */
 static const struct {
@@ -31,7 +32,7 @@ static const struct {
     {&forcechains_kernels_stress_sum, py_stress_sum}, {&forcechains_kernels_principal_2d, py_principal_2d},
     {&forcechains_kernels_exact_sum, py_exact_sum},   {&forcechains_kernels_link_mark, py_link_mark},
     {&forcechains_kernels_link_fill, py_link_fill},   {&forcechains_kernels_sort_links, py_sort_links},
-    {&forcechains_kernels_walk, py_walk},
+    {&forcechains_kernels_walk, py_walk},             {&forcechains_kernels_components, py_components},
 };
 
 #define N_FUNCTIONS (sizeof FUNCTIONS / sizeof FUNCTIONS[0])

@@ -22,7 +22,7 @@
  *   _kernels_call.c    the buffers and the one table-driven wrapper, forcechains_kernels_call
  *   _kernels_stress.c  eq. (1) and eqs. (2)-(4): stress_sum, principal_2d
  *   _kernels_links.c   the correctly rounded sum of eq. (5) and eqs. (6)-(7): exact_sum, link_mark, link_fill
- *   _kernels_walks.c   Section V: sort_links, walk
+ *   _kernels_walks.c   Section V: sort_links, walk; the strong network's components
  *   _kernels.c         the module: its method table and PyInit__kernels
  * Every non-static name starts with forcechains_kernels_ (but PyInit__kernels); the rest is
  * static to its unit, or `static inline` here.
@@ -133,7 +133,7 @@ PyObject *forcechains_kernels_call(const Kernel *kernel, PyObject *args);
 extern const Kernel forcechains_kernels_stress_sum, forcechains_kernels_principal_2d;
 /* eq. (5)'s sum and eqs. (6)-(7) (_kernels_links.c), */
 extern const Kernel forcechains_kernels_exact_sum, forcechains_kernels_link_mark, forcechains_kernels_link_fill;
-/* and Section V (_kernels_walks.c). */
-extern const Kernel forcechains_kernels_sort_links, forcechains_kernels_walk;
+/* and Section V and the strong network's components (_kernels_walks.c). */
+extern const Kernel forcechains_kernels_sort_links, forcechains_kernels_walk, forcechains_kernels_components;
 
 #endif /* FORCECHAINS_KERNELS_H */

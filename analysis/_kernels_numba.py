@@ -356,3 +356,45 @@ def walk_kernel(start, middle, target, back_side, order, min_length):
         n_chains += 1
         offsets[n_chains] = n_members
     return chain_id, members[:n_members].copy(), offsets, n_chains
+
+
+@_njit(inline="always")
+def _find_root(parent, p):
+    """The root of p, halving the path on the way."""
+    while parent[p] != p:
+        parent[p] = parent[parent[p]]
+        p = parent[p]
+    return p
+
+
+@_njit()
+def components(pairs, strong):
+    """Connected components of the strong particles joined by their contacts (union-find, the smaller root stays).
+
+    Returns component (N,) int64 (-1: not strong; else numbered in the order of each's lowest particle index)
+    and the number of components.
+    """
+    n = strong.shape[0]
+    parent = np.arange(n)
+    for k in range(pairs.shape[0]):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if not strong[a] or not strong[b]:
+            continue
+        ra, rb = _find_root(parent, a), _find_root(parent, b)
+        if ra < rb:
+            parent[rb] = ra
+        elif rb < ra:
+            parent[ra] = rb
+    label = np.full(n, -1, dtype=np.int64)
+    component = np.empty(n, dtype=np.int64)
+    count = 0
+    for i in range(n):
+        if not strong[i]:
+            component[i] = -1
+            continue
+        root = _find_root(parent, i)
+        if label[root] < 0:
+            label[root] = count
+            count += 1
+        component[i] = label[root]
+    return component, count

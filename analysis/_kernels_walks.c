@@ -209,3 +209,66 @@ const Kernel forcechains_kernels_walk = {
                    {"n_order", SIZE}, {"total", SIZE}, {"min_length", INTEGER}, {"chain_id", OUTPUT, "n", I8},
                    {"members", OUTPUT, "n", I8}, {"offsets", OUTPUT, "n+1", I8}},
 };
+
+/* ---- the strong network's connected components --------------------------- */
+
+/* The root of p, halving the path on the way (parent[p] := parent[parent[p]]). */
+static i64 find_root(i64 *parent, i64 p)
+{
+    while (parent[p] != p) {
+        parent[p] = parent[parent[p]];
+        p = parent[p];
+    }
+    return p;
+}
+
+/* Union-find over the contacts whose two ends are strong; the smaller root always stays the root.
+ * component[i]: -1 for a particle not strong, else its component, numbered 0, 1, ... in the order
+ * of the lowest particle index of each. Returns the number of components. */
+static i64 components_loop(const i64 *pairs, const uint8_t *strong, Py_ssize_t n, Py_ssize_t m, i64 *component,
+                           i64 *work)
+{
+    i64 *parent = work, *label = work + n;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        parent[i] = i;
+        label[i] = -1;
+    }
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const i64 a = pairs[2 * k], b = pairs[2 * k + 1];
+        if (!strong[a] || !strong[b]) {
+            continue;
+        }
+        const i64 ra = find_root(parent, a), rb = find_root(parent, b);
+        if (ra < rb) {
+            parent[rb] = ra;
+        } else if (rb < ra) {
+            parent[ra] = rb;
+        }
+    }
+    i64 count = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (!strong[i]) {
+            component[i] = -1;
+            continue;
+        }
+        const i64 root = find_root(parent, i);
+        if (label[root] < 0) {
+            label[root] = count++;
+        }
+        component[i] = label[root];
+    }
+    return count;
+}
+
+static void run_components(const Value *a, i64 *work, Result *result)
+{
+    result->integers[0] = components_loop(a[0].data, a[1].data, a[2].size, a[3].size, a[4].data, work);
+}
+
+const Kernel forcechains_kernels_components = {
+    .name = "components", .run = run_components, .returns = RETURNS_INT, .scratch = "2*n",
+    .doc = "components(pairs, strong, n, m, component) -> count\n\n"
+           "Connected components of the strong particles joined by their contacts (union-find).",
+    .parameters = {{"pairs", INPUT, "2*m", I8}, {"strong", INPUT, "n", B1}, {"n", SIZE}, {"m", SIZE},
+                   {"component", OUTPUT, "n", I8}},
+};

@@ -19,6 +19,7 @@ from scipy import stats as scipy_stats
 
 from .errors import InputError
 from .run_folder import read_analysis, read_run_analyses
+from .stats import isolated_or_pairs
 
 STATISTICS = (
     ("fraction_high_stress", "highly stressed"),
@@ -27,6 +28,15 @@ STATISTICS = (
     ("mean_length", "mean length"),
     ("decay_length", "decay length"),
 )
+"""The chain statistics side by side (key in `compare_pair`'s ``a`` and ``b``, heading); also the cells of
+`forcechains.crosscheck`."""
+STRONG_NETWORK_STATISTICS = (
+    ("strong_largest_fraction", "largest strong cluster"),
+    ("outside_isolated_or_pairs", "outside chains: isolated or pairs"),
+)
+"""The strong network's structure side by side (`_statistics`)."""
+TABLE = STATISTICS + STRONG_NETWORK_STATISTICS
+"""Columns of the comparison table and panels of its figure."""
 
 
 def load_analyses(path: Path) -> dict[str, dict]:
@@ -48,8 +58,8 @@ def compare_pair(a: dict, b: dict) -> dict:
     Returns
     -------
     dict
-        ``a`` and ``b`` (the statistics of `STATISTICS`, plus
-        ``decay_length_stderr``), ``ks_statistic`` and ``ks_pvalue``
+        ``a`` and ``b`` (the statistics of `TABLE`, plus
+        ``decay_length_stderr``; see `_statistics`), ``ks_statistic`` and ``ks_pvalue``
         (two-sample Kolmogorov-Smirnov on the chain lengths; conservative for
         integer lengths), ``chi2_pvalue`` (chi-square on the length
         histograms, lengths pooled from the longest down until every expected
@@ -75,9 +85,22 @@ def compare_pair(a: dict, b: dict) -> dict:
 
 
 def _statistics(document: dict) -> dict:
+    """The `TABLE` statistics of one analysis document, and ``decay_length_stderr``.
+
+    Beside the document's own statistics: ``chains_per_particle``;
+    ``strong_largest_fraction``, the share of the strong network in its
+    largest connected cluster; ``outside_isolated_or_pairs``, the share of
+    the highly stressed particles in no chain that are isolated or in
+    isolated pairs (Section VI's "single particle in isolation or ...
+    isolated pairs"; None when there are none). Both are None for a
+    document made before ``stats["strong_network"]`` existed.
+    """
     stats = document["stats"]
     values = {key: stats.get(key) for key, _ in STATISTICS if key != "chains_per_particle"}
     values["chains_per_particle"] = stats["n_chains"] / stats["n_particles"]
+    network = stats.get("strong_network")
+    values["strong_largest_fraction"] = None if network is None else network["largest_fraction"]
+    values["outside_isolated_or_pairs"] = None if network is None else isolated_or_pairs(network["outside_chains"])
     values["decay_length_stderr"] = stats.get("decay_length_stderr")
     return values
 
@@ -125,11 +148,11 @@ def _number(value: float | None, digits: int = 3) -> str:
 def markdown(comparison: dict) -> str:
     """The comparison as Markdown tables, one row per pair."""
     lines = [f"# Comparison: A = `{comparison['a']}`, B = `{comparison['b']}`", ""]
-    header = "| snapshot | " + " | ".join(f"{name} A | {name} B" for _, name in STATISTICS) + " |"
-    lines += [header, "|" + "---|" * (1 + 2 * len(STATISTICS))]
+    header = "| snapshot | " + " | ".join(f"{name} A | {name} B" for _, name in TABLE) + " |"
+    lines += [header, "|" + "---|" * (1 + 2 * len(TABLE))]
     for label, pair in comparison["pairs"].items():
         cells = []
-        for key, _ in STATISTICS:
+        for key, _ in TABLE:
             for side in ("a", "b"):
                 text = _number(pair[side][key])
                 if key == "decay_length" and pair[side]["decay_length_stderr"] is not None:
@@ -157,8 +180,8 @@ def plot(comparison: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     labels = list(comparison["pairs"])
-    figure, axes = plt.subplots(1, len(STATISTICS), figsize=(4 * len(STATISTICS), 3.6), constrained_layout=True)
-    for axis, (key, name) in zip(axes, STATISTICS):
+    figure, axes = plt.subplots(1, len(TABLE), figsize=(4 * len(TABLE), 3.6), constrained_layout=True)
+    for axis, (key, name) in zip(axes, TABLE):
         for side, marker in (("a", "o-"), ("b", "s--")):
             values = [comparison["pairs"][label][side][key] for label in labels]
             values = [np.nan if v is None else v for v in values]

@@ -10,9 +10,16 @@ from functools import cached_property
 import numpy as np
 
 from .chains import cluster_chains, find_links, start_order, strong_network, walk_chains
-from .readings import VERTICAL_AXIS, banded_strong_network, check_readings, reorder_starts, step3_candidates
+from .readings import (
+    VERTICAL_AXIS,
+    banded_strong_network,
+    check_readings,
+    reorder_starts,
+    step3_candidates,
+    volume_reading,
+)
 from .snapshot import Snapshot
-from .stats import chain_statistics
+from .stats import chain_statistics, strong_network_structure
 from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
 
 BRANCHING = ("paper", "all")
@@ -53,8 +60,9 @@ class ForceChains:
     n_links : int
         Links of eqs. (6)-(7).
     stats : dict
-        See `analysis.stats.chain_statistics`; with a `step3` other than
-        ``"walk"``, also ``n_step3_dropped``.
+        See `analysis.stats.chain_statistics`, and ``strong_network``
+        (`analysis.stats.strong_network_structure`); with a `step3` other
+        than ``"walk"``, also ``n_step3_dropped``.
     step3 : {"walk", "literal", "fixed-point", "linked"}
         Reading of Section V step 3 used (`find_force_chains`).
     start : {"stress", "id", "random"}
@@ -66,6 +74,10 @@ class ForceChains:
     mean_filter : bool
         Only highly stressed particles could link (eq. 5, the paper); False:
         every particle with a defined direction could.
+    volume : {"auto", "disk", "sphere", "array"}
+        Volume rule of eq. (1) (`analysis.readings.volume_reading`):
+        ``"auto"`` where it is the dimension's own (disk in 2D, sphere in
+        3D), else the rule used; ``"array"`` for volumes given per particle.
     """
 
     alpha: float
@@ -87,6 +99,7 @@ class ForceChains:
     start_seed: int = 0
     strong_bands: int = 1
     mean_filter: bool = True
+    volume: str = "auto"
 
     @cached_property
     def chains(self) -> list[np.ndarray]:
@@ -97,9 +110,11 @@ class ForceChains:
         """The readings of Section V that differ from the defaults, as JSON keys.
 
         ``step3``, ``start`` (with ``start_seed`` when ``"random"``),
-        ``strong_bands``, ``branching`` and ``mean_filter`` (``false``), each
-        only when not the default, so that a default analysis' document is
-        unchanged. With `alpha`, they are every option that changes the chains.
+        ``strong_bands``, ``branching``, ``mean_filter`` (``false``) and
+        ``volume`` (eq. 1's rule), each only when not the default, so that a
+        default analysis' document is unchanged. With `alpha`, they are every
+        option that changes the chains or the stresses (apart from a uniform
+        disk thickness).
         """
         keys: dict = {}
         if self.step3 != "walk":
@@ -114,6 +129,8 @@ class ForceChains:
             keys["branching"] = self.branching
         if not self.mean_filter:
             keys["mean_filter"] = False
+        if self.volume != "auto":
+            keys["volume"] = self.volume
         return keys
 
     def to_json(self) -> dict:
@@ -215,9 +232,11 @@ def find_force_chains(
     alpha : float, degrees
         Search angle of eqs. (6)-(7), 0 to 90; 45 in the paper.
     volume, thickness
-        Particle volume rule of eq. (1), see `analysis.stress.particle_volumes`;
-        thickness (m) None: the snapshot's (``snapshot.thickness``: a run
-        folder's scene, via `analysis.read_run`), else 1 m.
+        Particle volume rule of eq. (1), see `analysis.stress.particle_volumes`
+        (``"auto"``: disk in 2D, sphere in 3D; ``"sphere"`` on 2D data takes
+        V = 4/3 pi r^3, m^3, and gives Pa whatever the thickness); thickness
+        (m) None: the snapshot's (``snapshot.thickness``: a run folder's
+        scene, via `analysis.read_run`), else 1 m.
     isotropic_tol : float
         Relative eigenvalue gap below which sigma3 has no direction.
     min_length : int
@@ -297,6 +316,7 @@ def find_force_chains(
         n_links=links.count,
         min_length=min_length,
     )
+    stats["strong_network"] = strong_network_structure(high, snapshot.pairs, walks.chain_id)
     if step3 != "walk":
         stats["n_step3_dropped"] = int(np.count_nonzero(candidate & ~kept))
     return ForceChains(
@@ -319,4 +339,5 @@ def find_force_chains(
         start_seed=int(start_seed),
         strong_bands=int(strong_bands),
         mean_filter=bool(mean_filter),
+        volume=volume_reading(volume, snapshot.dimension),
     )

@@ -30,7 +30,8 @@ import warnings
 
 import numpy as np
 
-__all__ = ["BACKEND", "exact_sum", "link_contacts", "principal_2d", "sort_links", "stress_sum", "walk_kernel"]
+__all__ = ["BACKEND", "components", "exact_sum", "link_contacts", "principal_2d", "sort_links", "stress_sum",
+           "walk_kernel"]
 
 
 def _load_c():
@@ -169,6 +170,14 @@ def _c_walk_kernel(start, middle, target, back_side, order, min_length):
     return chain_id, members[:n_members].copy(), offsets, n_chains
 
 
+def _c_components(pairs, strong):
+    """Connected components of the strong particles joined by their contacts: component (N,) int64, count."""
+    pairs, strong = _i8(pairs).reshape(-1, 2), np.ascontiguousarray(strong, dtype=np.bool_)
+    component = np.empty(strong.shape[0], dtype=np.int64)
+    count = _C.components(pairs, strong, strong.shape[0], pairs.shape[0], component)
+    return component, count
+
+
 if BACKEND == "c":
     stress_sum = _c_stress_sum
     principal_2d = _c_principal_2d
@@ -176,6 +185,7 @@ if BACKEND == "c":
     link_contacts = _c_link_contacts
     sort_links = _c_sort_links
     walk_kernel = _c_walk_kernel
+    components = _c_components
 else:
     stress_sum = _module.stress_sum
     principal_2d = _module.principal_2d
@@ -183,6 +193,7 @@ else:
     link_contacts = _module.link_contacts
     sort_links = _module.sort_links
     walk_kernel = _module.walk_kernel
+    components = _module.components
 
 
 def warm_up() -> float:

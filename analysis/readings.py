@@ -17,6 +17,11 @@ can be measured:
 * ``strong_bands``: the eq. (5) mean taken per horizontal band of the bed
   rather than over all particles (`banded_strong_network`).
 
+Eq. (1)'s volume rule (``volume``, computed in `analysis.stress`) is recorded
+like them (`volume_reading`): the paper's "V is the volume of the particle"
+read for 2D disks as a sphere's, V = 4/3 pi r^3, rather than a disk's,
+V = pi r^2 t, is another reading of the same data.
+
 SI units: positions in m, stresses in Pa (N/m per unit thickness in 2D),
 tension positive.
 """
@@ -34,6 +39,10 @@ STEP3 = ("walk", "literal", "fixed-point", "linked")
 """Readings of Section V step 3; ``"walk"`` (the default) leaves it to the walk."""
 START = ("stress", "id", "random")
 """Start orders of Section V step 4(a); ``"stress"`` (|sigma3| descending) is the default."""
+VOLUMES = ("disk", "sphere")
+"""Volume rules of eq. (1) that can be asked for (`analysis.stress.particle_volumes`; ``"auto"`` picks one)."""
+VOLUME_AUTO = {2: "disk", 3: "sphere"}
+"""The rule ``volume="auto"`` takes in each dimension (`analysis.stress.particle_volumes`)."""
 VERTICAL_AXIS = 1
 """The axis of the bands of `banded_strong_network`: y, the bed's height (also in 3D, as `analysis.region`)."""
 
@@ -55,6 +64,29 @@ def check_readings(step3: str, start: str, start_seed: int, strong_bands: int) -
         raise ValueError(f"start_seed must be an integer >= 0, got {start_seed!r}")
     if isinstance(strong_bands, bool) or not isinstance(strong_bands, numbers.Integral) or strong_bands < 1:
         raise ValueError(f"strong_bands must be an integer >= 1, got {strong_bands!r}")
+
+
+def volume_reading(volume: str | np.ndarray, dimension: int) -> str:
+    """The volume rule of eq. (1) as an analysis document records it (`analysis.finder.ForceChains.readings`).
+
+    Parameters
+    ----------
+    volume : {"auto", "disk", "sphere"} or (N,) float64 array, m^3
+        The ``volume`` of `analysis.stress.particle_volumes` (which checks it).
+    dimension : {2, 3}
+        The snapshot's.
+
+    Returns
+    -------
+    str
+        ``"auto"`` where the rule is the dimension's own (``"disk"``,
+        V = pi r^2 t, in 2D; ``"sphere"``, V = 4/3 pi r^3, in 3D), so that
+        such a document is unchanged; else ``"disk"`` or ``"sphere"``, or
+        ``"array"`` for volumes given per particle.
+    """
+    if isinstance(volume, np.ndarray):
+        return "array"
+    return "auto" if volume == VOLUME_AUTO[dimension] else volume
 
 
 # --------------------------------------------------------------------------- eq. (5) per band

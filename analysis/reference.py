@@ -48,7 +48,8 @@ class ReferenceResult:
     chains : list of list of int
         Particle ids of each force chain, ordered along the chain.
     stats : dict
-        JSON-serialisable summary (see `_chain_stats`).
+        JSON-serialisable summary (see `_chain_stats`), with
+        ``strong_network`` (`_strong_network_structure`).
     """
 
     sigma: np.ndarray
@@ -499,6 +500,49 @@ def _chain_stats(
     }
 
 
+def _strong_network_structure(snapshot: Snapshot, high: list[bool], chains: list[list[int]]) -> dict:
+    """Components of the strong network, by a union-find in plain loops.
+
+    Nodes: the highly stressed particles (eq. 5); edges: the particle-particle
+    contacts with both ends highly stressed (walls never join). Returns
+    ``clusters``, ``largest``, ``largest_fraction`` (largest / highly
+    stressed, None without any) and ``outside_chains``: how many highly
+    stressed particles in no chain have a component of 1 (``isolated``), 2
+    (``pairs``) or 3 or more (``larger``) particles.
+    """
+    parent = list(range(snapshot.n_particles))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, j in snapshot.pairs.tolist():
+        if high[i] and high[j]:
+            a, b = root(i), root(j)
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    size: dict[int, int] = {}
+    for i in range(snapshot.n_particles):
+        if high[i]:
+            size[root(i)] = size.get(root(i), 0) + 1
+    in_chain = {i for chain in chains for i in chain}
+    outside = {"isolated": 0, "pairs": 0, "larger": 0}
+    for i in range(snapshot.n_particles):
+        if high[i] and i not in in_chain:
+            k = size[root(i)]
+            outside["isolated" if k == 1 else "pairs" if k == 2 else "larger"] += 1
+    n_high = sum(high)
+    largest = max(size.values(), default=0)
+    return {
+        "clusters": len(size),
+        "largest": largest,
+        "largest_fraction": largest / n_high if n_high else None,
+        "outside_chains": outside,
+    }
+
+
 # --------------------------------------------------------------------------- public
 
 
@@ -581,6 +625,7 @@ def reference_force_chains(
     for index, chain in enumerate(chains):
         chain_id[chain] = index
     stats = _chain_stats(snapshot, chains, high, axes, n_links, mean_abs_sigma3)
+    stats["strong_network"] = _strong_network_structure(snapshot, high, chains)
     if step3 != "walk":
         stats["n_step3_dropped"] = sum(h and a is not None and not k for h, a, k in zip(high, axes, linking))
     nan_row = [math.nan] * d

@@ -41,17 +41,21 @@ from .run_folder import (
     write_atomically,
 )
 from .snapshot import Snapshot
+from .stats import STRONG_NETWORK_COLUMNS, flat_statistics
 from .viewers import write_chains_vtp, write_ovito_dump
 
 DOCUMENT_KEYS = {"alpha": "alpha", "step3": "step3", "start": "start_order", "start_seed": "start_seed",
-                 "strong_bands": "strong_bands", "branching": "branching", "mean_filter": "mean_filter"}
+                 "strong_bands": "strong_bands", "branching": "branching", "mean_filter": "mean_filter",
+                 "volume": "volume"}
 """Keys of an analysis document (``alpha`` and `ForceChains.readings`) and the `AnalysisOptions` field of each."""
 SUMMARY_KEYS = (
     "n_particles", "n_contacts", "n_wall_contacts", "n_high_stress", "n_in_chains", "n_chains",
     "fraction_high_stress", "fraction_in_chains", "chain_fraction_of_high_stress", "mean_length",
     "max_length", "decay_length", "decay_length_stderr", "mean_abs_sigma3",
+    *(name for name, _ in STRONG_NETWORK_COLUMNS),
 )
-"""The statistics of each row of ``summary.csv`` (`analysis.stats.chain_statistics`)."""
+"""The statistics of each row of ``summary.csv`` (`analysis.stats.chain_statistics`, then the strong
+network's structure under its flat names, `analysis.stats.flat_statistics`)."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,8 @@ class AnalysisOptions:
         Seed of ``start_order="random"``.
     strong_bands : int
         Horizontal bands of the eq. (5) mean (1: over all particles).
+    volume : {"auto", "disk", "sphere"}
+        Volume rule of eq. (1) (`find_force_chains`; "auto": disk in 2D, sphere in 3D).
     """
 
     alpha: float = 45.0
@@ -93,6 +99,7 @@ class AnalysisOptions:
     start_order: str = "stress"
     start_seed: int = 0
     strong_bands: int = 1
+    volume: str = "auto"
 
     def region_label(self) -> dict:
         """``{"region": {"lower": [...], "upper": [...], "follow_punch": bool}}`` (m, at depth 0), or {} without one.
@@ -136,7 +143,7 @@ class AnalysisOptions:
             mask = box_region(snapshot, *lowered(self.region, shift))
         return find_force_chains(snapshot, alpha=self.alpha, thickness=thickness, branching=self.branching, region=mask,
                                  mean_filter=self.mean_filter, step3=self.step3, start=self.start_order,
-                                 start_seed=self.start_seed, strong_bands=self.strong_bands)
+                                 start_seed=self.start_seed, strong_bands=self.strong_bands, volume=self.volume)
 
 
 @dataclass(frozen=True)
@@ -208,7 +215,8 @@ def analyse_frame(job: tuple[Frame, AnalysisOptions, float, Path]) -> dict:
     if options.viewers:
         write_ovito_dump(out / f"{stem}.dump", snapshot, result)
         write_chains_vtp(out / f"{stem}.vtp", snapshot, result)
-    return {frame.key: row_label, **{key: result.stats[key] for key in SUMMARY_KEYS}}
+    stats = flat_statistics(result.stats)
+    return {frame.key: row_label, **{key: stats[key] for key in SUMMARY_KEYS}}
 
 
 class ChainAnalysis:

@@ -1,4 +1,4 @@
-"""Chain statistics and the exponential fit of the chain-length distribution."""
+"""Chain statistics, the exponential fit of the chain-length distribution, and the strong network's structure."""
 
 from __future__ import annotations
 
@@ -102,3 +102,130 @@ def chain_statistics(
         "decay_length": decay,
         "decay_length_stderr": decay_err,
     }
+
+
+STRONG_NETWORK_COLUMNS = (
+    ("strong_clusters", ("clusters",)),
+    ("strong_largest", ("largest",)),
+    ("strong_largest_fraction", ("largest_fraction",)),
+    ("outside_isolated", ("outside_chains", "isolated")),
+    ("outside_pairs", ("outside_chains", "pairs")),
+    ("outside_larger", ("outside_chains", "larger")),
+)
+"""Flat names of the `strong_network_structure` numbers (``summary.csv``) and their path in the nested dict."""
+
+
+def strong_components(high_stress: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Connected components of the strong network: highly stressed particles joined by their contacts.
+
+    The graph's nodes are the highly stressed particles (eq. 5); its edges
+    the particle-particle contacts whose two ends are both highly stressed
+    (walls never join, and a particle that is not highly stressed breaks
+    the path through it). A union-find over the contacts in the compiled
+    kernels (`analysis.kernels.components`), components numbered in the
+    order of their lowest particle index.
+
+    Parameters
+    ----------
+    high_stress : (N,) bool
+        Strong network (eq. 5; within the analysis region where there is one).
+    pairs : (M, 2) int64
+        Particle-particle contacts, indices into the particles.
+
+    Returns
+    -------
+    component : (N,) int64
+        Index of each particle's component, -1 for particles not highly stressed.
+    sizes : (K,) int64
+        Particles in each component (K components, each at least 1).
+    """
+    from .kernels import components
+
+    component, count = components(pairs, high_stress)
+    return component, np.bincount(component[component >= 0], minlength=count).astype(np.int64)
+
+
+def outside_chain_counts(component_sizes: np.ndarray) -> dict:
+    """How many highly stressed particles outside the chains are isolated, in pairs, or in larger components.
+
+    Parameters
+    ----------
+    component_sizes : (n,) int
+        For each highly stressed particle in no chain (the ones to count),
+        the number of particles of its strong-network component
+        (`strong_components`).
+
+    Returns
+    -------
+    dict
+        ``isolated`` (component of 1 particle), ``pairs`` (2) and ``larger``
+        (3 or more): the paper's Section VI says most of them are isolated
+        single particles or isolated pairs.
+    """
+    return {
+        "isolated": int(np.count_nonzero(component_sizes == 1)),
+        "pairs": int(np.count_nonzero(component_sizes == 2)),
+        "larger": int(np.count_nonzero(component_sizes >= 3)),
+    }
+
+
+def isolated_or_pairs(outside: dict) -> float | None:
+    """Share of the highly stressed particles in no chain that are isolated or in isolated pairs.
+
+    Parameters
+    ----------
+    outside : dict
+        ``isolated``, ``pairs``, ``larger`` (`outside_chain_counts`).
+
+    Returns
+    -------
+    float or None
+        (isolated + pairs) / all three; None when there are none.
+    """
+    total = outside["isolated"] + outside["pairs"] + outside["larger"]
+    return (outside["isolated"] + outside["pairs"]) / total if total else None
+
+
+def strong_network_structure(high_stress: np.ndarray, pairs: np.ndarray, chain_id: np.ndarray) -> dict:
+    """The strong network's connected structure, and where its particles outside the chains sit.
+
+    Parameters
+    ----------
+    high_stress : (N,) bool
+        Strong network (eq. 5; with a region, the region's: nothing outside
+        it is highly stressed, so the graph is the region's).
+    pairs : (M, 2) int64
+        Particle-particle contacts (`strong_components`).
+    chain_id : (N,) int64
+        Chain of each particle, -1 for none.
+
+    Returns
+    -------
+    dict
+        ``clusters`` (components of the graph of `strong_components`),
+        ``largest`` (particles in the largest), ``largest_fraction``
+        (largest / highly stressed particles, None without any) and
+        ``outside_chains`` (`outside_chain_counts` of the highly stressed
+        particles in no chain).
+    """
+    component, sizes = strong_components(high_stress, pairs)
+    n_high = int(np.count_nonzero(high_stress))
+    largest = int(sizes.max(initial=0))
+    outside = high_stress & (chain_id < 0)
+    return {
+        "clusters": int(sizes.shape[0]),
+        "largest": largest,
+        "largest_fraction": largest / n_high if n_high else None,
+        "outside_chains": outside_chain_counts(sizes[component[outside]]),
+    }
+
+
+def flat_statistics(stats: dict) -> dict:
+    """`stats` with the numbers of ``stats["strong_network"]`` also under the flat names of `STRONG_NETWORK_COLUMNS`."""
+    flat = dict(stats)
+    for name, path in STRONG_NETWORK_COLUMNS:
+        value = stats["strong_network"]
+        for key in path:
+            value = value[key]
+        flat[name] = value
+    return flat

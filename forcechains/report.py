@@ -35,6 +35,7 @@ from analysis.run_folder import (
     snapshot_path,
 )
 from analysis.runner import AnalysisOptions
+from analysis.stats import isolated_or_pairs, outside_chain_counts, strong_components
 
 from .environment import SOFTWARE, installed_versions, python_and_machine
 from .report_tracks import tracks_section
@@ -56,6 +57,11 @@ TABLE = (
     ("punch_force", "punch force (N)", "{:.3g}"),
 )
 """Rows of the per-depth table: statistic, heading, format of one run's value (counts are whole numbers)."""
+PAPER_OUTSIDE_CHAINS = ("most of these highly stressed particles which are currently not part of any force chain "
+                        "exist either as a single particle in isolation or as isolated pairs")
+"""Section VI of the paper on the strong network outside the chains (with Fig. 5)."""
+OUTSIDE_CLASSES = (("isolated", "isolated"), ("pairs", "in isolated pairs"), ("larger", "in clusters of 3 or more"))
+"""The classes of `analysis.stats.outside_chain_counts` and the report's words for them."""
 MEAN_DIGITS = {"n_particles": "{:.1f}", "n_chains": "{:.1f}"}
 """Formats of seed means and spreads where they differ from one run's (a mean count has a fraction)."""
 
@@ -89,6 +95,8 @@ def _analyze_flags(options: AnalysisOptions) -> list[str]:
             flags += ["--start-seed", str(options.start_seed)]
     if options.strong_bands != 1:
         flags += ["--strong-bands", str(options.strong_bands)]
+    if options.volume != "auto":
+        flags += ["--volume", options.volume]
     if options.region is not None:
         flags += ["--region", ",".join(_number(v) for corners in zip(*options.region) for v in corners)]
         if options.follow_punch:
@@ -246,9 +254,10 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
         plots.punch_force(out / "punch-force.png", curve_depth * bed, curve_force, np.array(depths) * bed)
         figures.append(out / "punch-force.png")
 
+    outside = _outside_chains_lines(runs, options, _window_outside_chains(snapshot, result, under), under, deepest)
     section, section_figures = tracks_section(folders, out)
     markdown = _markdown(folders, scene, runs, depths, figures, notes, options, time.perf_counter() - started,
-                         section)
+                         outside, section)
     (out / "report.md").write_text(markdown)
     (out / "report.html").write_text(_html(markdown, figures + section_figures))
     return out / "report.md"
@@ -275,8 +284,65 @@ def _deepest_chains(folder: Path, documents: list[dict], options: AnalysisOption
     return depth, snapshot, result
 
 
-def _markdown(folders, scene, runs, depths, figures, notes, options, report_seconds, sections=()) -> str:
-    """The report's Markdown; `sections` (lines, e.g. "Chains through time") come before the figures."""
+def _window_outside_chains(snapshot, result, window: plots.Window) -> dict:
+    """`outside_chain_counts` of the highly stressed particles in no chain whose centre lies in `window`.
+
+    Their components are those of the whole analysed graph (`strong_components` of all of `result`'s
+    highly stressed particles), so a cluster that crosses the window's edge counts at its full size.
+    """
+    component, sizes = strong_components(result.high_stress, snapshot.pairs)
+    counted = result.high_stress & (result.chain_id < 0) & window.contains(snapshot.positions)
+    return outside_chain_counts(sizes[component[counted]])
+
+
+def _outside_shares(counts: list[dict]) -> str:
+    """The shares of `outside_chain_counts` dicts in words (mean +- sd over several).
+
+    ``20.4% isolated or in isolated pairs (12.3% isolated, 8.1% in isolated pairs, 79.6% in clusters of 3
+    or more, of 345 highly stressed particles in no chain)``.
+    """
+    totals = [sum(c.values()) for c in counts]
+    if not any(totals):
+        return "no highly stressed particle is outside the chains"
+    shares = ", ".join(
+        f"{_mean_cell(key, '{:.1%}', [c[key] / t if t else None for c, t in zip(counts, totals)])} {words}"
+        for key, words in OUTSIDE_CLASSES)
+    return (f"{_mean_cell('share', '{:.1%}', [isolated_or_pairs(c) for c in counts])} isolated or in isolated pairs "
+            f"({shares}, of {_mean_cell('n_particles', '{:.0f}', totals)} highly stressed particles in no chain)")
+
+
+def _outside_chains_lines(runs, options: AnalysisOptions, window_counts: dict, window: plots.Window,
+                          deepest: float) -> list[str]:
+    """The report's paragraph on Section VI's sentence about the highly stressed particles outside the chains.
+
+    The analysed bed (or region) from the analysis documents at each run's deepest depth
+    (``stats["strong_network"]``, mean +- sd over seeds); the window under the punch from the first
+    run's redrawn deepest snapshot (`_window_outside_chains`).
+    """
+    final = [run[max(run)] for run in runs]
+    networks = [stats.get("strong_network") for stats in final]
+    where = "analysed region" if options.region is not None else "whole bed"
+    lines = ["**Highly stressed particles outside the chains.** The paper (Section VI): \"" + PAPER_OUTSIDE_CHAINS
+             + "\". Here the highly stressed particles in no chain are classed by their cluster in the strong "
+             "network (highly stressed particles joined by their contacts; README, 'How chains are found'):", ""]
+    if any(network is None for network in networks):
+        lines.append(f"* {where}: the analyses predate these statistics; re-analyse (`forcechains analyze RUN`).")
+    else:
+        largest = _mean_cell("largest_fraction", "{:.3f}", [network["largest_fraction"] for network in networks])
+        lines.append(f"* {where}, at {100 * max(runs[0]):.0f}%: "
+                     + _outside_shares([network["outside_chains"] for network in networks])
+                     + f"; the largest cluster holds {largest} of the highly stressed particles.")
+    lines.append(f"* under the punch, at {100 * deepest:.0f}%: {_outside_shares([window_counts])}; the particles "
+                 f"whose centre lies in the window of the maps (x {window.x0:.4g} to {window.x1:.4g} m, y "
+                 f"{window.y0:.4g} to {window.y1:.4g} m{', first run' if len(runs) > 1 else ''}), each classed by "
+                 f"its cluster in the {where}'s graph, not cut at the window's edge.")
+    return lines + [""]
+
+
+def _markdown(folders, scene, runs, depths, figures, notes, options, report_seconds, outside_chains=(),
+              sections=()) -> str:
+    """The report's Markdown; `outside_chains` (lines) follow the comparison with the paper, `sections` (lines,
+    e.g. "Chains through time") come before the figures."""
     seeds = len(runs)
     lines = [f"# Force chains under a flat punch: {scene.get('scene', {}).get('name', folders[0].name)}", ""]
     lines += [f"Run folder{'s' if seeds > 1 else ''}: " + ", ".join(f"`{f}`" for f in folders)
@@ -316,8 +382,9 @@ def _markdown(folders, scene, runs, depths, figures, notes, options, report_seco
     lines.append(f"| length distribution | {PAPER['decay_length']} | decay lengths {min(decay):.2f} to {max(decay):.2f}, "
                  f"longest chain {max(r['max_length'] for run in runs for r in run.values())} |" if decay else
                  "| length distribution | - | - |")
+    lines += ["", *outside_chains]
     particles = first[0]["n_particles"]
-    lines += ["", "Where and why this run differs from the paper:", "",
+    lines += ["Where and why this run differs from the paper:", "",
               f"* Scene size: {particles:,} particles against the paper's 38,849; a smaller bed has relatively more "
               "particles near walls and the punch, and fewer, noisier chains.",
               _contact_model_note(scene),

@@ -39,6 +39,7 @@ C_STAGES = {
     "link_contacts": kernels._c_link_contacts,
     "sort_links": kernels._c_sort_links,
     "walk_kernel": kernels._c_walk_kernel,
+    "components": kernels._c_components,
 }
 
 
@@ -83,6 +84,7 @@ class Checker:
             sigma3, direction, defined = principal.sigma3, principal.direction, principal.defined
         magnitude = np.abs(sigma3)
         high = magnitude > self.both("exact_sum", magnitude) / sigma3.shape[0]
+        self.both("components", snapshot.pairs, high)
         for mean_filter in mean_filters:
             candidate = (high if mean_filter else np.ones_like(high)) & defined
             for alpha in alphas:

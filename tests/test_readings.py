@@ -24,7 +24,7 @@ from analysis.finder import ForceChains
 from analysis.readings import band_index, contact_degree, reorder_starts, step3_candidates
 from analysis.reference import reference_force_chains
 from analysis.runner import AnalysisOptions
-from analysis.stats import chain_statistics
+from analysis.stats import chain_statistics, strong_network_structure
 from analysis.stress import particle_stress, principal_stresses
 from builders import chain_pairs, line, normal_contacts, random_packing, write_csv_files
 
@@ -275,6 +275,7 @@ def today(snapshot, alpha=45.0):
     stats = chain_statistics(principal.sigma3, high, principal.defined, np.diff(walks.offsets),
                              n_contacts=snapshot.pairs.shape[0], n_wall_contacts=snapshot.wall_particles.shape[0],
                              n_links=links.count, min_length=3)
+    stats["strong_network"] = strong_network_structure(high, snapshot.pairs, walks.chain_id)
     return high, walks, links, stats
 
 

@@ -26,7 +26,7 @@ from analysis.errors import InputError
 from analysis.finder import BRANCHING, ForceChains
 from analysis.io.liggghts import DEFAULT_KEYWORDS
 from analysis.projection import PLANES
-from analysis.readings import START, STEP3
+from analysis.readings import START, STEP3, VOLUMES
 from forcechains.cli.arguments import number_between
 
 FORMATS = ("csv", "lammps", "liggghts", "mdanalysis")
@@ -54,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--wall-columns", metavar="SPEC", action="append",
                         help="lammps, mdanalysis: column map of a wall source, once per wall fix; the k-th reads the "
                         "k-th --walls, one --walls serves them all, none: the per-atom file")
+    parser.add_argument("--touching-tolerance", type=float, default=0.01, metavar="R",
+                        help="refuse a contact whose centres are more than R x (sum of radii) beyond touching "
+                        "(default 0.01; a cohesive law such as JKR holds contacts further out: e.g. 0.1)")
     parser.add_argument("--keep-zero-force", action="store_true",
                         help="keep contact rows whose force is zero and whose particles do not touch (default: "
                         "dropped, they are neighbours within the cutoff, not contacts)")
@@ -98,6 +101,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         help="2D disk thickness in m for V = pi r^2 t (default: the scene's for a run folder, "
         "else 1: stress per unit thickness)",
+    )
+    parser.add_argument(
+        "--volume",
+        choices=VOLUMES,
+        default="auto",
+        help="particle volume V of eq. 1: disk, V = pi r^2 t (t: --thickness); sphere, V = 4/3 pi r^3, also for "
+        "2D data (Pa); default: disk in 2D, sphere in 3D",
     )
     parser.add_argument(
         "--branching",
@@ -238,7 +248,8 @@ def _check_file_options(args: argparse.Namespace) -> None:
 
 def _reader_options(args: argparse.Namespace) -> dict:
     """The keyword arguments of the engine readers (`analysis.io`) that --format takes."""
-    common = {"plane": _plane(args), "keep_zero_force": args.keep_zero_force}
+    common = {"plane": _plane(args), "keep_zero_force": args.keep_zero_force,
+              "touching_tolerance": args.touching_tolerance}
     if args.format == "liggghts":
         return common | {"walls": args.walls, "keywords": args.keywords,
                          "wall_keywords": args.wall_keywords or args.keywords, "history": args.history,
@@ -276,7 +287,7 @@ def snapshot_from_arguments(args: argparse.Namespace):
         box = args.box
         periodic = None if args.periodic is None else [axis in args.periodic for axis in "xyz"[: len(box)]]
         snapshot = read_csv(args.particles, args.contacts, box=box, periodic=periodic,
-                            keep_zero_force=args.keep_zero_force)
+                            keep_zero_force=args.keep_zero_force, touching_tolerance=args.touching_tolerance)
         return project_to_plane(snapshot, args.plane) if args.plane in PLANES else snapshot
     if args.format == "mdanalysis":
         from analysis.io.mdanalysis import read_mdanalysis
@@ -299,6 +310,8 @@ def file_labels(snapshot, args: argparse.Namespace) -> tuple[dict, list[str]]:
     if snapshot.provenance is not None:
         if snapshot.provenance.to_json():
             labels["reading"] = snapshot.provenance.to_json()
+        if snapshot.provenance.timestep is not None:
+            lines.append(f"read: timestep {snapshot.provenance.timestep} of {args.particles}")
         lines += [f"note: {note}" for note in snapshot.provenance.notes]
     if snapshot.dimension == 2 and args.thickness is None:
         lines.append("2D: stresses per unit thickness (N/m, disks 1 m thick); --thickness T gives Pa")
@@ -341,7 +354,7 @@ def run(args: argparse.Namespace) -> int:
     options = AnalysisOptions(alpha=args.alpha, thickness=args.thickness, branching=args.branching,
                               region=args.region, follow_punch=args.follow_punch, viewers=args.viewers,
                               mean_filter=args.mean_filter, step3=args.step3, start_order=args.start_order,
-                              start_seed=args.start_seed, strong_bands=args.strong_bands)
+                              start_seed=args.start_seed, strong_bands=args.strong_bands, volume=args.volume)
     if args.follow_punch and (args.run_folder is None or args.region is None):
         args.parser.error("--follow-punch needs a RUN folder and a --region")
     if args.run_folder is not None:
