@@ -78,7 +78,7 @@ def test_analyze_track_report_and_compare_take_it(foreign, tmp_path):
     assert "theirs" in (foreign / "report" / "report.md").read_text()
     ours = write_run_folder(tmp_path / "ours", packings(), SCENE)
     assert forcechains("analyze", ours).returncode == 0
-    compared = forcechains("compare", ours, foreign, "--json", tmp_path / "compare.json")
+    compared = forcechains("compare", ours, foreign, "--json", tmp_path / "compare.json", "--out", tmp_path / "compare.md")
     assert compared.returncode == 0, compared.stderr
     pairs = json.loads((tmp_path / "compare.json").read_text())["pairs"]
     assert list(pairs) == ["0.00%", "1.00%", "2.00%"]
