@@ -12,7 +12,7 @@ RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 
 setup: $(STAMP)
 
-# LIGGGHTS (the second engine) comes from Debian's archive; installed where we are root.
+# LIGGGHTS and YADE (the second and third engines) come from Debian's archive; installed where we are root.
 $(STAMP): pyproject.toml setup.py $(wildcard analysis/_kernels*.c analysis/_kernels.h)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
@@ -21,6 +21,9 @@ $(STAMP): pyproject.toml setup.py $(wildcard analysis/_kernels*.c analysis/_kern
 	@if ! command -v liggghts >/dev/null && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null) \
 		|| echo "setup: liggghts not installed; its tests will skip"; fi
+	@if [ ! -e /usr/bin/yade ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq yade >/dev/null) \
+		|| echo "setup: yade not installed; its tests will skip"; fi
 	touch $(STAMP)
 
 test: setup

@@ -85,7 +85,7 @@ def run_pipeline(
         The run folder.
     scene : Path, optional
         The scene file of a run not begun yet.
-    engine : {"lammps", "liggghts"}
+    engine : {"lammps", "liggghts", "yade"}
         For a run not begun yet (a resumed one keeps its own).
     ranks : int
         MPI ranks of the simulation.

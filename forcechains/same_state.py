@@ -15,8 +15,11 @@ list, per other engine and step:
 * ``max_rel_normal`` and ``max_rel_tangential``: over the pairs both have,
   the largest difference of the force's component along the line of centres
   (normal) or across it (tangential), relative to the magnitude of the first
-  engine's force on that contact; ``max_rel_wall``: over the wall contacts
-  both have, the largest |difference| relative to the first engine's force.
+  engine's force on that contact; ``max_abs_pair`` the largest |difference|
+  (N) and ``mean_pair_force`` the first engine's mean |force| (N), the scale
+  a nearly unloaded contact's relative difference is better read against;
+  ``max_rel_wall``: over the wall contacts both have, the largest
+  |difference| relative to the first engine's force.
 
 Written into DIR (default ``RUN/same-state/``): ``same-state.json`` and
 ``same-state.md`` (a table), the engines' own files in ``DIR/<engine>-<steps>/``.
@@ -61,18 +64,20 @@ def pair_differences(reference: Snapshot, other: Snapshot) -> dict:
     a, b = keyed_pairs(reference), keyed_pairs(other)
     common = sorted(set(a) & set(b))
     index = {int(i): k for k, i in enumerate(reference.ids)}
-    normal = tangential = 0.0
+    normal = tangential = largest = 0.0
     for key in common:
         branch = reference.positions[index[key[1]]] - reference.positions[index[key[0]]]
         unit = branch / np.linalg.norm(branch)
         difference, size = b[key] - a[key], np.linalg.norm(a[key])
+        largest = max(largest, float(np.linalg.norm(difference)))
         if size == 0.0:
             continue
         along = float(np.dot(difference, unit))
         normal = max(normal, abs(along) / size)
         tangential = max(tangential, float(np.linalg.norm(difference - along * unit)) / size)
+    mean = float(np.mean([np.linalg.norm(a[key]) for key in common])) if common else 0.0
     return {"n_pairs": [len(a), len(b)], "only_in_first": sorted(set(a) - set(b)), "only_in_other": sorted(set(b) - set(a)),
-            "max_rel_normal": normal, "max_rel_tangential": tangential}
+            "max_rel_normal": normal, "max_rel_tangential": tangential, "max_abs_pair": largest, "mean_pair_force": mean}
 
 
 def wall_differences(reference: Snapshot, other: Snapshot) -> dict:
@@ -141,13 +146,15 @@ def markdown(result: dict) -> str:
     lines = [f"# Same state, same forces: {result['run']} at depth {result['depth']:g}", "",
              f"Each engine against {first}: pair and wall contacts, and the largest force difference relative to "
              f"{first}'s force on that contact.", "",
-             "| step | engine | pairs | pairs only in one | normal | tangential | wall contacts | walls only in one | wall |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| step | engine | pairs | pairs only in one | normal | tangential | largest / mean force | wall contacts | "
+             "walls only in one | wall |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for steps, block in result["steps"].items():
         for name, row in block["against"].items():
             lines.append(
                 f"| {steps} | {name} | {row['n_pairs'][0]} / {row['n_pairs'][1]} | "
                 f"{len(row['only_in_first'])} / {len(row['only_in_other'])} | {row['max_rel_normal']:.3g} | "
-                f"{row['max_rel_tangential']:.3g} | {row['n_walls'][0]} / {row['n_walls'][1]} | "
+                f"{row['max_rel_tangential']:.3g} | {row['max_abs_pair'] / (row['mean_pair_force'] or 1.0):.3g} | "
+                f"{row['n_walls'][0]} / {row['n_walls'][1]} | "
                 f"{len(row['walls_only_in_first'])} / {len(row['walls_only_in_other'])} | {row['max_rel_wall']:.3g} |")
     return "\n".join(lines) + "\n"

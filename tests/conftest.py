@@ -1,8 +1,9 @@
 """What the test modules share: the data paths, the skip guards, the ``engine`` marker, the two finders.
 
-* ``@pytest.mark.engine("lammps")`` / ``("liggghts")`` marks a test that runs
-  that engine (``pytest -m "not engine"`` runs the pure-analysis layer
-  alone); it is skipped, with the reason, where the engine is not installed.
+* ``@pytest.mark.engine("lammps")`` / ``("liggghts")`` / ``("yade")`` marks a
+  test that runs that engine (``pytest -m "not engine"`` runs the
+  pure-analysis layer alone); it is skipped, with the reason, where the
+  engine is not installed (YADE: no ``/usr/bin/yade``).
 * The ``shared_data`` fixture is the folder of the nine real LIGGGHTS
   snapshots (``../shared/datasets/liggghts-compression-2d``, see its README);
   a test that asks for it is skipped where it is absent.
@@ -29,8 +30,9 @@ needs_shared_data = pytest.mark.skipif(not SHARED_DATA.is_dir(), reason=f"LIGGGH
 _INSTALLED = {
     "lammps": lambda: importlib.util.find_spec("lammps") is not None,
     "liggghts": lambda: shutil.which("liggghts") is not None,
+    "yade": lambda: Path("/usr/bin/yade").exists(),
 }
-_HOW = {"lammps": "pip install 'forcechains[sim]'", "liggghts": "apt-get install liggghts"}
+_HOW = {"lammps": "pip install 'forcechains[sim]'", "liggghts": "apt-get install liggghts", "yade": "apt-get install yade"}
 
 
 @pytest.hookimpl(tryfirst=True)

@@ -53,3 +53,20 @@ def test_lammps_and_liggghts_give_a_runs_bed_the_same_forces(tmp_path):
         assert row["n_walls"][0] == row["n_walls"][1] and not row["walls_only_in_first"]
         assert max(row["max_rel_normal"], row["max_rel_tangential"], row["max_rel_wall"]) < 1e-12, row
     assert "| 1 | liggghts |" in (run / "same-state" / "same-state.md").read_text()
+
+
+@pytest.mark.engine("lammps", "yade")
+def test_yade_gives_a_runs_bed_the_same_first_forces(tmp_path):
+    """At the first evaluation YADE's forces are LAMMPS' (walls: YADE's box faces put delta's round-off at 1e-9
+    of a wall force); after one step they are not: from rest YADE's leapfrog moves each disk twice as far as
+    LAMMPS' velocity Verlet (v(-dt/2) = 0 against v(0) = 0; measured ratio 2.000)."""
+    run = tmp_path / "run"
+    done = subprocess.run([sys.executable, "-m", "forcechains", "simulate", str(INPUTS / "punch-tiny-three.toml"),
+                           "--out", str(run)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    compared = subprocess.run([sys.executable, "-m", "forcechains", "crosscheck", "--same-state", str(run), "--engines",
+                               "lammps,yade", "--depth", "0.05"], capture_output=True, text=True)
+    assert compared.returncode == 0, compared.stderr[-2000:]
+    row = json.loads((run / "same-state" / "same-state.json").read_text())["steps"]["0"]["against"]["yade"]
+    assert row["n_pairs"][0] == row["n_pairs"][1] and not row["only_in_first"] and not row["only_in_other"]
+    assert max(row["max_rel_normal"], row["max_rel_tangential"]) < 1e-12 and row["max_rel_wall"] < 1e-8, row

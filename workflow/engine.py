@@ -36,7 +36,7 @@ from tqdm import tqdm
 from analysis.run_folder import FORCES_FILE, LOG_FILE, snapshot_path, write_snapshot
 from analysis.snapshot import Snapshot
 
-from .contact import ContactLaw
+from .contact import ContactLaw, law_of
 from .fill import fill_positions
 from .runstate import RunState
 from .scene import Scene
@@ -157,6 +157,22 @@ class PhaseClock:
         self.current = None
 
 
+def end_phase(state: RunState, clock: PhaseClock, scene: Scene, phase: str, step: int, restart: str) -> None:
+    """Record that `phase` ended at `step` with restart file `restart` (relative), and move on to the next phase.
+
+    The phase end keeps its step and energy budget (``state.phase_ends``:
+    what a run branched from that restart starts with); the next phase of
+    ``settle_fill`` is ``settle_level``, then ``indent`` (``done`` without a
+    punch), then ``done``; the clock goes on with it. The caller saves the state.
+    """
+    clock.stop()
+    state.phase_ends[phase] = {"step": step, "energy_budget": state.energy_budget}
+    following = {"settle_fill": "settle_level", "settle_level": "indent" if scene.punch is not None else "done"}
+    state.phase, state.restart, state.step, state.chunks = following.get(phase, "done"), restart, step, 0
+    if state.phase != "done":
+        clock.start(state.phase)
+
+
 def depth_steps(scene: Scene) -> list[int]:
     """Steps after the punch start at which each snapshot depth is reached."""
     p = scene.punch
@@ -198,12 +214,16 @@ def add_punch_work(state: RunState, scene: Scene, punch_force_y: float, steps: i
 
 
 def initial_energy(scene: Scene) -> float:
-    """Potential energy of the fill grid, J (it starts at rest)."""
-    if scene.gravity is None:
-        return 0.0
+    """Potential energy of the initial disks, J, and a ``[fill] state``'s kinetic energy (the grid starts at rest)."""
     centres, radii = fill_positions(scene)
     p = scene.particles
-    return float(np.sum(p.density * p.thickness * math.pi * radii**2 * centres[:, 1])) * scene.gravity
+    masses = p.density * p.thickness * math.pi * radii**2
+    energy = 0.0 if scene.gravity is None else float(np.sum(masses * centres[:, 1])) * scene.gravity
+    packing = scene.fill.positions
+    if packing is not None and packing.is_state:
+        inertia = law_of(scene).inertia * masses * radii**2
+        energy += float(0.5 * np.sum(masses * np.sum(packing.velocities**2, axis=1) + inertia * packing.spins**2))
+    return energy
 
 
 def log_settled(log: logging.Logger, scene: Scene, phase: str, mean_kinetic: float, seconds: float) -> None:

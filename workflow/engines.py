@@ -29,6 +29,7 @@ class EngineEntry:
 ENGINES = {
     "lammps": EngineEntry("workflow.lammps", "in.lammps"),
     "liggghts": EngineEntry("workflow.liggghts", "in.liggghts"),
+    "yade": EngineEntry("workflow.yade", "script.yade.py"),
 }
 """Every engine, by the name ``forcechains simulate --engine`` takes."""
 

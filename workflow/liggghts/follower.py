@@ -30,6 +30,7 @@ from ..engine import (
     add_punch_work,
     check_energy,
     depth_steps,
+    end_phase,
     log_settled,
     progress_bar,
     punch_depth,
@@ -41,7 +42,6 @@ from .commands import thermo_columns
 from .data import MARKER
 from .snapshots import read_snapshot
 
-NEXT_PHASE = {"settle_fill": "settle_level", "settle_level": "indent", "indent": "done"}
 _LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms")
 
 
@@ -103,13 +103,7 @@ class Follower:
             if phase != "indent" and self.settling is not None:
                 log_settled(self.log, self.scene, phase, *self.settling)
                 self.settling = None
-            self.clock.stop()
-            s.phase_ends[phase] = {"step": step, "energy_budget": s.energy_budget}
-            s.phase, s.restart, s.step, s.chunks = NEXT_PHASE[phase], f"{RESTART_DIR}/{phase}.restart", step, 0
-            if phase == "indent" or (phase == "settle_level" and self.scene.punch is None):
-                s.phase = "done"
-            else:
-                self.clock.start(s.phase)
+            end_phase(s, self.clock, self.scene, phase, step, f"{RESTART_DIR}/{phase}.restart")
             s.save(self.folder)
             self.log.info("%s done at step %d: %s", phase, step, s.restart)
             self.close()

@@ -15,19 +15,25 @@ written). A killed run thus loses at most the phase it was in.
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
-
-import numpy as np
 
 from analysis.errors import InputError
 from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
 
 from ..contact import WaltonBraun
-from ..engine import Engine, ForcesLog, Options, SimulationError, close_logger, initial_energy, run_logger, run_following
+from ..engine import (
+    Engine,
+    ForcesLog,
+    Options,
+    SimulationError,
+    close_logger,
+    initial_energy,
+    run_following,
+    run_logger,
+)
 from ..engines import ENGINES
-from ..fill import fill_positions, overlap_energy
+from ..fill import overlap_energy
 from ..runstate import RunState
 from ..scene import Scene
 from ..scene_file import copy_scene
