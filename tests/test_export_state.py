@@ -113,3 +113,20 @@ def test_liggghts_continues_the_same_bed(round_trip, tmp_path):
     differences = pair_differences(exported, started)
     assert not differences["only_in_first"] and not differences["only_in_other"]
     assert differences["max_rel_normal"] < 1e-10
+
+
+@pytest.mark.engine("yade")
+def test_yade_continues_the_same_bed(round_trip, tmp_path):
+    from workflow.engine import Options
+    from workflow.yade import ENGINE
+
+    ENGINE.simulate(read_scene(state_scene(tmp_path / "state.toml", round_trip / "bed")), tmp_path / "yade",
+                    options=Options(progress=False))
+    _, exported = read_snapshot_file(round_trip / "first" / "snapshots" / "depth-0.0500.npz")
+    _, started = read_snapshot_file(tmp_path / "yade" / "snapshots" / "depth-0.0000.npz")
+    mine, theirs = np.argsort(exported.ids), np.argsort(started.ids)
+    np.testing.assert_array_equal(started.ids[theirs], exported.ids[mine])  # the state's ids, kept
+    np.testing.assert_array_equal(started.positions[theirs], exported.positions[mine])
+    differences = pair_differences(exported, started)
+    assert not differences["only_in_first"] and not differences["only_in_other"]
+    assert differences["max_rel_normal"] < 1e-10

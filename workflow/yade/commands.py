@@ -69,6 +69,7 @@ def header(scene: Scene, modules: str) -> list[str]:
 def scene_block(scene: Scene, law: Viscoelastic) -> list[str]:
     """The scene's numbers (SI units) as Python literals that read back exactly, each with what it is."""
     p, box, materials = scene.particles, scene.box, Materials.of(law)
+    state = scene.fill.positions is not None and scene.fill.positions.is_state
     wall = WALL_SIZE * p.radius_max
     chunks = max(1, round(scene.settle.max_time / (scene.settle.chunk * scene.numerics.timestep)))
     lines = [
@@ -112,6 +113,7 @@ def scene_block(scene: Scene, law: Viscoelastic) -> list[str]:
         f"SETTLE_MEAN_KE = {scene.settle.mean_ke!r}  # J per disk: settled below this",
         f"SETTLE_CHUNKS = {chunks!r}  # chunks in the maximum settling time, {scene.settle.max_time!r} s",
         f"PUNCH = {scene.punch is not None!r}",
+        f"STATE = {state!r}  # the disks of FILL_FILE continue an exported bed ([fill] state): no pour, no settle",
     ]
     if scene.punch is not None:
         lines += punch_block(scene)
@@ -135,8 +137,9 @@ def _exactness(value: float, target: float) -> str:
 
 def punch_block(scene: Scene) -> list[str]:
     """The punch and its snapshot depths."""
-    p = scene.punch
+    p, packing = scene.punch, scene.fill.positions
     assert p is not None
+    state = packing is not None and packing.is_state
     per_step = p.velocity * scene.numerics.timestep
     return [
         "# the punch: a box centred on the box, starting on the highest disk under its face",
@@ -144,6 +147,7 @@ def punch_block(scene: Scene) -> list[str]:
         f"PUNCH_HEIGHT = {p.height!r}  # m",
         f"PUNCH_VELOCITY = {p.velocity!r}  # m/s, down",
         f"LOG_EVERY = {p.log_every!r}  # steps between forces lines",
+        f"PUNCH_FACE = {packing.punch_face if state else None!r}  # m: a state's punch face (None: on the highest disk)",
         f"SNAPSHOTS = [  # depth (of the bed height), steps after the punch start: round(depth x "
         f"{scene.box.bed_height!r} / {per_step!r}), file stem",
         *[f"    ({depth!r}, {steps!r}, {snapshot_stem(depth)!r})," for depth, steps in zip(p.depths, depth_steps(scene))],

@@ -70,12 +70,27 @@ def add_wall(name, centre, extents, material):
 
 
 def fill():
-    """The disks of FILL_FILE (body id = line - 2: disk k is snapshot id k + 1), then the fixed walls."""
+    """The disks of FILL_FILE (body id = line - 2: disk k is snapshot id k + 1, or the file's id), then the walls.
+
+    A state's file (STATE) also gives each disk its velocity and spin.
+    """
+    ids = {}
     with open(FILL_FILE) as stream:
         for row in csv.DictReader(stream):
-            add_disk(float(row["x"]), float(row["y"]), float(row["radius"]))
+            body = add_disk(float(row["x"]), float(row["y"]), float(row["radius"]))
+            if "id" in row:
+                ids[str(body)] = int(row["id"])
+                O.bodies[body].state.vel = (float(row["vx"]), float(row["vy"]), 0.0)
+                O.bodies[body].state.angVel = (0.0, 0.0, float(row["omegaz"]))
+    if ids:
+        RUN["ids"] = ids
     add_walls()
     say(MARKER, "filled", len(disks()))
+
+
+def snapshot_id(body):
+    """The snapshot id of a disk's body id: its state's, or body + 1."""
+    return RUN.get("ids", {}).get(str(body), body + 1)
 
 
 def add_walls():
@@ -132,12 +147,13 @@ def level():
     say(MARKER, "levelled", len(disks()))
 
 
-def place_punch():
-    """The punch face on the top of the highest disk under it (centre within the half width plus its radius),
-    moving down at PUNCH_VELOCITY from this step on."""
+def place_punch(face=None):
+    """The punch face at `face` (m), or on the top of the highest disk under it (centre within the half width plus
+    its radius), moving down at PUNCH_VELOCITY from this step on."""
     centre, half = 0.5 * WIDTH, 0.5 * PUNCH_WIDTH
-    top = max([b.state.pos[1] + b.shape.radius for b in disks() if abs(b.state.pos[0] - centre) < half + b.shape.radius],
-              default=0.0)
+    top = face if face is not None else max(
+        [b.state.pos[1] + b.shape.radius for b in disks() if abs(b.state.pos[0] - centre) < half + b.shape.radius],
+        default=0.0)
     if top <= 0.0:
         raise RuntimeError(f"no disk under the punch face at step {O.iter}: widen [punch] width")
     punch = add_wall("punch", (centre, top + 0.5 * PUNCH_HEIGHT, 0.0), (half, 0.5 * PUNCH_HEIGHT, HALF_Z), "walls")
@@ -155,7 +171,7 @@ def probe():
     particles = []
     for b in disks():
         force = O.forces.f(b.id, sync=True)  # contacts only: gravity is NewtonIntegrator's
-        particles.append((b.id + 1, b.state.pos[0], b.state.pos[1], b.shape.radius, force[0],
+        particles.append((snapshot_id(b.id), b.state.pos[0], b.state.pos[1], b.shape.radius, force[0],
                           force[1] - b.state.mass * GRAVITY, b.state.mass))
     pairs, on_walls, wall_forces = [], [], {name: [0.0, 0.0] for name in WALL_IDS}
     for i in O.interactions:
@@ -163,10 +179,10 @@ def probe():
             continue
         force, point = i.phys.normalForce + i.phys.shearForce, i.geom.contactPoint
         if i.id1 not in walls and i.id2 not in walls:
-            pairs.append((i.id1 + 1, i.id2 + 1, -force[0], -force[1], point[0], point[1]))  # on id1 from id2
+            pairs.append((snapshot_id(i.id1), snapshot_id(i.id2), -force[0], -force[1], point[0], point[1]))  # id1
             continue
         disk, wall, sign = (i.id2, walls[i.id1], 1.0) if i.id1 in walls else (i.id1, walls[i.id2], -1.0)
-        on_walls.append((disk + 1, WALL_IDS[wall], sign * force[0], sign * force[1], point[0], point[1]))
+        on_walls.append((snapshot_id(disk), WALL_IDS[wall], sign * force[0], sign * force[1], point[0], point[1]))
         wall_forces[wall][0] -= sign * force[0]  # the bed on the wall: minus the wall's forces on the disks
         wall_forces[wall][1] -= sign * force[1]
     bodies = disks()
@@ -273,13 +289,15 @@ def main(arguments):
         fill()
         RUN["phase"] = "settle_fill"
     if RUN["phase"] == "settle_fill":
-        settle("settle_fill")
-        level()
+        if not STATE:  # a state continues an exported bed: no pour, no settle
+            settle("settle_fill")
+            level()
         end_phase("settle_fill", "settle_level")
     if RUN["phase"] == "settle_level":
-        settle("settle_level")
+        if not STATE:
+            settle("settle_level")
         if PUNCH:
-            place_punch()
+            place_punch(PUNCH_FACE if STATE else None)
         end_phase("settle_level", "indent" if PUNCH else "done")
     if RUN["phase"] == "indent":
         indent()
