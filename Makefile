@@ -13,11 +13,11 @@ RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 setup: $(STAMP)
 
 # LIGGGHTS and YADE (the second and third engines) come from Debian's archive; installed where we are root.
-$(STAMP): pyproject.toml setup.py $(wildcard analysis/_kernels*.c analysis/_kernels.h)
+$(STAMP): pyproject.toml setup.py $(wildcard analysis/lib/_kernels*.c analysis/lib/_kernels.h)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
-	$(BIN)/python -c 'from analysis import kernels; print(kernels.describe())'
+	$(BIN)/python -m analysis.lib.selftest
 	@if ! command -v liggghts >/dev/null && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null) \
 		|| echo "setup: liggghts not installed; its tests will skip"; fi
@@ -60,4 +60,4 @@ crosscheck: setup
 	$(BIN)/pytest -q tests/test_crosscheck.py -m "slow or not slow"
 
 clean:
-	rm -rf $(VENV) build *.egg-info analysis/_kernels*.so
+	rm -rf $(VENV) build *.egg-info analysis/lib/_kernels*.so

@@ -25,8 +25,8 @@ _EXPORTS = {
     "find_force_chains": "finder",
     "force_balance": "balance",
     "read_csv": "io.csvfile",
-    "read_run": "run_folder",
-    "read_run_scene": "run_folder",
+    "read_run": "runs.folder",
+    "read_run_scene": "runs.folder",
     "track_chains": "tracking",
 }
 """Public name -> the module of this package that defines it."""

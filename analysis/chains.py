@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import periodic_lengths
-from .kernels import exact_sum, link_contacts, sort_links, walk_kernel
+from .lib.kernels import exact_sum, link_contacts, sort_links, walk_kernel
 from .snapshot import Snapshot
 
 

@@ -10,6 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from .chains import cluster_chains, find_links, start_order, strong_network, walk_chains
+from .lib.readonly import read_only
 from .readings import (
     VERTICAL_AXIS,
     banded_strong_network,
@@ -23,13 +24,16 @@ from .stats import chain_statistics, strong_network_structure
 from .stress import ISOTROPIC_TOL, particle_stress, principal_stresses
 
 BRANCHING = ("paper", "all")
+ARRAY_FIELDS = ("ids", "sigma", "sigma1", "sigma3", "direction", "direction_defined", "high_stress", "chain_id",
+                "chain_members", "chain_offsets")
+"""The result arrays of `ForceChains`: read-only views (writing into one raises ValueError)."""
 JSON_ITEMS = 1 << 14
 """Array items per piece of `ForceChains.iter_json`."""
 
 
 @dataclass(frozen=True)
 class ForceChains:
-    """Result of `find_force_chains`; all arrays are indexed like the snapshot's particles.
+    """Result of `find_force_chains`; arrays indexed like the snapshot's particles, read-only (`ARRAY_FIELDS`).
 
     Attributes
     ----------
@@ -100,6 +104,10 @@ class ForceChains:
     strong_bands: int = 1
     mean_filter: bool = True
     volume: str = "auto"
+
+    def __post_init__(self) -> None:
+        for name in ARRAY_FIELDS:
+            object.__setattr__(self, name, read_only(getattr(self, name)))
 
     @cached_property
     def chains(self) -> list[np.ndarray]:

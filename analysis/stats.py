@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .chains import mean_magnitude
+from .lib.kernels import components
 
 
 def exponential_fit(lengths: np.ndarray, min_length: int = 3) -> tuple[float | None, float | None]:
@@ -122,7 +123,7 @@ def strong_components(high_stress: np.ndarray, pairs: np.ndarray) -> tuple[np.nd
     the particle-particle contacts whose two ends are both highly stressed
     (walls never join, and a particle that is not highly stressed breaks
     the path through it). A union-find over the contacts in the compiled
-    kernels (`analysis.kernels.components`), components numbered in the
+    kernels (`analysis.lib.kernels.components`), components numbered in the
     order of their lowest particle index.
 
     Parameters
@@ -139,8 +140,6 @@ def strong_components(high_stress: np.ndarray, pairs: np.ndarray) -> tuple[np.nd
     sizes : (K,) int64
         Particles in each component (K components, each at least 1).
     """
-    from .kernels import components
-
     component, count = components(pairs, high_stress)
     return component, np.bincount(component[component >= 0], minlength=count).astype(np.int64)
 

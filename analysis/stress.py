@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import periodic_lengths
-from .kernels import principal_2d, stress_sum
+from .lib.kernels import principal_2d, stress_sum
 from .snapshot import Snapshot
 
 ISOTROPIC_TOL = 1e-10

@@ -4,7 +4,7 @@
 
 Each run is a fresh process of this tree (`PROBE`) that reads and analyses a 1,000-particle dump
 first (kernels loaded, pyarrow's threads and the allocator warm), takes its resident size as the
-baseline, then times ``read_liggghts`` on the dumps of `benchmarks.dumps` and
+baseline, then times ``read_liggghts`` on the dumps of `devtools.dumps` and
 ``find_force_chains`` (alpha 45 degrees; the median of `CALLS` calls) on what it read. Memory is
 the peak resident size (``VmHWM``, reset through ``/proc/self/clear_refs``) during the read over the
 baseline, and during the first find over the size before it (its input excluded), per particle.
@@ -19,7 +19,7 @@ import argparse
 import json
 
 from benchmarks import processes
-from benchmarks.dumps import liggghts_dumps
+from devtools.dumps import liggghts_dumps
 from benchmarks.table import Row, markdown
 
 PAPER_SIZE = 38_849
@@ -33,7 +33,7 @@ from analysis import find_force_chains
 from analysis.io.liggghts import read_liggghts
 from analysis.reference import reference_force_chains
 
-from benchmarks.procfs import reset_peak, status
+from devtools.procfs import reset_peak, status
 
 def timed(work):
     reset_peak()

@@ -2,7 +2,7 @@
 
     python -m forcechains analyze --format liggghts --particles ATOMS --contacts PAIRS --json OUT
 
-run in this tree on the dumps of `benchmarks.dumps`: wall time from start to exit and the peak
+run in this tree on the dumps of `devtools.dumps`: wall time from start to exit and the peak
 resident memory (read, find and the JSON included), both taken by the small process that starts
 it (`benchmarks.processes.WRAPPER`). Measured:
 
@@ -26,14 +26,14 @@ import tempfile
 from pathlib import Path
 
 from benchmarks import processes
-from benchmarks.dumps import liggghts_dumps
+from devtools.dumps import liggghts_dumps
 from benchmarks.startup_bench import FORBIDDEN, forbidden_imports
 from benchmarks.table import Row
 
 PAPER_SIZE = 38_849
 SIZES = (PAPER_SIZE, 400_000, 2_000_000)
 PACKAGES = ("analysis", "forcechains", "workflow")
-SETUP_CHECK = "from analysis import kernels; print(kernels.describe())"
+SETUP_CHECK = "from analysis.lib.selftest import describe; print(describe())"
 """What ``make setup`` runs after installing: the first import of the packages."""
 
 

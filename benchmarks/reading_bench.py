@@ -2,7 +2,7 @@
 
     python -m benchmarks.reading_bench [--sizes 38849 400000 2000000] [--runs 3] [--root DIR ...] [--json dict]
 
-The inputs are LIGGGHTS-format dumps of `benchmarks.packing.synthetic_packing`
+The inputs are LIGGGHTS-format dumps of `analysis.testing.synthetic_packing`
 (`liggghts_dumps`): a per-atom dump ``ITEM: ATOMS id type x y z ix iy iz vx
 vy vz fx fy fz omegax omegay omegaz radius`` and a ``compute pair/gran/local
 id pos delta force`` local dump (``p1x p1y p1z p2x p2y p2z id1 id2 periodic
@@ -34,7 +34,7 @@ import sys
 from pathlib import Path
 from statistics import median
 
-from benchmarks.dumps import CACHE, liggghts_dumps
+from devtools.dumps import CACHE, liggghts_dumps
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = (38_849, 400_000, 2_000_000)
@@ -46,11 +46,11 @@ sys.path.insert(0, sys.argv[1])
 from pathlib import Path
 atoms, pairs, warm_atoms, warm_pairs, out, mode = sys.argv[2:8]
 out = Path(out)
-from benchmarks.procfs import reset_peak, status
+from devtools.procfs import reset_peak, status
 import analysis
 from analysis import find_force_chains
 from analysis.io.liggghts import read_liggghts
-from analysis.run_folder import write_analysis
+from analysis.runs.folder import write_analysis
 assert analysis.__file__.startswith(sys.argv[1]), analysis.__file__
 def phases(atoms, pairs):
     times, cpu, peaks = {}, {}, {}

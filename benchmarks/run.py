@@ -7,7 +7,7 @@ Prints the table and writes it to ``build/bench.md``. Its rows: start-up
 peer's fixed numbers and ours against them, read and find in process (`benchmarks.analysis_bench`)
 and the workflow driver against plain LAMMPS (`benchmarks.workflow_bench`, on
 ``BENCH_SCENE``, default ``inputs/punch-tiny.toml``). The inputs are LIGGGHTS dumps of synthetic
-packings (`benchmarks.dumps`), written on the first run (about a minute), then reused.
+packings (`devtools.dumps`), written on the first run (about a minute), then reused.
 
 ``--save-baseline`` also writes the numbers to ``benchmarks/baseline.json``: commit it with the
 change measured, and the next commit's ``make bench`` compares against it. About 6-8 minutes with
@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from benchmarks import analysis_bench, cli_bench, processes, startup_bench, workflow_bench
-from benchmarks.dumps import liggghts_dumps
+from devtools.dumps import liggghts_dumps
 from benchmarks.table import Row, load_baseline, markdown, save_baseline
 
 OUTPUT = processes.ROOT / "build" / "bench.md"

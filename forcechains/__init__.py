@@ -1,24 +1,65 @@
-"""forcechains: the applications built on `analysis` and `workflow`, and the command line.
+"""forcechains: force chains in granular DEM snapshots (Peters et al., Phys. Rev. E 72, 041307 (2005)), and the
+punch simulations in LAMMPS, LIGGGHTS and YADE that make them.
 
-* `forcechains.cli`: the ``forcechains`` command, one module per subcommand;
-* `forcechains.pipeline`: simulate (or resume) a scene, then analyse it;
-* `forcechains.report`: the paper's figures and tables of analysed run folders;
-* `forcechains.study`: sweeps of scene variants measured against a reference;
-* `forcechains.crosscheck`: one scene in both engines, the same statistics;
-* `forcechains.figures`: helpers of the figures (point labels that overlap nothing);
-* `forcechains.lammps`: a LAMMPS instance of the ``lammps`` wheel, its MPI library found.
+The public face (each name imported on first use, so that ``import forcechains`` stays light):
 
-`analysis` (importable without LAMMPS, MPI or argparse) and `workflow`
-(scene -> engine -> run folder) never import from here.
+* the method: `find_force_chains`, `ForceChains`, `Snapshot`, `force_balance`, `track_chains`, `ChainTracks`;
+* the readers: `read_csv`, `read_lammps`, `iter_lammps_frames`, `read_liggghts`, `iter_liggghts_frames`,
+  `read_mdanalysis`, `project_to_plane`; a run folder: `Run` (typed, lazy) and `read_run`;
+* the figures on your Axes: `plot_chains`, `plot_sigma3`, `plot_evolution` (`forcechains.figures`);
+* `lammps`: a LAMMPS instance of the ``lammps`` wheel, its MPI library found.
+
+The packages: `analysis` (the method, its readers and runs: no LAMMPS, MPI or matplotlib), `workflow`
+(scene -> engine -> run folder), and here the applications (`forcechains.cli`, `forcechains.pipeline`,
+`forcechains.report`, `forcechains.study`, `forcechains.crosscheck`, `forcechains.same_state`,
+`forcechains.export`, `forcechains.figures`). `analysis` and `workflow` never import from here.
 """
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import lammps as _lammps
+
+_EXPORTS = {
+    "ChainTracks": "analysis.tracking",
+    "ForceChains": "analysis.finder",
+    "InputError": "analysis.errors",
+    "Run": "forcechains.run",
+    "Snapshot": "analysis.snapshot",
+    "find_force_chains": "analysis.finder",
+    "force_balance": "analysis.balance",
+    "iter_lammps_frames": "analysis.io.lammps",
+    "iter_liggghts_frames": "analysis.io.liggghts",
+    "plot_chains": "forcechains.figures",
+    "plot_evolution": "forcechains.figures",
+    "plot_sigma3": "forcechains.figures",
+    "project_to_plane": "analysis.projection",
+    "read_csv": "analysis.io.csvfile",
+    "read_lammps": "analysis.io.lammps",
+    "read_liggghts": "analysis.io.liggghts",
+    "read_mdanalysis": "analysis.io.mdanalysis",
+    "read_run": "analysis.runs.folder",
+    "track_chains": "analysis.tracking",
+}
+"""Public name -> the module that defines it."""
+
+__all__ = sorted([*_EXPORTS, "lammps"])
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
 
 
 def lammps(*args: Any, **kwargs: Any) -> _lammps.lammps:

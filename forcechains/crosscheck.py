@@ -7,7 +7,7 @@ SCENE must use a law every engine of the list runs with the same numbers
 for those and YADE). For each seed (the fill grid's: every engine starts
 from the same grid) and engine it simulates and analyses the scene into
 ``OUT/<engine>-seed<S>`` (`forcechains.pipeline`), compares each engine's
-runs with the first engine's of the same seed (`analysis.compare.compare`),
+runs with the first engine's of the same seed (`analysis.runs.compare.compare`),
 and writes ``OUT/crosscheck.json`` and ``OUT/crosscheck.md``: per depth and
 chain statistic, each engine's mean and sample standard deviation over the
 seeds, and whether the engines agree, i.e. whether the difference of the
@@ -23,8 +23,8 @@ import json
 import statistics
 from pathlib import Path
 
-from analysis.compare import STATISTICS, compare
-from analysis.run_folder import read_state
+from analysis.runs.compare import STATISTICS, compare
+from analysis.runs.folder import read_state
 from workflow.scene_file import seed_variant
 
 from .pipeline import DONE, run_pipeline

@@ -37,8 +37,8 @@ import numpy as np
 
 from analysis.errors import InputError
 from analysis.io.csvfile import write_csv
-from analysis.io.dump import first_frame
-from analysis.run_folder import SCENE_FILE, read_snapshot_file, read_state, snapshot_path
+from analysis.io.text.dump import first_frame
+from analysis.runs.folder import SCENE_FILE, read_snapshot_file, read_state, snapshot_path
 from workflow.contact import law_of
 from workflow.fill import BED_FILE, STATE_CONTACTS, STATE_PARTICLES
 from workflow.scene_file import read_scene

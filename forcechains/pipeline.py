@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from analysis.run_folder import SNAPSHOT_GLOB, read_state
+from analysis.runs.folder import SNAPSHOT_GLOB, read_state
 
 DONE, REFUSED, FAILED = "done", "refused", "failed"
 

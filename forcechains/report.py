@@ -21,24 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis import plots
+from .figures import paper
 from analysis.errors import InputError
 from analysis.region import under_punch_box
-from analysis.run_folder import (
-    analysis_path,
-    read_forces,
-    read_run_analyses,
-    read_run_scene,
-    read_snapshot_file,
-    read_state,
-    scene_file,
-    snapshot_path,
-)
-from analysis.runner import AnalysisOptions
+from analysis.runs.folder import analysis_path, read_snapshot_file, read_state, scene_file, snapshot_path
+from analysis.runs.runner import AnalysisOptions
 from analysis.stats import isolated_or_pairs, outside_chain_counts, strong_components
+from workflow.contact import WALTON_BRAUN
 
 from .environment import SOFTWARE, installed_versions, python_and_machine
 from .report_tracks import tracks_section
+from .run import Run
 
 PAPER = {
     "chain_fraction_of_high_stress": "about 0.5 ('approximately half of the particles in the strong network')",
@@ -89,9 +82,9 @@ def _analyze_flags(options: AnalysisOptions) -> list[str]:
         flags.append("--no-mean-filter")
     if options.step3 != "walk":
         flags += ["--step3", options.step3]
-    if options.start_order != "stress":
-        flags += ["--start-order", options.start_order]
-        if options.start_order == "random":
+    if options.start != "stress":
+        flags += ["--start-order", options.start]
+        if options.start == "random":
             flags += ["--start-seed", str(options.start_seed)]
     if options.strong_bands != 1:
         flags += ["--strong-bands", str(options.strong_bands)]
@@ -137,9 +130,9 @@ def _options_label(options: AnalysisOptions) -> str:
     return f"alpha = {options.alpha:g} deg" + (f", analysed with `{' '.join(flags)}`" if flags else "")
 
 
-def _window_under_punch(scene: dict) -> plots.Window:
+def _window_under_punch(scene: dict) -> paper.Window:
     (x0, y0), (x1, y1) = under_punch_box(scene)
-    return plots.Window(x0, x1, y0, y1, "under the punch")
+    return paper.Window(x0, x1, y0, y1, "under the punch")
 
 
 def _expected_depths(scene: dict) -> list[float]:
@@ -189,10 +182,10 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
         (the snapshot or the analysis changed since).
     """
     started = time.perf_counter()
-    main = folders[0]
-    scene = read_run_scene(main)
-    bed = scene["box"]["bed_height"]
-    documents = [read_run_analyses(folder) for folder in folders]
+    main = Run(folders[0])
+    scene = main.table
+    bed = main.bed_height
+    documents = [list(Run(folder).analyses.values()) for folder in folders]
     options = _analysis_options(folders, documents, alpha)
     out.mkdir(parents=True, exist_ok=True)
     runs = [_run_statistics(folder_documents) for folder_documents in documents]
@@ -204,14 +197,14 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
         if missing:
             notes.append(f"{folder}: no snapshot (or no analysis) at depth "
                          + ", ".join(f"{100 * d:g}%" for d in missing) + "; the report shows the others.")
-    curves = [read_forces(folder) for folder in folders]
+    curves = [Run(folder).forces for folder in folders]
     for run, (curve_depth, curve_force, _) in zip(runs, curves):
         for depth, stats in run.items():
             stats["punch_force"] = float(np.interp(depth, curve_depth, curve_force)) if curve_depth.size else None
 
     figures = []
-    deepest, snapshot, result = _deepest_chains(main, documents[0], options, scene)
-    whole, under = plots.Window.around(snapshot), _window_under_punch(scene)
+    deepest, snapshot, result = _deepest_chains(main, documents[0], options)
+    whole, under = paper.Window.around(snapshot), _window_under_punch(scene)
     label = f"{100 * deepest:.0f}% indentation"
     for name, draw, window in (
         ("contacts-under-punch", "contacts", under), ("contacts-bed", "contacts", whole),
@@ -221,13 +214,13 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
         path = out / f"{name}.png"
         title = f"{window.name}, {label}"
         if draw == "contacts":
-            plots.contact_network(path, snapshot, window, f"Contact forces (Fig. 2), {title}")
+            paper.contact_network(path, snapshot, window, f"Contact forces (Fig. 2), {title}")
         elif draw == "sigma3":
-            plots.sigma3_field(path, snapshot, result, window, f"Particles by |sigma3| (Fig. 4), {title}")
+            paper.sigma3_field(path, snapshot, result, window, f"Particles by |sigma3| (Fig. 4), {title}")
         elif draw == "directions":
-            plots.sigma3_directions(path, snapshot, result, window, f"sigma3 directions (Fig. 5), {title}")
+            paper.sigma3_directions(path, snapshot, result, window, f"sigma3 directions (Fig. 5), {title}")
         else:
-            plots.chain_particles(path, snapshot, result, window, f"Force chains (Figs. 10-11), {title}")
+            paper.chain_particles(path, snapshot, result, window, f"Force chains (Figs. 10-11), {title}")
         figures.append(path)
 
     depth_percent = 100 * np.array(depths)
@@ -239,7 +232,7 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
 
     means = {key: np.nanmean(values(key), axis=0) for key in keys}
     errors = {key: np.nanstd(values(key), axis=0, ddof=1) for key in keys} if len(runs) > 1 else None
-    plots.evolution(out / "evolution.png", depth_percent, means, errors)
+    paper.evolution(out / "evolution.png", depth_percent, means, errors)
     figures.append(out / "evolution.png")
     picks = [depths[int(round(k))] for k in np.linspace(0, len(depths) - 1, min(5, len(depths)))]
     histograms = []
@@ -247,11 +240,11 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
         lengths = runs[0][depth]["lengths"]
         histograms.append((100 * depth, {int(k): int(c) for k, c in zip(*np.unique(lengths, return_counts=True))},
                            runs[0][depth]["decay_length"]))
-    plots.length_distribution(out / "lengths.png", histograms)
+    paper.length_distribution(out / "lengths.png", histograms)
     figures.append(out / "lengths.png")
     curve_depth, curve_force, _ = curves[0]
     if curve_depth.size:
-        plots.punch_force(out / "punch-force.png", curve_depth * bed, curve_force, np.array(depths) * bed)
+        paper.punch_force(out / "punch-force.png", curve_depth * bed, curve_force, np.array(depths) * bed)
         figures.append(out / "punch-force.png")
 
     outside = _outside_chains_lines(runs, options, _window_outside_chains(snapshot, result, under), under, deepest)
@@ -263,19 +256,20 @@ def build_report(folders: list[Path], out: Path, alpha: float | None = None) -> 
     return out / "report.md"
 
 
-def _deepest_chains(folder: Path, documents: list[dict], options: AnalysisOptions, scene: dict):
+def _deepest_chains(run: Run, documents: list[dict], options: AnalysisOptions):
     """``(depth, snapshot, ForceChains)`` of the deepest analysed snapshot, found again with `options`.
 
-    The region moves down with the punch as in `analysis.runner.analyse_frame`;
+    The region moves down with the punch as in `analysis.runs.runner.analyze_frame`;
     the chains must be the analysis document's.
     """
+    folder = run.path
     analysed = [document for document in documents if snapshot_path(folder, document["depth"]).is_file()]
     if not analysed:
         raise InputError(f"{folder}: no analysed depth has its snapshot in the run folder")
     document = max(analysed, key=lambda d: d["depth"])
-    depth, snapshot = read_snapshot_file(snapshot_path(folder, document["depth"]))
-    shift = depth * scene["box"]["bed_height"] if options.follow_punch else 0.0
-    result = options.analyse(snapshot, float(scene["particles"]["thickness"]), shift=shift)
+    depth, snapshot = read_snapshot_file(snapshot_path(folder, document["depth"]), run.thickness)
+    shift = depth * run.bed_height if options.follow_punch else 0.0
+    result = options.analyze(snapshot, run.thickness, shift=shift)
     if [chain.tolist() for chain in result.chains] != document["chains"]:
         flags = " ".join(_analyze_flags(options))
         raise InputError(f"{analysis_path(folder, depth)}: the chains of {snapshot_path(folder, depth)} found again with "
@@ -284,7 +278,7 @@ def _deepest_chains(folder: Path, documents: list[dict], options: AnalysisOption
     return depth, snapshot, result
 
 
-def _window_outside_chains(snapshot, result, window: plots.Window) -> dict:
+def _window_outside_chains(snapshot, result, window: paper.Window) -> dict:
     """`outside_chain_counts` of the highly stressed particles in no chain whose centre lies in `window`.
 
     Their components are those of the whole analysed graph (`strong_components` of all of `result`'s
@@ -311,7 +305,7 @@ def _outside_shares(counts: list[dict]) -> str:
             f"({shares}, of {_mean_cell('n_particles', '{:.0f}', totals)} highly stressed particles in no chain)")
 
 
-def _outside_chains_lines(runs, options: AnalysisOptions, window_counts: dict, window: plots.Window,
+def _outside_chains_lines(runs, options: AnalysisOptions, window_counts: dict, window: paper.Window,
                           deepest: float) -> list[str]:
     """The report's paragraph on Section VI's sentence about the highly stressed particles outside the chains.
 
@@ -411,7 +405,7 @@ def _markdown(folders, scene, runs, depths, figures, notes, options, report_seco
 
 def _contact_model_note(scene: dict) -> str:
     """The report's line on how the run's contact law stands to the paper's (Walton-Braun)."""
-    if scene.get("contact", {}).get("model") == "walton-braun":
+    if scene.get("contact", {}).get("model") == WALTON_BRAUN:
         return ("* Contact model: the paper's Walton-Braun hysteresis (LIGGGHTS edinburgh/stiffness, no dashpot), "
                 "except that a contact unloaded into its force-free gap reloads from the lowest overlap it reached "
                 "(README, 'Walton-Braun', also for the disk thickness its time step needs).")

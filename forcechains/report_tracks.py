@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.run_folder import TRACK_FIGURES, TRACKS_DIR, UNDER_PUNCH_DIR
-from analysis.run_tracks import has_tracks, pooled_matching_rate, read_track_table, read_tracking
+from analysis.runs.folder import TRACK_FIGURES, TRACKS_DIR, UNDER_PUNCH_DIR
+from analysis.runs.tracks import has_tracks, pooled_matching_rate, read_track_table, read_tracking
 
 PARTS = ((False, "whole bed"), (True, "under the punch"))
 """(under_punch, name) of the two trackings of a run."""

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.errors import InputError
-from analysis.run_folder import SCENE_FILE, read_snapshot_file, read_state, snapshot_path
+from analysis.runs.folder import SCENE_FILE, read_snapshot_file, read_state, snapshot_path
 from analysis.snapshot import Snapshot
 from workflow.engines import engine_named
 from workflow.scene_file import read_scene

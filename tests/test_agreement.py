@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from analysis import Snapshot, find_force_chains
 from analysis.reference import reference_force_chains
-from builders import random_packing
+from analysis.testing import random_packing
 
 packings = st.builds(
     lambda seed, nx, ny, d, walls, points, tangential, tree, lattice: random_packing(

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from analysis import find_force_chains
-from analysis.run_folder import read_run
-from builders import random_packing, write_run_folder
+from analysis.runs.folder import read_run
+from analysis.testing import random_packing
+from builders import write_run_folder
 
 
 @pytest.fixture
@@ -66,7 +67,7 @@ def _outputs(folder):
 def test_workers_and_dask_give_the_serial_result(run_folder, tmp_path):
     import shutil
 
-    from analysis.runner import analyze_run
+    from analysis.runs.runner import analyze_run
 
     analyze_run(run_folder)
     serial = _outputs(run_folder)
@@ -81,7 +82,7 @@ def test_workers_and_dask_give_the_serial_result(run_folder, tmp_path):
 
 
 def test_region_following_the_punch(run_folder):
-    from analysis.runner import AnalysisOptions, analyze_run
+    from analysis.runs.runner import AnalysisOptions, analyze_run
 
     (run_folder / "scene.toml").write_text("[particles]\nthickness = 0.0254\n[box]\nbed_height = 100.0\n")
     analyze_run(run_folder, AnalysisOptions(region=((-1.0, 4.0), (30.0, 30.0)), follow_punch=True))

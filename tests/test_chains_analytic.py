@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from analysis import find_force_chains
-from builders import chain_pairs, line, normal_contacts
+from analysis.testing import chain_pairs, line, normal_contacts
 
 
 def chain_sets(result):
@@ -232,3 +232,18 @@ def test_region_takes_the_mean_over_its_own_particles():
     assert inside.stats["n_particles"] == 15 and inside.stats["n_contacts"] == 4
     moved = box_region(snap, [-5.0, -5.0], [5.0, 40.0], velocity=[4.0, 0.0], time=5.0)
     assert np.array_equal(np.flatnonzero(moved), np.arange(5, 10))
+
+
+def test_result_arrays_are_read_only_and_the_snapshot_stays_writeable():
+    from analysis.finder import ARRAY_FIELDS
+
+    n = 4
+    snap = normal_contacts(line([0.0, 0.0], [0.0, 2.0], n), np.ones(n), chain_pairs(range(n)), [2.0, 3.0, 2.0],
+                           spectators=n)
+    result = find_force_chains(snap)
+    for name in ARRAY_FIELDS:
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(result, name)[...] = 0
+    with pytest.raises(ValueError, match="read-only"):
+        result.chains[0][0] = 7
+    snap.ids[0] = snap.ids[0]  # the snapshot's own arrays are not frozen by the result

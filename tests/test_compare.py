@@ -7,9 +7,9 @@ import sys
 import numpy as np
 
 from analysis import find_force_chains
-from analysis.compare import compare, jaccard
-from analysis.run_folder import write_analysis as write_document
-from builders import random_packing
+from analysis.runs.compare import compare, jaccard
+from analysis.runs.folder import write_analysis as write_document
+from analysis.testing import random_packing
 
 
 def write_analysis(path, result, depth=None):

@@ -80,13 +80,13 @@ def relative_difference(a: dict, b: dict) -> float:
 def engines(tmp_path_factory):
     """The compressed bed in both engines: snapshots after 0 and 1 steps."""
     root = tmp_path_factory.mktemp("crosscheck")
-    scene, _ = matched_scene(root)
+    scene, law = matched_scene(root)
     centres, radii = compressed_bed()
     y0 = punch_face(scene, centres, radii)
     return {
         steps: (
-            lammps_state(scene, root / f"lammps-{steps}", centres, radii, y0, steps),
-            liggghts_state(scene, root / f"liggghts-{steps}", centres, radii, y0, steps),
+            lammps_state(scene, law, root / f"lammps-{steps}", centres, radii, y0, steps),
+            liggghts_state(scene, law, root / f"liggghts-{steps}", centres, radii, y0, steps),
         )
         for steps in (0, 1)
     }

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.run_folder import read_snapshot_file
+from analysis.runs.folder import read_snapshot_file
 from conftest import INPUTS
 from forcechains.same_state import pair_differences
 from workflow.scene_file import read_scene

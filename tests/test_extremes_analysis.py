@@ -8,7 +8,7 @@ from conftest import SHARED_STEPS
 
 from analysis import Snapshot, find_force_chains
 from analysis.stress import principal_stresses
-from builders import chain_pairs, line, normal_contacts, random_packing
+from analysis.testing import chain_pairs, line, normal_contacts, random_packing
 
 
 def chain_sets(result):

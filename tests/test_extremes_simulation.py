@@ -19,19 +19,22 @@ import pytest
 from analysis import find_force_chains
 from analysis.errors import InputError
 from analysis.reference import reference_force_chains
-from analysis.run_folder import read_run
+from analysis.runs.folder import read_run
 from forcechains import cli
 from workflow.lammps import commands as lammps_commands
 from workflow.liggghts import commands as liggghts_commands
 from workflow.liggghts import data as liggghts_data
 from workflow.fill import overlap_energy, pair_overlaps
-from workflow.contact import matched_model
+from workflow.contact import law_of, matched_model
+from workflow.engines import engine_named
 from workflow.restitution import damping_ratio, lammps_coefficient
-from analysis.run_folder import POSITIONS_FILE, snapshot_stem
+from analysis.runs.folder import POSITIONS_FILE, snapshot_stem
 from workflow.scene_file import read_scene
 from workflow.stability import MAX_OVERLAP, check_stability
 
 from workflow_fixtures import hexagonal_bed, packing_scene, positions_variant, random_bed, variant, write_positions
+
+LAMMPS = engine_named("lammps")
 
 
 R = 2.0**-9
@@ -278,8 +281,9 @@ def test_initial_overlap_energy_is_half_kn_delta_squared(tmp_path):
     scene = read_scene(positions_variant(tmp_path / "s.toml", "p.csv", drop=("punch",)))
     pairs, overlap = pair_overlaps(scene.fill.positions.centres, scene.fill.positions.radii)
     assert pairs.tolist() == [[0, 1], [1, 2]] and overlap == pytest.approx([delta, 2 * delta], rel=1e-9)
-    assert overlap_energy(scene) == pytest.approx(0.5 * scene.contact.kn * 5 * delta**2, rel=1e-9)
-    assert overlap_energy(read_scene(variant(tmp_path / "grid.toml"))) == 0.0
+    assert overlap_energy(scene, law_of(scene)) == pytest.approx(0.5 * scene.contact.kn * 5 * delta**2, rel=1e-9)
+    grid = read_scene(variant(tmp_path / "grid.toml"))
+    assert overlap_energy(grid, law_of(grid)) == 0.0
 
 
 def test_run_folder_holds_the_positions_and_resumes_from_them(tmp_path):
@@ -315,18 +319,24 @@ def test_run_folder_holds_the_positions_and_resumes_from_them(tmp_path):
 def test_side_friction_reaches_the_side_walls_only(tmp_path):
     """[walls] side_friction is the side walls' friction in both engines' inputs; by default it is wall_friction.
 
-    LAMMPS: ``fix sides`` gets it, ``fix bottom`` and the punch keep
-    wall_friction. LIGGGHTS: the side walls become atom type 3, whose
+    LAMMPS: ``fix sides`` gets it (``${mu_side}``), ``fix bottom`` and the
+    punch keep wall_friction (``${mu_wall}``). LIGGGHTS: the side walls become atom type 3, whose
     friction matrix entries with the disks are side_friction; without it the
     input keeps two types.
     """
     scene = read_scene(variant(tmp_path / "s.toml", walls={"side_friction": 0.0}))
-    text = lammps_commands.input_script(scene)
-    assert re.search(r"fix sides all wall/gran granular .*linear_history \S+ \S+ 0\.0 .*xplane", text)
-    assert re.search(r"fix bottom all wall/gran granular .*linear_history \S+ \S+ 0\.1 .*yplane", text)
-    assert re.search(r"fix punch all wall/gran/region granular .*linear_history \S+ \S+ 0\.1 ", text)
-    default = lammps_commands.input_script(read_scene(variant(tmp_path / "d.toml")))
-    assert default == lammps_commands.input_script(read_scene(variant(tmp_path / "d.toml", walls={"side_friction": 0.1})))
+    text = LAMMPS.input_script(scene)
+    assert re.search(r"^variable mu_side +string 0\.0 ", text, re.M) and re.search(r"^variable mu_wall +string 0\.1 ", text, re.M)
+    assert "fix sides all wall/gran granular ${model} ${mu_side} xplane" in text
+    assert "fix bottom all wall/gran granular ${model} ${mu_wall} yplane" in text
+    assert "fix punch all wall/gran/region granular ${model} ${mu_wall} region" in text
+
+    def commands_of(scene_file):  # the script's commands, without its comments (the numbers' sources differ)
+        lines = (line.split("#")[0].rstrip() for line in LAMMPS.input_script(read_scene(scene_file)).splitlines())
+        return [line for line in lines if line]
+
+    default = commands_of(variant(tmp_path / "d.toml"))
+    assert default == commands_of(variant(tmp_path / "d.toml", walls={"side_friction": 0.1}))
     with pytest.raises(InputError, match=r"\[walls\] side_friction needs sides = true"):
         read_scene(variant(tmp_path / "p.toml", walls={"sides": False, "side_friction": 0.0}))
 

@@ -1,10 +1,11 @@
-"""The factor study: its plan, the LAMMPS-only preparation settings, its measurements and a tiny real study."""
+"""The factor study (forcechains.study.factors): its plan, the LAMMPS-only preparation settings, its measurements and a tiny real study."""
 
 from __future__ import annotations
 
 import copy
 import csv
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,11 +13,10 @@ import pytest
 from analysis import find_force_chains
 from analysis.errors import InputError
 from analysis.snapshot import Snapshot
-from forcechains.study.factor_measure import _crossing, alignment, bed, under_punch_column
-from forcechains.study.factor_tables import differs, summarise
-from forcechains.study.factors import ROLLING_DT_DIVISOR, WB_DT_DIVISOR, FactorOptions, factor_plan, factor_runs
+from forcechains.study.factors.measure import _crossing, alignment, bed, under_punch_column
+from forcechains.study.factors.plan import ROLLING_DT_DIVISOR, WB_DT_DIVISOR, FactorOptions, plan
+from forcechains.study.factors.tables import differs, summarise
 from workflow.engines import engine_named
-from workflow.lammps import commands
 from workflow.scene_file import parse_scene
 
 from workflow_fixtures import scene_data, variant
@@ -25,7 +25,7 @@ from workflow_fixtures import scene_data, variant
 def test_every_factor_changes_one_thing_and_passes_its_engines_guards():
     """Each factor's runs differ from the same-seed base run only in what the factor says (and depths, dt)."""
     data = scene_data("punch-default")
-    factors = {factor.name: factor for factor in factor_plan(data)}
+    factors = {factor.name: factor for factor in plan(data).factors}
     base = factors["base"].runs[0].data
     assert base["punch"]["depths"][-1] == pytest.approx(0.20) and len(base["punch"]["depths"]) == 21
     dt = data["numerics"]["timestep"]
@@ -57,8 +57,8 @@ def test_every_factor_changes_one_thing_and_passes_its_engines_guards():
 
 
 def test_branches_start_from_their_seeds_base_and_first_seeds_run_first():
-    factors = factor_plan(scene_data("punch-default"))
-    runs = factor_runs(factors)
+    study = plan(scene_data("punch-default"))
+    factors, runs = study.factors, study.runs()
     assert [run.folder for run in runs[:3]] == ["base-seed-1", "base-seed-2", "base-seed-3"]
     for run in runs:
         seed = run.data["scene"]["seed"]
@@ -73,14 +73,14 @@ def test_branches_start_from_their_seeds_base_and_first_seeds_run_first():
 def test_plan_refuses_what_it_cannot_vary():
     data = scene_data("punch-default")
     with pytest.raises(InputError, match="unknown factor"):
-        factor_plan(data, FactorOptions(factors=("gravity",)))
+        plan(data, FactorOptions(factors=("gravity",)))
     matched = scene_data("punch-default-matched")
     with pytest.raises(InputError, match="LAMMPS route"):
-        factor_plan(matched)
+        plan(matched)
     no_punch = copy.deepcopy(data)
     del no_punch["punch"]
     with pytest.raises(InputError, match=r"\[punch\]"):
-        factor_plan(no_punch)
+        plan(no_punch)
 
 
 def test_preparation_settings_are_read_checked_and_lammps_only(tmp_path):
@@ -101,17 +101,19 @@ def test_preparation_settings_are_read_checked_and_lammps_only(tmp_path):
 
 
 def test_lammps_input_holds_the_preparation_settings_in_the_settle_phases_only():
+    lammps = engine_named("lammps")
     scene = parse_scene({**scene_data(), "fill": {"friction": 0.0}, "settle": {**scene_data()["settle"], "damping": 0.02}})
-    script = commands.input_script(scene).splitlines()
+    script = lammps.input_script(scene).splitlines()
     viscous = [k for k, line in enumerate(script) if line.startswith("fix settle_damping all viscous 0.02")]
     unfix = [k for k, line in enumerate(script) if line == "unfix settle_damping"]
     assert len(viscous) == len(unfix) == 2 and all(a < b for a, b in zip(viscous, unfix))
-    frictions = [line.split("linear_history")[1].split()[2] for line in script if line.startswith("pair_coeff")]
-    assert frictions == ["0.1", "0.0", "0.1"]  # the scene's, the pour's, the scene's again before the levelling
+    strings = {line.split()[1]: line.split()[3] for line in script if line.startswith("variable") and " string " in line}
+    pair_coeffs = [(k, strings[line.split()[-1].strip("${}")]) for k, line in enumerate(script)
+                   if line.startswith("pair_coeff")]  # the friction is the last word: a string variable
+    assert [mu for _, mu in pair_coeffs] == ["0.1", "0.0", "0.1"]  # the scene's, the pour's, the scene's again
     level = next(k for k, line in enumerate(script) if line.startswith("delete_atoms"))
-    assert next(k for k, line in enumerate(script) if line.startswith("pair_coeff") and "0.1 rolling" in line
-                and k > viscous[0]) < level
-    plain = commands.input_script(parse_scene(scene_data()))
+    assert viscous[0] < pair_coeffs[2][0] < level  # ... before the levelling
+    plain = lammps.input_script(parse_scene(scene_data()))
     assert "viscous" not in plain and plain.count("pair_coeff") == 1
 
 
@@ -128,8 +130,8 @@ def test_alignment_of_a_straight_loaded_line_is_perfect():
     """Along a line of disks loaded end to end, sigma3 lies on the line: |cos| = 1, no spread, tilt known."""
     direction = np.array([math.cos(math.radians(30.0)), math.sin(math.radians(30.0))])
     snapshot = _line_of_disks(6, direction)
-    result = find_force_chains(snapshot)
-    result.high_stress[:] = True  # every disk, for the test of the measure alone
+    found = find_force_chains(snapshot)
+    result = replace(found, high_stress=np.ones_like(found.high_stress))  # every disk, for the measure alone
     measured = alignment(snapshot, result)
     assert measured["mean_abs_cos"] == pytest.approx(1.0) and measured["within_45"] == 1.0
     assert measured["direction_spread_deg"] == pytest.approx(0.0, abs=1e-6)

@@ -1,4 +1,4 @@
-"""A foreign run folder (``run.toml`` and CSV snapshots, `analysis.foreign_run`) is a run like ours.
+"""A foreign run folder (``run.toml`` and CSV snapshots, `analysis.runs.foreign`) is a run like ours.
 
 Built here from synthetic packings, no engine: `analysis.read_run`, ``forcechains analyze``, ``track``,
 ``report`` and ``compare`` take it as they take a run folder of ours, and each malformed folder is one message.
@@ -15,7 +15,8 @@ import pytest
 
 from analysis import InputError, find_force_chains, read_run
 from analysis.io.csvfile import write_csv
-from builders import random_packing, write_run_folder
+from analysis.testing import random_packing
+from builders import write_run_folder
 
 DEPTHS = (0.0, 0.01, 0.02)
 MANIFEST = 'thickness = 0.0254\nengine = "in-house"\nname = "theirs"\nbed_height = 16.0\nbox = [-3.0, 20.0, -3.0, 20.0]\n'

@@ -36,3 +36,11 @@ def test_every_frame_in_parallel_equals_each_frame_alone(tmp_path, shared_data):
 def test_out_dir_needs_an_engine_format(tmp_path):
     done = forcechains("--particles", "p.csv", "--contacts", "c.csv", "--out-dir", str(tmp_path))
     assert done.returncode == 2 and "--out-dir" in done.stderr
+
+
+def test_first_wall_id_and_its_old_name():
+    from forcechains.cli import build_parser
+
+    for flag in ("--first-wall-id", "--mesh-wall-id"):
+        args = build_parser().parse_args(["analyze", "--format", "liggghts", flag, "-3"])
+        assert args.first_wall_id == -3

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from analysis import InputError, Snapshot, find_force_chains, read_csv
 from analysis.reference import reference_force_chains
 from analysis.stress import particle_stress
-from builders import random_packing
+from analysis.testing import random_packing
 
 PARTICLES = "id,x,y,radius\n1,0,0,1\n2,0,1.98,1\n3,0,3.96,1\n4,0,5.94,1\n5,20,0,1\n6,24,0,1\n7,28,0,1\n"
 WALL = "1,-1,0,15,0,-1\n"  # the bottom wall pushes disk 1 up at its lowest point

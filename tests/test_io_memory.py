@@ -1,7 +1,7 @@
 """What reading a dump costs in memory: the final arrays and one piece of text, no parse buffer kept.
 
 The dumps are LIGGGHTS-format files of a synthetic packing
-(`benchmarks.dumps.liggghts_dumps`). A read is checked in a fresh
+(`devtools.dumps.liggghts_dumps`). A read is checked in a fresh
 process (peak resident size, pyarrow's peak) and in this one (what NumPy
 allocates, what pyarrow keeps), and reading in many small pieces gives the
 same snapshot as in one, multi-frame files and row-count errors included.
@@ -19,10 +19,10 @@ import numpy as np
 import pyarrow as pa
 import pytest
 
-import analysis.io.blocks as blocks
+import analysis.io.text.blocks as blocks
 from analysis import InputError, Snapshot
 from analysis.io.liggghts import iter_liggghts_frames, read_liggghts
-from benchmarks.dumps import liggghts_dumps
+from devtools.dumps import liggghts_dumps
 
 ROOT = Path(__file__).resolve().parents[1]
 N_PARTICLES = 50_000
@@ -30,9 +30,9 @@ N_PARTICLES = 50_000
 PROBE = r"""
 import json, sys
 import numpy as np, pyarrow as pa
-import analysis.io.blocks as blocks
+import analysis.io.text.blocks as blocks
 from analysis.io.liggghts import read_liggghts
-from benchmarks.procfs import reset_peak, status
+from devtools.procfs import reset_peak, status
 blocks.CHUNK_BYTES = int(sys.argv[5])
 read_liggghts(sys.argv[3], sys.argv[4])  # warm: imports, allocators
 baseline = status('VmRSS:')

@@ -12,10 +12,10 @@ import pytest
 
 from analysis import InputError, find_force_chains
 from analysis.io.columns import PROJECT_CONTACT_HEADER, PROJECT_WALL_FIELDS
-from analysis.run_folder import WALL_IDS
-from analysis.io.dump import first_frame
+from analysis.runs.folder import WALL_IDS
+from analysis.io.text.dump import first_frame
 from analysis.io.lammps import read_lammps
-from analysis.run_folder import read_run_scene, read_snapshot_file
+from analysis.runs.folder import read_run_scene, read_snapshot_file
 from conftest import INPUTS, ROOT
 EXPLICIT_COLUMNS = (
     "id1=c_pair_atoms[1],id2=c_pair_atoms[2],fx=c_pair_force[1]+c_pair_force[3],fy=c_pair_force[2]+c_pair_force[4]"

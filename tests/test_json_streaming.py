@@ -22,8 +22,8 @@ import analysis.finder
 from analysis import find_force_chains
 from analysis.finder import ForceChains
 from analysis.io.liggghts import read_liggghts
-from analysis.run_folder import read_analysis, write_analysis
-from builders import random_packing
+from analysis.runs.folder import read_analysis, write_analysis
+from analysis.testing import random_packing
 from conftest import SHARED_DATA, SHARED_STEPS, needs_shared_data
 
 PIECES = (1, 2, 7, analysis.finder.JSON_ITEMS)
@@ -135,7 +135,7 @@ def test_a_failing_stream_leaves_the_previous_file_and_no_temporary(tmp_path):
 
 
 def test_streaming_does_not_build_the_document(tmp_path):
-    from benchmarks.packing import synthetic_packing
+    from analysis.testing import synthetic_packing
 
     result = find_force_chains(synthetic_packing(200_000))
     tracemalloc.start()

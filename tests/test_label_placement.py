@@ -99,7 +99,7 @@ def test_skipped_points_and_mismatched_lengths():
 
 def test_the_study_figure_from_its_committed_table(tmp_path):
     """pareto.png redrawn from docs/study/study.csv: its labels overlap nothing, in the figure as saved."""
-    from forcechains.study.tables import CSV_FILE, pareto_figure, read_rows, redraw_pareto
+    from forcechains.study.speed.tables import CSV_FILE, pareto_figure, read_rows, redraw_pareto
 
     table = Path(__file__).resolve().parents[1] / "docs" / "study" / CSV_FILE
     rows = read_rows(table)

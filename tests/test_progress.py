@@ -8,15 +8,15 @@ closed, so each line of stderr is one bar; its last state follows the last
 import numpy as np
 import pytest
 
-from analysis.runner import AnalysisOptions, ChainAnalysis, engine_frames
-from builders import random_packing
+from analysis.runs.runner import AnalysisOptions, ChainAnalysis, engine_frames
+from analysis.testing import random_packing
 
 STEPS = (0, 100, 200, 300, 400)
 
 
 def bars(stderr: str) -> list[str]:
     """The final state of each progress bar in `stderr`."""
-    return [line.rsplit("\r", 1)[-1] for line in stderr.split("\n") if "analyse" in line]  # not splitlines: it splits at \r
+    return [line.rsplit("\r", 1)[-1] for line in stderr.split("\n") if "analyze" in line]  # not splitlines: it splits at \r
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -28,7 +28,7 @@ def test_a_batched_run_draws_one_bar_and_keeps_the_frame_order(lazy, workers, tm
     drawn = bars(capsys.readouterr().err)
     assert len(drawn) == 1, drawn
     bar = drawn[0]
-    assert bar.startswith("analyse: ")
+    assert bar.startswith("analyze: ")
     assert (f"{len(STEPS)}frame [" if lazy else f"{len(STEPS)}/{len(STEPS)} [") in bar
     assert [row["timestep"] for row in rows] == list(STEPS)
     assert sorted(path.name for path in tmp_path.glob("step-*.json")) == sorted(f"step-{s}.json" for s in STEPS)

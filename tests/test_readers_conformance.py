@@ -7,6 +7,8 @@ NPZ, and read back: the fields the format carries are exact (MDAnalysis:
 positions and velocities to float32 precision), the chains the same. Then
 the frame iterators in the sense of MDAnalysis' reader conformance: number
 of frames, iteration and random access by timestep in multi-frame files.
+Both suites run over the registry (`analysis.io.READERS`): a registered
+reader with no route here fails them.
 """
 
 from __future__ import annotations
@@ -18,14 +20,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import InputError, Snapshot, find_force_chains, read_csv
+from analysis import InputError, Snapshot, find_force_chains
+from analysis.io import READERS
 from analysis.io.columns import PROJECT_WALL_FIELDS
-from analysis.io.lammps import iter_lammps_frames, read_lammps
+from analysis.io.lammps import iter_lammps_frames
 from analysis.io.liggghts import LiggghtsLayout, iter_liggghts_frames, liggghts_columns, read_liggghts
 from analysis.projection import project_to_plane
 from analysis.io.csvfile import write_csv as write_interchange
-from analysis.run_folder import read_snapshot_file, write_snapshot
-from builders import random_packing
+from analysis.runs.folder import read_snapshot_file, write_snapshot
+from analysis.testing import random_packing
 from conftest import SHARED_DATA, needs_shared_data
 
 AXES = ("x", "y", "z")
@@ -181,29 +184,29 @@ def write_frames(folder: Path, stem: str, frames: list[dict[str, str]]) -> dict[
 
 
 def via_csv(snapshot: Snapshot, folder: Path) -> Snapshot:
-    return read_csv(*write_csv(snapshot, folder), box=snapshot.box, periodic=snapshot.periodic)  # --box, --periodic
+    read = READERS["csv"].read
+    return read(*write_csv(snapshot, folder), box=snapshot.box, periodic=snapshot.periodic)  # --box, --periodic
 
 
 def via_lammps(snapshot: Snapshot, folder: Path) -> Snapshot:
     files = write_frames(folder, "lammps", [lammps_frames(snapshot)])
     pairs, walls = lammps_mappings(snapshot.dimension, snapshot.contact_points is not None)
-    return read_lammps(files["atoms"], files["pairs"], pairs, files["walls"], walls)
+    return READERS["lammps"].read(files["atoms"], files["pairs"], columns=pairs, walls=files["walls"],
+                                  wall_columns=walls)
 
 
 def via_liggghts(snapshot: Snapshot, folder: Path) -> Snapshot:
     files = write_frames(folder, "liggghts", [liggghts_frames(snapshot)])
-    read = read_liggghts(files["atoms"], files["pairs"], files["walls"], keywords=pair_keywords(snapshot),
-                         wall_keywords=WALL_KEYWORDS)
+    read = READERS["liggghts"].read(files["atoms"], files["pairs"], walls=files["walls"],
+                                    keywords=pair_keywords(snapshot), wall_keywords=WALL_KEYWORDS)
     return project_to_plane(read, "xy") if snapshot.dimension == 2 else read
 
 
 def via_mdanalysis(snapshot: Snapshot, folder: Path) -> Snapshot:
     pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
-    from analysis.io.mdanalysis import read_mdanalysis
-
     files = write_frames(folder, "mdanalysis", [lammps_frames(snapshot, for_mdanalysis=True)])
     pairs, _ = lammps_mappings(3, snapshot.contact_points is not None)
-    read = read_mdanalysis(files["atoms"], files["pairs"], pairs)  # walls: the per-atom file's f_bottom columns
+    read = READERS["mdanalysis"].read(files["atoms"], files["pairs"], columns=pairs)  # walls: f_bottom columns
     return project_to_plane(read, "xy") if snapshot.dimension == 2 else read
 
 
@@ -221,6 +224,15 @@ CARRIES = {
     "npz": ("positions", "radii", "velocities", "contact_points", "box", "periodic"),
 }
 """Fields each route gives exactly, besides ids, pairs, forces and wall contacts (all routes)."""
+
+
+def test_every_registered_reader_has_a_route():
+    assert set(READERS) <= set(ROUTES), f"readers with no conformance route: {sorted(set(READERS) - set(ROUTES))}"
+    assert set(ROUTES) - set(READERS) == {"npz"}  # the run folder's own file, read by analysis.runs.folder
+    assert {name for name, reader in READERS.items() if reader.frames is not None} == set(FRAME_READERS)
+    for reader in READERS.values():
+        assert {"keep_zero_force", "touching_tolerance"} <= set(reader.options), reader.name
+        assert reader.frames is None or "timestep" in reader.options, reader.name
 
 
 def by_id(snapshot: Snapshot) -> dict[str, np.ndarray]:
@@ -293,21 +305,34 @@ def multi_frame(tmp_path_factory) -> dict[str, dict[str, Path]]:
     return {name: write_frames(folder, name, list(map(writer, frames, TIMESTEPS))) for name, writer in writers.items()}
 
 
+def registered(name: str, *arguments, **options) -> tuple[Callable, Callable]:
+    """(iterate(timesteps=...), read(timestep=...)) of the registered reader `name` over the files `arguments`."""
+    reader = READERS[name]
+    return partial(reader.frames, *arguments, **options), partial(reader.read, *arguments, **options)
+
+
 def lammps_reader(files: dict[str, Path]) -> tuple[Callable, Callable]:
-    """(iterate(timesteps=...), read(timestep=...)) over LAMMPS dumps of `lammps_frames`."""
+    """Over LAMMPS dumps of `lammps_frames`."""
     pairs, walls = lammps_mappings(2, True)
-    arguments = (files["atoms"], files["pairs"], pairs, files["walls"], walls)
-    return partial(iter_lammps_frames, *arguments), partial(read_lammps, *arguments)
+    return registered("lammps", files["atoms"], files["pairs"], columns=pairs, walls=files["walls"],
+                      wall_columns=walls)
 
 
 def liggghts_reader(files: dict[str, Path]) -> tuple[Callable, Callable]:
-    """(iterate(timesteps=...), read(timestep=...)) over LIGGGHTS dumps of `liggghts_frames`."""
-    arguments = (files["atoms"], files["pairs"], files["walls"])
-    options = {"keywords": PAIR_KEYWORDS, "wall_keywords": WALL_KEYWORDS}
-    return partial(iter_liggghts_frames, *arguments, **options), partial(read_liggghts, *arguments, **options)
+    """Over LIGGGHTS dumps of `liggghts_frames`."""
+    return registered("liggghts", files["atoms"], files["pairs"], walls=files["walls"], keywords=PAIR_KEYWORDS,
+                      wall_keywords=WALL_KEYWORDS)
 
 
-READERS = {"lammps": lammps_reader, "liggghts": liggghts_reader}
+def mdanalysis_reader(files: dict[str, Path]) -> tuple[Callable, Callable]:
+    """Over the MDAnalysis-ready dumps (walls in the per-atom file's ``f_bottom`` columns)."""
+    pytest.importorskip("MDAnalysis", reason="MDAnalysis is not installed")
+    return registered("mdanalysis", files["atoms"], files["pairs"], columns=lammps_mappings(3, True)[0])
+
+
+FRAME_READERS = {"lammps": lammps_reader, "liggghts": liggghts_reader, "mdanalysis": mdanalysis_reader}
+FLOAT32_FIELDS = {"mdanalysis": ("positions", "velocities", "contact_points", "wall_points")}
+"""Fields a reader gives to float32 precision only (compared to it), besides the exact ones."""
 
 
 def assert_same_snapshot(a: Snapshot, b: Snapshot) -> None:
@@ -318,15 +343,21 @@ def assert_same_snapshot(a: Snapshot, b: Snapshot) -> None:
             np.testing.assert_array_equal(value, getattr(b, name), err_msg=name)
 
 
-@pytest.mark.parametrize("engine", sorted(READERS))
+@pytest.mark.parametrize("engine", sorted(FRAME_READERS))
 def test_number_of_frames_and_iteration(engine, multi_frame):
-    iterate, _ = READERS[engine](multi_frame[engine])
+    iterate, _ = FRAME_READERS[engine](multi_frame[engine])
     frames = list(iterate())
     assert [frame.timestep for frame in frames] == list(TIMESTEPS)  # n_frames, in file order
     expected = moving(synthetic(2))
     for frame, reference in zip(frames, expected):
         read = project_to_plane(frame.snapshot) if engine == "liggghts" else frame.snapshot
-        np.testing.assert_array_equal(read.positions, reference.positions)
+        if "positions" in FLOAT32_FIELDS.get(engine, ()):
+            order = np.argsort(read.ids)
+            scale = np.abs(reference.positions).max() + np.abs(reference.box).max()
+            np.testing.assert_allclose(read.positions[order], reference.positions[np.argsort(reference.ids)],
+                                       rtol=0, atol=8 * FLOAT32 * scale)
+        else:
+            np.testing.assert_array_equal(read.positions, reference.positions)
         np.testing.assert_array_equal(read.forces, reference.forces)
     for first, again in zip(frames, iterate()):  # a second iteration reads the same
         assert first.timestep == again.timestep
@@ -334,9 +365,9 @@ def test_number_of_frames_and_iteration(engine, multi_frame):
     assert [frame.timestep for frame in iterate(timesteps={1000, 250, 7})] == [250, 1000]
 
 
-@pytest.mark.parametrize("engine", sorted(READERS))
+@pytest.mark.parametrize("engine", sorted(FRAME_READERS))
 def test_random_access_by_timestep(engine, multi_frame):
-    iterate, read = READERS[engine](multi_frame[engine])
+    iterate, read = FRAME_READERS[engine](multi_frame[engine])
     frames = {frame.timestep: frame.snapshot for frame in iterate()}
     for timestep in (1000, 0, 500, 250, 1000):
         assert_same_snapshot(read(timestep=timestep), frames[timestep])
@@ -387,3 +418,17 @@ def test_shared_dataset_as_one_multi_frame_run(tmp_path):
         theirs = read_mdanalysis(universe, pairs, LiggghtsLayout(), frame=index)
         np.testing.assert_array_equal(theirs.ids[theirs.pairs], alone.ids[alone.pairs])
         assert [c.tolist() for c in find_force_chains(theirs).chains] == [c.tolist() for c in find_force_chains(alone).chains]
+
+
+def test_old_keyword_names_still_read(tmp_path):
+    snapshot = synthetic(2)
+    particles, contacts = write_csv(snapshot, tmp_path)
+    with pytest.warns(DeprecationWarning, match="'particles_path' is now called 'particles'"):
+        old = READERS["csv"].read(particles_path=particles, contacts_path=contacts)
+    assert_same_snapshot(old, READERS["csv"].read(particles, contacts))
+    files = write_frames(tmp_path, "liggghts", [liggghts_frames(snapshot)])
+    with pytest.warns(DeprecationWarning, match="'pairs' is now called 'contacts'"):
+        old = read_liggghts(files["atoms"], pairs=files["pairs"], keywords=pair_keywords(snapshot))
+    assert_same_snapshot(old, read_liggghts(files["atoms"], files["pairs"], keywords=pair_keywords(snapshot)))
+    with pytest.raises(TypeError, match="'pairs' is the old name of 'contacts'"):
+        read_liggghts(files["atoms"], pairs=files["pairs"], contacts=files["pairs"])

@@ -23,10 +23,11 @@ from analysis.chains import find_links, start_order, strong_network, walk_chains
 from analysis.finder import ForceChains
 from analysis.readings import band_index, contact_degree, reorder_starts, step3_candidates
 from analysis.reference import reference_force_chains
-from analysis.runner import AnalysisOptions
+from analysis.runs.runner import AnalysisOptions
 from analysis.stats import chain_statistics, strong_network_structure
 from analysis.stress import particle_stress, principal_stresses
-from builders import chain_pairs, line, normal_contacts, random_packing, write_csv_files
+from analysis.testing import chain_pairs, line, normal_contacts, random_packing
+from builders import write_csv_files
 
 
 def chain_sets(result):
@@ -377,12 +378,12 @@ def test_the_flags_reach_the_result(tmp_path):
 
 def test_analysis_options_pass_the_readings_on():
     snapshot = random_packing(np.random.default_rng(6), 8, 8)
-    options = AnalysisOptions(step3="linked", start_order="id", start_seed=3, strong_bands=2)
-    result = options.analyse(snapshot, 1.0)
+    options = AnalysisOptions(step3="linked", start="id", start_seed=3, strong_bands=2)
+    result = options.analyze(snapshot, 1.0)
     expected = find_force_chains(snapshot, step3="linked", start="id", start_seed=3, strong_bands=2)
     assert (result.step3, result.start, result.start_seed, result.strong_bands) == ("linked", "id", 3, 2)
     assert chain_lists(result) == chain_lists(expected)
-    assert AnalysisOptions().analyse(snapshot, 1.0).to_json() == find_force_chains(snapshot).to_json()
+    assert AnalysisOptions().analyze(snapshot, 1.0).to_json() == find_force_chains(snapshot).to_json()
 
 
 @pytest.mark.parametrize("flag, value, message", [

@@ -6,7 +6,8 @@ import sys
 
 import numpy as np
 
-from builders import random_packing, write_run_folder
+from analysis.testing import random_packing
+from builders import write_run_folder
 
 SCENE = """[scene]
 name = "built"

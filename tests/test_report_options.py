@@ -1,8 +1,8 @@
 """The report draws the analysis it reports: the maps use the options the analysis documents record (issue 19).
 
 Run folders are built without an engine (`test_report.build_run`), analysed
-with `analysis.runner.analyze_run` and reported in this process, the map
-functions of `analysis.plots` wrapped to catch the `ForceChains` they draw.
+with `analysis.runs.runner.analyze_run` and reported in this process, the map
+functions of `forcechains.figures.paper` wrapped to catch the `ForceChains` they draw.
 """
 
 import json
@@ -11,22 +11,22 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-import analysis.plots
+import forcechains.figures.paper as paper_figures
 from analysis.finder import find_force_chains
-from analysis.run_folder import analysis_path, read_analysis, read_run_analyses, read_snapshot_file, snapshot_path
-from analysis.runner import AnalysisOptions, analyze_run
+from analysis.runs.folder import analysis_path, read_analysis, read_run_analyses, read_snapshot_file, snapshot_path
+from analysis.runs.runner import AnalysisOptions, analyze_run
 from forcechains.cli import main
 from test_report import build_run
 
 DEPTHS = (0.0, 0.01, 0.02)
 """The depths of `build_run`; the maps are those of the deepest."""
 MAPS = ("sigma3_field", "sigma3_directions", "chain_particles")
-"""The figures of `analysis.plots` drawn from a `ForceChains`."""
+"""The figures of `forcechains.figures.paper` drawn from a `ForceChains`."""
 OPTIONS = {
     "alpha 30": AnalysisOptions(alpha=30.0),
     "branching all": AnalysisOptions(branching="all"),
     "no mean filter": AnalysisOptions(mean_filter=False),
-    "readings": AnalysisOptions(step3="literal", start_order="random", start_seed=3, strong_bands=2),
+    "readings": AnalysisOptions(step3="literal", start="random", start_seed=3, strong_bands=2),
     "region following the punch": AnalysisOptions(region=((2.0, 2.0), (16.0, 16.0)), follow_punch=True),
 }
 HEADER = {
@@ -43,11 +43,11 @@ def drawn(monkeypatch) -> list:
     """The `ForceChains` of every map the report draws, in drawing order."""
     results = []
     for name in MAPS:
-        def capture(path, snapshot, result, *args, _draw=getattr(analysis.plots, name), **kwargs):
+        def capture(path, snapshot, result, *args, _draw=getattr(paper_figures, name), **kwargs):
             results.append(result)
             return _draw(path, snapshot, result, *args, **kwargs)
 
-        monkeypatch.setattr(analysis.plots, name, capture)
+        monkeypatch.setattr(paper_figures, name, capture)
     return results
 
 
@@ -70,10 +70,10 @@ def test_the_maps_are_drawn_with_the_options_of_the_analysis(case, tmp_path, dra
         assert json.loads(json.dumps(result.stats)) == document["stats"]  # the region's particles, shifted
         assert (result.alpha, result.branching, result.mean_filter) == (options.alpha, options.branching,
                                                                           options.mean_filter)
-        assert (result.step3, result.start, result.strong_bands) == (options.step3, options.start_order,
+        assert (result.step3, result.start, result.strong_bands) == (options.step3, options.start,
                                                                      options.strong_bands)
     _, snapshot = read_snapshot_file(snapshot_path(run, DEPTHS[-1]))
-    unshifted = replace(options, follow_punch=False).analyse(snapshot, 1.0)
+    unshifted = replace(options, follow_punch=False).analyze(snapshot, 1.0)
     default = find_force_chains(snapshot, thickness=1.0)
     assert json.loads(json.dumps(unshifted.stats if options.follow_punch else default.stats)) != document["stats"]
     assert HEADER[case] in (run / "report" / "report.md").read_text().split("\n")[2]

@@ -5,7 +5,8 @@ import subprocess
 import sys
 
 import pytest
-from builders import random_packing, write_csv_files
+from analysis.testing import random_packing
+from builders import write_csv_files
 
 HEAVY = ("matplotlib", "scipy.stats", "lammps", "mpi4py", "dask", "numba")
 """Modules that neither the analysis package nor an ``analyze`` of one snapshot may import."""

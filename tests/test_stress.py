@@ -10,7 +10,7 @@ from hypothesis.extra import numpy as hnp
 
 from analysis import Snapshot
 from analysis.stress import particle_stress, particle_volumes, principal_stresses
-from builders import random_packing
+from analysis.testing import random_packing
 
 
 def two_disks(contact_points=None):

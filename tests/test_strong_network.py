@@ -18,12 +18,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from analysis import find_force_chains
-from analysis.compare import compare
-from analysis.reference import _strong_network_structure
-from analysis.run_folder import analysis_path, read_analysis, read_snapshot_file, snapshot_path, write_analysis
-from analysis.runner import analyze_run
+from analysis.runs.compare import compare
+from analysis.reference.finder import _strong_network_structure
+from analysis.runs.folder import analysis_path, read_analysis, read_snapshot_file, snapshot_path, write_analysis
+from analysis.runs.runner import analyze_run
 from analysis.stats import strong_network_structure
-from builders import chain_pairs, line, normal_contacts, random_packing
+from analysis.testing import chain_pairs, line, normal_contacts, random_packing
 from forcechains.cli import main
 from test_report import SCENE, build_run
 

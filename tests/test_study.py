@@ -1,4 +1,4 @@
-"""`forcechains study`: its error measures on known cases, its plan, and one small real study."""
+"""`forcechains study`: the speed study's error measures on known cases, its plan, one small real study; the scene loader."""
 
 from __future__ import annotations
 
@@ -10,12 +10,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from analysis import accuracy
+from analysis.runs import accuracy
 from analysis.snapshot import Snapshot
 from workflow.scene_file import parse_scene
 from workflow.stability import stability
-from forcechains.study.tables import pareto_front
-from forcechains.study.plan import PlanOptions, plan, scaled, softened, with_dt_ratio
+from forcechains.study.scenes import read_scene_data
+from forcechains.study.speed.plan import SpeedOptions, plan, scaled, softened, with_dt_ratio
+from forcechains.study.speed.tables import pareto_front
 
 from conftest import INPUTS
 from workflow_fixtures import scene_data
@@ -118,7 +119,7 @@ def test_plan_variants_change_only_what_they_say():
 def test_plan_shares_runs_and_starts_branches_from_the_base():
     """Each distinct simulation runs once; the Table I settings are the base scene itself, shortened."""
     data = scene_data("punch-default")
-    study = plan(data, PlanOptions())
+    study = plan(data, SpeedOptions())
     runs = study.runs()
     assert runs[0] is study.base and len({r.folder for r in runs}) == len(runs)
     assert study.base.data["punch"]["depths"] == [0.0, 0.01, 0.02]
@@ -162,3 +163,19 @@ def test_study_of_the_tiny_scene_writes_its_tables(tmp_path, capsys):
     assert (out / "pareto.png").stat().st_size > 0
     assert "Time step" in (out / "study.md").read_text()
     assert "dt-0.2500-forced: refused" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("plan_name", ["speed", "factors", "spacing"])
+def test_every_plan_reads_its_scene_with_one_loader_and_one_error_style(tmp_path, capsys, plan_name):
+    """A missing or broken scene file: one line, the same for every plan, exit status 2, nothing run."""
+    from forcechains import cli
+
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[scene\nname = 1\n")
+    for scene, message in ((tmp_path / "missing.toml", "no such scene file"), (broken, "not valid TOML: ")):
+        status = cli.main(["study", str(scene), "--plan", plan_name, "--work", str(tmp_path / "work"),
+                           "--out", str(tmp_path / "out")])
+        err = capsys.readouterr().err
+        assert status == 2 and err.startswith(f"forcechains study: error: {scene}: {message}") and err.count("\n") == 1
+    assert not (tmp_path / "work").exists() and not (tmp_path / "out").exists()
+    assert read_scene_data(INPUTS / "punch-tiny.toml")["scene"]["name"] == "punch-tiny"

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from analysis.region import under_punch_box
-from analysis.run_folder import (
+from analysis.runs.folder import (
     ANALYSIS_DIR,
     TRACK_FIGURES,
     TRACK_TABLES,

@@ -1,4 +1,4 @@
-"""The window under the punch (analysis.region, analysis.run_tracks) and the report's "Chains through time" (no engine)."""
+"""The window under the punch (analysis.region, analysis.runs.tracks) and the report's "Chains through time" (no engine)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from analysis.region import chains_mostly_inside, under_punch_box
-from analysis.run_tracks import pooled_matching_rate, steps_in_window, track_steps
+from analysis.runs.tracks import pooled_matching_rate, steps_in_window, track_steps
 from analysis.tracking import ChainStep
-from builders import random_packing, write_run_folder
+from analysis.testing import random_packing
+from builders import write_run_folder
 from test_report import SCENE
 
 BED = 20.0

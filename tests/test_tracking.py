@@ -9,7 +9,7 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from builders import chain_pairs, line, normal_contacts
+from analysis.testing import chain_pairs, line, normal_contacts
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -1,4 +1,4 @@
-"""The fast chain tracking (`analysis.tracking`) against the independent plain-loop one (`analysis.tracking_reference`).
+"""The fast chain tracking (`analysis.tracking`) against the independent plain-loop one (`analysis.reference.tracking`).
 
 On hypothesis-generated runs both must give the same events, contributions,
 classes of every chain and optimal total Jaccard at every transition, the
@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from test_tracking import runs
 
 from analysis.tracking import track_chains
-from analysis.tracking_reference import reference_track_chains
+from analysis.reference import reference_track_chains
 
 COUNTS = ("persists", "grows", "shrinks", "splits", "merges", "ends", "begins", "rearranges",
           "from_ends", "from_begins", "from_splits", "from_merges", "from_rearranges", "change",

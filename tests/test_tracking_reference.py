@@ -1,4 +1,4 @@
-"""Known-answer cases for the loop-based chain-tracking reference (analysis.tracking_reference).
+"""Known-answer cases for the loop-based chain-tracking reference (analysis.reference.tracking).
 
 Every expected value below is worked out by hand from the tracking rules
 (shared s, Jaccard J = s / (|a| + |b| - s), overlap o = s / min(|a|, |b|),
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.tracking_reference import reference_track_chains
+from analysis.reference import reference_track_chains
 
 CLASSES = ("persists", "grows", "shrinks", "splits", "merges", "ends", "begins", "rearranges")
 

@@ -5,7 +5,7 @@ import pytest
 
 from analysis import find_force_chains
 from analysis.viewers import DUMP_COLUMNS, write_chains_vtp, write_ovito_dump
-from builders import random_packing
+from analysis.testing import random_packing
 
 
 def test_ovito_dump_round_trip(tmp_path):

@@ -19,9 +19,10 @@ from hypothesis import strategies as st
 
 from analysis import Snapshot, find_force_chains
 from analysis.reference import reference_force_chains
-from analysis.run_folder import analysis_path, read_analysis
-from analysis.runner import AnalysisOptions, analyze_run
-from builders import random_packing, write_csv_files
+from analysis.runs.folder import analysis_path, read_analysis
+from analysis.runs.runner import AnalysisOptions, analyze_run
+from analysis.testing import random_packing
+from builders import write_csv_files
 from forcechains.cli import main
 from test_report import build_run
 

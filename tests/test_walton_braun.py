@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.run_folder import read_run
+from analysis.runs.folder import read_run
 from workflow.contact import walton_braun_curve
 from workflow.engine import Options
 from workflow.engines import engine_named

@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.run_folder import read_run, read_run_scene
+from analysis.runs.folder import read_run, read_run_scene
 from workflow.lammps import commands as lammps_commands
 from workflow.lammps.extract import box_of, local_atoms, local_pairs, local_walls, merge
-from analysis.run_folder import FORCES_FILE, snapshot_stem
+from analysis.runs.folder import FORCES_FILE, snapshot_stem
 from workflow.engine import Options
 from workflow.lammps.driver import FINAL_DUMP
-from workflow.lammps.run import simulate
+from workflow.lammps.run import ENGINE, simulate
 from workflow.scene_file import read_scene
 
 from conftest import INPUTS, VENV_BIN
@@ -65,7 +65,7 @@ def settled_bed(scene, run_folder, log_folder, monkeypatch):
     lmp = lammps_session(log_folder)
     monkeypatch.chdir(run_folder)
     try:
-        for command in lammps_commands.resume(scene, "restart/settle_level.restart") + lammps_commands.interactions(scene):
+        for command in lammps_commands.restarted(scene, ENGINE.law(scene), "restart/settle_level.restart"):
             lmp.command(command)
         yield lmp
     finally:
@@ -86,7 +86,32 @@ def test_run_folder_has_every_depth_in_order(tiny_run):
         assert np.array_equal(atoms[:, 0].astype(int), snapshot.ids)
         contacts = read_dump(Path(f"{stem}.contacts.dump")).reshape(-1, 6)
         assert len(contacts) == len(snapshot.pairs)
-    assert (tiny_run / "in.lammps").read_text() == lammps_commands.input_script(scene)
+    assert (tiny_run / "in.lammps").read_text() == ENGINE.input_script(scene)
+
+
+@pytest.mark.parametrize("name", ["punch-tiny", "punch-default-matched", "punch-tiny-three", "poured"])
+def test_law_variables_give_lammps_the_doubles_of_the_law(name, tmp_path):
+    """in.lammps' variables hand LAMMPS the law's numbers: each ``${x}`` parses back to the law's double, and
+    ``${model} ${mu}`` of each surface is the granular model with every number written out (`granular_model`)."""
+    poured = {"fill": {"friction": 0.0}, "walls": {"side_friction": 0.2}}  # every surface, in a file without comments
+    scene = read_scene(variant(tmp_path / "s.toml", **poured) if name == "poured" else INPUTS / f"{name}.toml")
+    law = ENGINE.law(scene)
+    numbers = {}
+    lammps_commands.model_arguments(law, lambda variable, value: str(numbers.setdefault(variable, value)))
+    surfaces = lammps_commands.frictions(scene, law)
+    lmp = lammps_session(tmp_path)
+    try:
+        for line in lammps_commands.law_variables(scene, law):
+            lmp.command(line)
+        for variable, value in (numbers | surfaces).items():
+            lmp.command(f"variable {variable}_read equal ${{{variable}}}")
+            assert lmp.extract_variable(f"{variable}_read") == value  # the same double, bit for bit
+        for friction, value in surfaces.items():
+            lmp.command(f'variable surface string "{lammps_commands.on(friction)}"')
+            assert lmp.extract_variable("surface") == lammps_commands.granular_model(law, value)
+    finally:
+        lmp.close()
+    assert len(numbers) >= 3 and "mu" in surfaces
 
 
 def test_settled_bed_is_carried_by_the_walls(tiny_run, tmp_path, monkeypatch):
@@ -194,7 +219,7 @@ def test_dropped_disk_rebounds_with_the_restitution(tmp_path, monkeypatch):
     lammps_commands.write_data_file(tmp_path / lammps_commands.DATA_FILE, scene)
     lmp = lammps_session(tmp_path)
     try:
-        for command in lammps_commands.header(scene) + lammps_commands.create(scene) + lammps_commands.interactions(scene):
+        for command in lammps_commands.fresh(scene, ENGINE.law(scene)):
             lmp.command(command)
         lmp.command("run 0 pre yes post no")
         from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
@@ -227,7 +252,7 @@ BARE_RUN = """
 import sys
 from pathlib import Path
 from workflow.engine import Options
-from workflow.lammps.run import simulate
+from workflow.lammps.run import ENGINE, simulate
 from workflow.scene_file import read_scene
 simulate(read_scene(sys.argv[1]), Path(sys.argv[2]), options=Options(snapshots=False, progress=False))
 """

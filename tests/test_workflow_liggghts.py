@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.run_folder import read_run, read_run_scene
+from analysis.runs.folder import read_run, read_run_scene
 from workflow.liggghts import commands as liggghts_commands
 from workflow.liggghts import data as liggghts_data
-from analysis.run_folder import FORCES_FILE, snapshot_stem
+from analysis.runs.folder import FORCES_FILE, snapshot_stem
 from workflow.contact import gamma_n_for, matched_model, reference_mass
 from workflow.engine import Options, SimulationError, depth_steps
 from workflow.liggghts.run import simulate

@@ -16,6 +16,7 @@ from workflow.fill import fill_positions
 from workflow.restitution import clipped_restitution, lammps_coefficient
 from workflow.scene_file import parse_scene, read_scene
 from workflow.contact import HookeRestitution, Matched
+from workflow.engines import engine_named
 from workflow.stability import check_stability, collision_time, stability
 
 from conftest import INPUTS
@@ -45,7 +46,7 @@ def test_paper_scene_is_table_one():
 
 def test_collision_time_of_undamped_and_damped_springs():
     def law(kn: float, coefficient: float) -> HookeRestitution:
-        return HookeRestitution(kn, kn, coefficient, 0.0, 0.1, 0.1, 0.1, None, 0.0, None)
+        return HookeRestitution(kn, kn, coefficient, 0.0, 0.1, 0.1, 0.1, None, None, 0.0, None)
 
     assert collision_time(law(1.0, 1.0), 1.0) == pytest.approx(math.pi)
     e = 0.5
@@ -118,11 +119,12 @@ def test_missing_key_and_table_are_named():
 
 
 def test_input_emits_only_what_the_scene_switches_on(tmp_path):
-    full = lammps_commands.input_script(read_scene(INPUTS / "punch-tiny.toml"))
+    full = engine_named("lammps").input_script(read_scene(INPUTS / "punch-tiny.toml"))
     assert "rolling sds" in full and "fix gravity" in full and "region punch" in full
     assert "boundary f f p" in full and "fix sides" in full and "density/disc" in full
     assert "fix integrate all nve/sphere disc" in full and "thermo_modify lost error" in full
-    bare = lammps_commands.input_script(read_scene(variant(tmp_path / "s.toml", drop=("rolling", "punch"), walls={"sides": False})))
+    bare = engine_named("lammps").input_script(read_scene(variant(tmp_path / "s.toml", drop=("rolling", "punch"),
+                                                                  walls={"sides": False})))
     assert "rolling sds" not in bare and "region punch" not in bare and "fix sides" not in bare
     assert "boundary p f p" in bare
 
@@ -174,7 +176,7 @@ def test_cli_refuses_unsafe_time_step(tmp_path, capsys):
 
 
 def test_read_run_refuses_a_folder_without_snapshots(tmp_path):
-    from analysis.run_folder import read_run, read_run_scene
+    from analysis.runs.folder import read_run, read_run_scene
 
     with pytest.raises(InputError, match="no snapshots"):
         list(read_run(tmp_path))
@@ -183,9 +185,9 @@ def test_read_run_refuses_a_folder_without_snapshots(tmp_path):
 
 
 def test_read_run_orders_snapshots_by_depth(tmp_path):
-    from analysis.run_folder import read_run
+    from analysis.runs.folder import read_run
     from analysis.snapshot import Snapshot
-    from analysis.run_folder import snapshot_path, write_snapshot
+    from analysis.runs.folder import snapshot_path, write_snapshot
 
     (tmp_path / "snapshots").mkdir()
     for depth in (0.1, 0.0, 0.05):

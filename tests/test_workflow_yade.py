@@ -19,7 +19,7 @@ import pytest
 from analysis import find_force_chains, force_balance
 from analysis.errors import InputError
 from analysis.io.csvfile import read_csv, write_csv
-from analysis.run_folder import FORCES_FILE, read_run, snapshot_stem
+from analysis.runs.folder import FORCES_FILE, read_run, snapshot_stem
 from analysis.snapshot import ARRAY_FIELDS
 from forcechains.pipeline import DONE, run_pipeline
 from workflow.engine import Options, SimulationError, depth_steps
@@ -67,7 +67,7 @@ def test_script_numbers_read_back_exactly():
     """The script's scene block: Python literals, each the scene's (or the law's) number to the last bit."""
     scene = read_scene(TINY)
     law = ENGINE.law(scene)
-    text = commands.input_script(scene, law, "/usr/lib/yade/py")
+    text = commands.input_script(scene, law, modules="/usr/lib/yade/py")
     tree = ast.parse(text)
     numbers = {node.targets[0].id: ast.literal_eval(node.value) for node in tree.body
                if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name)
@@ -130,7 +130,7 @@ def first_evaluations(tmp_path_factory) -> tuple[object, dict]:
         for x, y, vx, vy in disks:
             lines.append(f"O.bodies[add_disk({x!r}, {y!r}, {R!r})].state.vel = ({vx!r}, {vy!r}, 0.0)")
         lines.append(f"write_snapshot({name!r}, observe())")
-    (folder / "law.py").write_text(commands.program(scene, law, yade_python()[1]) + "\n" + "\n".join(lines) + "\n")
+    (folder / "law.py").write_text(commands.program(scene, law) + "\n" + "\n".join(lines) + "\n")
     done = subprocess.run([yade_python()[0], "law.py"], cwd=folder, env=environment(), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     contacts = {name: read_csv(folder / f"{name}.particles.csv", folder / f"{name}.contacts.csv") for name in CASES}
@@ -316,7 +316,7 @@ def test_resume_after_kill_completes_the_same_run(tiny_run, tmp_path):
     ("def broken(:\n", "SyntaxError: invalid syntax"),
 ])
 def test_error_inside_yade_is_one_message(tmp_path, monkeypatch, broken, said):
-    monkeypatch.setattr(commands, "input_script", lambda scene, law, modules: commands.program(scene, law, modules)
+    monkeypatch.setattr(commands, "input_script", lambda scene, law, modules=None: commands.program(scene, law)
                         + "\n" + broken)
     with pytest.raises(SimulationError) as error:
         ENGINE.simulate(read_scene(TINY), tmp_path / "run", options=Options(progress=False))

@@ -266,9 +266,9 @@ def traced_script(original):
     stored the other way round from then on (`levelling_reversals`).
     """
 
-    def script(scene, law, done=frozenset()):
+    def script(scene, law, *, done=frozenset()):
         lines, simulations = [], 0
-        for line in original(scene, law, done).splitlines():
+        for line in original(scene, law, done=done).splitlines():
             if line.startswith("delete_atoms"):
                 lines.append("write_dump all custom order-before.dump id")
             lines.append(line)

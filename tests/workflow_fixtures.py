@@ -180,7 +180,7 @@ def generic_snapshot(scene, stem: Path) -> Snapshot:
 
 def assert_run_equals_generic_readers(folder: Path, scene) -> None:
     """Every snapshot of LIGGGHTS run `folder` equals its dumps read through the generic readers (`generic_snapshot`)."""
-    from analysis.run_folder import read_run, snapshot_stem
+    from analysis.runs.folder import read_run, snapshot_stem
 
     for depth, stored in read_run(folder):
         generic = generic_snapshot(scene, folder / snapshot_stem(depth))

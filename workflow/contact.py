@@ -2,9 +2,12 @@
 
 A law is the force of a contact as a function of its overlap, its history
 and its relative motion, the same for every engine that runs it; each
-engine's input module (`workflow.lammps.input`, `workflow.liggghts.input`)
-writes it in its own command language, and says which laws it can express.
-`law_of` gives the law of a scene; `workflow.stability` bounds the time step
+engine's input module (`workflow.lammps.commands`, `workflow.liggghts.models`,
+`workflow.yade.law`) writes it in its own command language, and says which laws it can express.
+`law_of` gives the law of a scene; an engine's ``law`` (`workflow.engine.Engine.law`)
+takes it, refusing what the engine cannot run, once per run, and hands it on
+to the stability check and to its input writer, which read every number of
+the contact from the law alone. `workflow.stability` bounds the time step
 from the numbers a law gives here (`ContactLaw`), once for every law.
 
 ``model = "lammps"`` (`HookeRestitution`, the default; LAMMPS only)
@@ -123,7 +126,7 @@ MATCHED = "matched"
 WALTON_BRAUN = "walton-braun"
 VISCOELASTIC = "viscoelastic"
 MODELS = (HOOKE_RESTITUTION, MATCHED, WALTON_BRAUN, VISCOELASTIC)
-"""The values of ``[contact] model``."""
+"""The values of ``[contact] model``; each law class's ``model`` is its own."""
 DISK_INERTIA = 0.5
 """I / (m r^2) of a disk (LAMMPS ``fix nve/sphere disc``; LIGGGHTS' ``fix nve/sphere`` in ``dimension 2``)."""
 
@@ -176,6 +179,9 @@ class HookeRestitution(_OneNormalBranch):
         Between disks; on the bottom and the punch; on the side walls.
     rolling_stiffness : float or None, N m/rad
         Torque stiffness of the rolling spring for two mean disks; None without rolling resistance.
+    k_roll : float or None, N/m
+        The spring of LAMMPS' ``rolling sds`` that gives two mean disks that torque stiffness
+        (`workflow.scene.Rolling.k_roll`); None without rolling resistance.
     rolling_damping : float, N s/m
     rolling_friction : float or None
     """
@@ -188,9 +194,11 @@ class HookeRestitution(_OneNormalBranch):
     wall_friction: float
     side_friction: float
     rolling_stiffness: float | None
+    k_roll: float | None
     rolling_damping: float
     rolling_friction: float | None
 
+    model = HOOKE_RESTITUTION
     inertia = DISK_INERTIA
     rolling_remedy = "lower [numerics] timestep or [rolling] stiffness"
 
@@ -232,6 +240,8 @@ class Matched(_OneNormalBranch, _SpringRolling):
     rolling_friction: float | None
     side_friction: float
 
+    model = MATCHED
+
     def damping_ratio(self, mass: float) -> float:
         """gamma_n sqrt(m*) / (2 sqrt(kn)) for a contact of effective `mass` (kg)."""
         return self.gamma_n * math.sqrt(mass) / (2.0 * math.sqrt(self.kn))
@@ -261,6 +271,8 @@ class WaltonBraun(_LoadingSpring, _SpringRolling):
     wall_friction: float
     side_friction: float
     rolling_friction: float | None
+
+    model = WALTON_BRAUN
 
     @property
     def unloading_stiffness(self) -> float:
@@ -304,6 +316,7 @@ class Viscoelastic(_OneNormalBranch):
     wall_friction: float
     side_friction: float
 
+    model = VISCOELASTIC
     inertia = DISK_INERTIA
     rolling_friction = None
     rolling_remedy = "lower [numerics] timestep"
@@ -406,6 +419,7 @@ def law_of(scene: Scene) -> ContactLaw:
         coefficient=lammps_coefficient(c.restitution),
         tangential_damping=c.tangential_damping,
         rolling_stiffness=None if rolling is None else rolling.stiffness,
+        k_roll=None if rolling is None else rolling.k_roll(scene.particles),
         rolling_damping=0.0 if rolling is None else rolling.damping,
         **springs_and_friction,
     )

@@ -1,10 +1,14 @@
 """What both engines' drivers share, and the interface `forcechains simulate` calls them through.
 
-An engine (`workflow.lammps.ENGINE`, `workflow.liggghts.ENGINE`; by name in
-`workflow.engines`) turns a scene into a run folder (`analysis.run_folder`):
-it says which contact law it runs the scene with (or refuses it), checks the
-time step, writes its input script, and runs or resumes the phases fill,
-settle, level, settle, indent with snapshots at each depth. Both drivers
+An engine (`workflow.lammps.ENGINE`, `workflow.liggghts.ENGINE`,
+`workflow.yade.ENGINE`; by name in `workflow.engines`) turns a scene into a
+run folder (`analysis.runs.folder`): it says which contact law it runs the
+scene with (`Engine.law`, or refuses it), checks the time step under that
+law (`Engine.check`), writes its input script (`Engine.input_writer`: the
+scene and the law), and runs or resumes the phases fill, settle, level,
+settle, indent with snapshots at each depth. A run derives and checks the law
+once (`Engine.checked`) and hands it down to everything that writes the law's
+commands. Both drivers
 keep ``forces.csv`` (`ForcesLog`), guard the kinetic energy
 (`check_energy`, from `initial_energy`), log to ``simulate.log``
 (`run_logger`) and show progress bars (`progress_bar`) in the same way; the
@@ -27,16 +31,16 @@ import sys
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from analysis.run_folder import FORCES_FILE, LOG_FILE, snapshot_path, write_snapshot
+from analysis.runs.folder import FORCES_FILE, LOG_FILE, snapshot_path, write_snapshot
 from analysis.snapshot import Snapshot
 
-from .contact import ContactLaw, law_of
+from .contact import ContactLaw
 from .fill import fill_positions
 from .runstate import RunState
 from .scene import Scene
@@ -70,6 +74,15 @@ class Options:
     ranks: int = 1
 
 
+@dataclass
+class _Derived:
+    """What an engine derived from one scene: its law there, and the stability report for each bound asked."""
+
+    scene: Scene
+    law: ContactLaw
+    reports: dict[float | None, Stability] = field(default_factory=dict)
+
+
 class Engine(ABC):
     """A DEM engine as `forcechains simulate` uses it.
 
@@ -83,18 +96,46 @@ class Engine(ABC):
 
     name: str
     input_file: str
+    input_writer: Callable[..., str]
+    """The engine's input writer (its ``commands.input_script``): ``input_writer(scene, law, **options)``, the
+    options its own, each with a default."""
+
+    _last: _Derived | None = None
 
     @abstractmethod
     def law(self, scene: Scene) -> ContactLaw:
         """The contact law it runs `scene` with; `analysis.errors.InputError` if it cannot express it."""
 
+    def _derived(self, scene: Scene) -> _Derived:
+        """`law` of `scene`, derived once: kept, with its stability reports, for the last scene asked about."""
+        if self._last is None or self._last.scene is not scene:
+            self._last = _Derived(scene, self.law(scene))
+        return self._last
+
+    def checked(self, scene: Scene, max_dt_ratio: float | None = None) -> tuple[ContactLaw, Stability]:
+        """The law of `scene` here (`law`) and its stability report (`workflow.stability.check_stability`).
+
+        The law is derived once per scene (the same object), the report
+        made once per bound: a run after ``forcechains simulate``'s check of
+        its scene takes that check's law and report.
+
+        Raises
+        ------
+        analysis.errors.InputError
+            For a law the engine cannot run, or an unsafe time step.
+        """
+        derived = self._derived(scene)
+        if max_dt_ratio not in derived.reports:
+            derived.reports[max_dt_ratio] = check_stability(scene, max_dt_ratio, derived.law)
+        return derived.law, derived.reports[max_dt_ratio]
+
     def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
         """The stability report of `scene` under its law here; `analysis.errors.InputError` when unsafe."""
-        return check_stability(scene, max_dt_ratio, self.law(scene))
+        return self.checked(scene, max_dt_ratio)[1]
 
-    @abstractmethod
     def input_script(self, scene: Scene) -> str:
-        """The input script of a whole run of `scene`."""
+        """The input script of a whole run of `scene`: its law derived here, once, and handed to `input_writer`."""
+        return self.input_writer(scene, self._derived(scene).law)
 
     @abstractmethod
     def rank(self) -> int:
@@ -213,15 +254,16 @@ def add_punch_work(state: RunState, scene: Scene, punch_force_y: float, steps: i
     state.energy_budget += 2.0 * work
 
 
-def initial_energy(scene: Scene) -> float:
-    """Potential energy of the initial disks, J, and a ``[fill] state``'s kinetic energy (the grid starts at rest)."""
+def initial_energy(scene: Scene, law: ContactLaw) -> float:
+    """Potential energy of the initial disks, J, and a ``[fill] state``'s kinetic energy (the grid starts at rest),
+    its spins turning disks of `law`'s inertia."""
     centres, radii = fill_positions(scene)
     p = scene.particles
     masses = p.density * p.thickness * math.pi * radii**2
     energy = 0.0 if scene.gravity is None else float(np.sum(masses * centres[:, 1])) * scene.gravity
     packing = scene.fill.positions
     if packing is not None and packing.is_state:
-        inertia = law_of(scene).inertia * masses * radii**2
+        inertia = law.inertia * masses * radii**2
         energy += float(0.5 * np.sum(masses * np.sum(packing.velocities**2, axis=1) + inertia * packing.spins**2))
     return energy
 

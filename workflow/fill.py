@@ -14,13 +14,16 @@ run's energy budget.
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
 import numpy as np
 
 from analysis.errors import InputError
+from analysis.io.text.table import read_columns, read_header
 
+from .contact import ContactLaw
 from .scene import Box, Packing, Scene, grid_shape
 from .stability import MAX_OVERLAP
 
@@ -164,10 +167,6 @@ def read_state(folder: Path, box: Box, where: str) -> Packing:
         not a finite number, a duplicate id, a disk outside the box, two disks
         overlapping too much, a ``bed.json`` that is not JSON or has another box width.
     """
-    import json
-
-    from analysis.io.table import read_columns, read_header
-
     particles, bed_file = folder / STATE_PARTICLES, folder / BED_FILE
     for path in (particles, bed_file):
         if not path.is_file():
@@ -228,8 +227,8 @@ def pair_overlaps(centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, n
     return pairs[touching], overlap[touching]
 
 
-def overlap_energy(scene: Scene) -> float:
-    """Elastic energy of the initial overlaps, J: sum of kn delta^2 / 2 over overlapping pairs.
+def overlap_energy(scene: Scene, law: ContactLaw) -> float:
+    """Elastic energy of the initial overlaps, J: sum of kn delta^2 / 2 over overlapping pairs, kn `law`'s.
 
     The grid fill has no contacts (0 J); the disks of ``[fill] positions``
     lie strictly inside the box, so walls hold no energy either, and only
@@ -240,12 +239,12 @@ def overlap_energy(scene: Scene) -> float:
     if packing is None:
         return 0.0
     _, overlap = pair_overlaps(packing.centres, packing.radii)
-    energy = 0.5 * scene.contact.kn * np.sum(overlap**2)
+    energy = 0.5 * law.kn * np.sum(overlap**2)
     if packing.is_state:  # a state's disks rest on their walls: those overlaps hold energy too
         walls = np.concatenate([packing.radii - packing.centres[:, 1] if scene.walls.bottom else [],
                                 *([packing.radii - packing.centres[:, 0],
                                    packing.centres[:, 0] + packing.radii - scene.box.width] if scene.walls.sides else [])])
-        energy += 0.5 * scene.contact.kn * np.sum(np.clip(walls, 0.0, None) ** 2)
+        energy += 0.5 * law.kn * np.sum(np.clip(walls, 0.0, None) ** 2)
     return float(energy)
 
 

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import STATE_FILE, write_atomically
+from analysis.runs.folder import STATE_FILE, write_atomically
 
 PHASES = ("settle_fill", "settle_level", "indent", "done")
 

@@ -12,7 +12,8 @@ validates scene files into these; the contact law a scene's numbers make is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -232,7 +233,12 @@ class Numerics:
 
 @dataclass(frozen=True)
 class Scene:
-    """One punch experiment; see `workflow.scene_file.read_scene` for the file format."""
+    """One punch experiment; see `workflow.scene_file.read_scene` for the file format.
+
+    `source` is the scene file (None: a scene not read from one), `sources`
+    the comment each of its keys has there, by ``"[table] key"``: where the
+    value comes from (Table I, a choice), which the input scripts quote.
+    """
 
     name: str
     seed: int
@@ -247,6 +253,7 @@ class Scene:
     settle: Settle
     numerics: Numerics
     source: Path | None = None
+    sources: Mapping[str, str] = field(default_factory=dict, compare=False)
 
 
 GRID_SPACING, GRID_JITTER = 1.1, 0.5

@@ -5,7 +5,9 @@ values with an `analysis.errors.InputError` naming the file, table and key.
 ``[fill] positions`` starts a run from the disks of a CSV file instead of
 the jittered grid (`workflow.fill.read_packing`). `copy_scene` writes a run
 folder's copy of a scene so that the copy reads as the scene;
-`seed_variant` a copy with another fill seed.
+`seed_variant` a copy with another fill seed; `key_comments` the comment
+each key has in the file (`workflow.scene.Scene.sources`: where its value
+comes from, which the input scripts quote).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import InputError
-from analysis.run_folder import POSITIONS_FILE, write_atomically
+from analysis.runs.folder import POSITIONS_FILE, write_atomically
 
 from .contact import MATCHED, MODELS, VISCOELASTIC, WALTON_BRAUN, matched_rolling_stiffness
 from .fill import read_packing, read_state
@@ -119,16 +121,18 @@ def read_scene(path: str | Path) -> Scene:
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        text = path.read_text()
+        data = tomllib.loads(text)
     except FileNotFoundError:
         raise InputError(f"{path}: no such scene file") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML: {error}") from None
-    return parse_scene(data, where=str(path), source=path)
+    return parse_scene(data, where=str(path), source=path, sources=key_comments(text))
 
 
-def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None = None) -> Scene:
-    """Validate an already parsed scene (the dict `tomllib` returns)."""
+def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None = None,
+                sources: dict[str, str] | None = None) -> Scene:
+    """Validate an already parsed scene (the dict `tomllib` returns; `sources`: its file's `key_comments`)."""
     unknown = sorted(set(data) - set(_TABLES))
     if unknown:
         raise InputError(f"{where}: unknown table(s) {', '.join(unknown)}")
@@ -230,7 +234,8 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     )
     numerics_t.done()
 
-    scene = Scene(name, seed, box, particles, contact, rolling, gravity, walls, punch, fill, settle, numerics, source)
+    scene = Scene(name, seed, box, particles, contact, rolling, gravity, walls, punch, fill, settle, numerics, source,
+                  sources or {})
     if fill.positions is None:
         _check_fill_fits(scene, where)
     elif punch is not None:
@@ -424,3 +429,38 @@ def seed_variant(scene_file: Path, seed: int, path: Path) -> Path:
         raise InputError(f"{scene_file}: no 'seed = N' line in [scene] to vary")
     write_atomically(path, variant)  # every MPI rank writes it, each through a file of its own
     return path
+
+
+_TABLE_LINE = re.compile(r"^\s*\[([A-Za-z0-9_-]+)\]")
+_KEY_LINE = re.compile(r"^\s*([A-Za-z0-9_-]+)\s*=")
+_CONTINUED = re.compile(r"^\s+#(.*)$")
+
+
+def key_comments(text: str) -> dict[str, str]:
+    """The comment of each key of a scene file's `text`, by ``"[table] key"``: the text after its ``#``, with the
+    indented comment lines under it, in one line (a key without one: "")."""
+    comments: dict[str, str] = {}
+    table, key = None, None
+    for line in text.splitlines():
+        continued = _CONTINUED.match(line)
+        if continued and key is not None:
+            comments[key] = " ".join(filter(None, [comments[key], " ".join(continued.group(1).split())]))
+            continue
+        key = None
+        if heading := _TABLE_LINE.match(line):
+            table = heading.group(1)
+        elif (entry := _KEY_LINE.match(line)) and table is not None:
+            key = f"[{table}] {entry.group(1)}"
+            comments[key] = " ".join(_comment(line).split())
+    return comments
+
+
+def _comment(line: str) -> str:
+    """The text after the first ``#`` outside a string on a TOML line ("" without one)."""
+    quote = None
+    for k, char in enumerate(line):
+        if quote is None and char == "#":
+            return line[k + 1:]
+        if char in "\"'" and quote in (None, char):
+            quote = None if quote == char else char
+    return ""

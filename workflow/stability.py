@@ -125,7 +125,7 @@ def stability(scene: Scene, law: ContactLaw | None = None) -> Stability:
     pair = _ratio(dt, law, 0.5 * p.mass_min)
     wall = _ratio(dt, law, p.mass_min) if walls else None
     rolling = None
-    torque_stiffness = None if scene.rolling is None else law.rolling_torque_stiffness(p.radius_min)
+    torque_stiffness = law.rolling_torque_stiffness(p.radius_min)
     if torque_stiffness is not None:
         rolling = dt * math.sqrt(torque_stiffness / (law.inertia * p.mass_min * p.radius_min**2))
     punch = None

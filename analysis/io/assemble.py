@@ -50,7 +50,7 @@ import numpy as np
 from ..errors import InputError
 from ..projection import PLANES
 from ..snapshot import Labeller, Provenance, Snapshot, Where
-from .blocks import allocate
+from .text.blocks import allocate
 from .checks import (
     TOUCHING_SLACK,
     check_periodic_flags,
@@ -71,8 +71,9 @@ from .columns import (
     project_wall_columns,
     resolve_fields,
 )
-from .dump import AXES, DumpFile, FrameHeader
-from .table import integer_column
+from .text.dump import DumpFile
+from .text.header import AXES, FrameHeader
+from .text.table import integer_column
 
 POSITION_STYLES = (("", False, False), ("u", False, True), ("s", True, False), ("su", True, True))
 """(column suffix, scaled, unwrapped), in the order they are looked for."""

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..snapshot import Labeller, Snapshot
-from .table import ids_to_indices, integer_column
+from .text.table import ids_to_indices, integer_column
 
 CHECK_ROWS = 1 << 16
 """Contacts per piece of `check_periodic_flags`."""

@@ -42,11 +42,13 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import InputError
-from ..run_folder import WALL_IDS
-from .dump import FrameHeader
-from .table import is_number
+from .text.header import FrameHeader
+from .text.table import is_number
 
 FIELDS = ("id1", "id2", "fx", "fy", "fz", "cx", "cy", "cz", "wall", "periodic", "touching")
+WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
+"""This project's walls: name (its fix ID in the engines' inputs) -> its (negative) id in snapshots."""
+WALL_NAMES = {wall_id: name for name, wall_id in WALL_IDS.items()}
 
 
 @dataclass(frozen=True)

@@ -27,9 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..lib.renamed import renamed
 from ..snapshot import Provenance, Snapshot, Where
 from .checks import TOUCHING_SLACK, check_touching, untouched_pairs, untouched_walls, wrap_lengths
-from .table import (
+from .text.table import (
     file_lines,
     ids_to_indices,
     integer_column,
@@ -42,16 +43,18 @@ from .table import (
 AXES = ("x", "y", "z")
 
 
+@renamed(particles_path="particles", contacts_path="contacts")
 def read_csv(
-    particles_path: str | Path, contacts_path: str | Path, box: np.ndarray | None = None,
+    particles: str | Path, contacts: str | Path, box: np.ndarray | None = None,
     periodic: Sequence[bool] | None = None, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
 ) -> Snapshot:
     """Read a particle file and a contact file into a validated `Snapshot`.
 
     Parameters
     ----------
-    particles_path, contacts_path : path
-        The two CSV files (module docstring).
+    particles, contacts : path
+        The two CSV files (module docstring); the old keywords
+        ``particles_path``, ``contacts_path`` still work.
     box : (d, 2) array-like, m, optional
         Lower and upper bound per axis; needed for `periodic`.
     periodic : (d,) bools, optional
@@ -73,7 +76,7 @@ def read_csv(
         empty file, a box of another dimension, a pair whose centres are more
         than 1% beyond the sum of its radii apart).
     """
-    particles_path, contacts_path = Path(particles_path), Path(contacts_path)
+    particles_path, contacts_path = Path(particles), Path(contacts)
     header = read_header(particles_path)
     d = 3 if "z" in header else 2
     names = ["id", *AXES[:d], "radius"]
@@ -195,8 +198,9 @@ def _check_points(path: Path, points: np.ndarray, empty: np.ndarray, second: np.
     raise InputError(f"{place}: contact point is not finite: {points[row].tolist()}")
 
 
+@renamed(particles_path="particles", contacts_path="contacts")
 def write_csv(
-    snapshot: Snapshot, particles_path: str | Path, contacts_path: str | Path,
+    snapshot: Snapshot, particles: str | Path, contacts: str | Path,
     particle_columns: dict[str, np.ndarray] | None = None,
     contact_columns: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> None:
@@ -225,7 +229,7 @@ def write_csv(
         names.append("mass")
     columns += list(particle_columns.values())
     names += list(particle_columns)
-    _write_table(Path(particles_path), names, columns)
+    _write_table(Path(particles), names, columns)
     has_points = snapshot.contact_points is not None or snapshot.wall_particles.size > 0
     pair_points = snapshot.contact_points if snapshot.contact_points is not None else \
         np.full((snapshot.pairs.shape[0], d), np.nan)
@@ -234,7 +238,7 @@ def write_csv(
              *(values[0] for values in contact_columns.values())]
     walls = [snapshot.ids[snapshot.wall_particles], snapshot.wall_ids, snapshot.wall_forces, snapshot.wall_points,
              *(values[1] for values in contact_columns.values())]
-    _write_table(Path(contacts_path), names, pairs, walls)
+    _write_table(Path(contacts), names, pairs, walls)
 
 
 def _write_table(path: Path, names: list[str], *blocks: list[np.ndarray]) -> None:

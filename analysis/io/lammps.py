@@ -1,6 +1,6 @@
 """LAMMPS text dumps: per-atom ``dump custom`` files and ``dump local`` contact files.
 
-The frame layout and its parsing are `analysis.io.dump`; the column
+The frame layout and its parsing are `analysis.io.text.dump`; the column
 mappings of contact files `analysis.io.columns`; the snapshot built from the
 frames `analysis.io.assemble`. This module is the LAMMPS reader over them.
 
@@ -121,7 +121,7 @@ def iter_lammps_frames(
     ------
     InputError
         Naming the file, the line and the problem (see
-        `analysis.io.dump.DumpFile.read`, `Snapshot.validate`,
+        `analysis.io.text.dump.DumpFile.read`, `Snapshot.validate`,
         `analysis.io.assemble.iter_frames`).
     """
     files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force, touching_tolerance)

@@ -50,11 +50,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
+from ..lib.renamed import renamed
 from ..snapshot import Snapshot
 from .assemble import AUTO, ContactFiles, Frame, FrameStream, WallSource, first_snapshot, iter_frames
 from .checks import TOUCHING_SLACK
 from .columns import Source
-from .dump import AXES, FrameHeader
+from .text.header import AXES, FrameHeader
 
 ORDER: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ("pos", ("p1x", "p1y", "p1z", "p2x", "p2y", "p2z"), ("cx", "cy", "cz", "px", "py", "pz")),
@@ -174,8 +175,9 @@ class LiggghtsLayout:
             )
 
 
+@renamed(pairs="contacts")
 def iter_liggghts_frames(
-    particles: str | Path, pairs: str | Path | None, walls: str | Path | Sequence[str | Path] | None = None,
+    particles: str | Path, contacts: str | Path | None = None, walls: str | Path | Sequence[str | Path] | None = None,
     keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
     wall_history: int | None = None, timesteps: Collection[int] | None = None, first_wall_id: int = -1,
     plane: str | None = AUTO, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
@@ -186,8 +188,8 @@ def iter_liggghts_frames(
     ----------
     particles : path
         Per-atom dump (LAMMPS format, see `analysis.io.lammps`).
-    pairs : path or None
-        ``compute pair/gran/local`` dump; each particle frame takes its frame of the same timestep.
+    contacts : path, optional
+        ``compute pair/gran/local`` dump (the old keyword ``pairs`` still works); each particle frame takes its frame of the same timestep.
     walls : path or sequence of paths, optional
         ``compute wall/gran/local`` dumps (one per wall fix), each read with
         `wall_keywords`; every wall contact of every file is kept.
@@ -214,13 +216,14 @@ def iter_liggghts_frames(
     wall_layout = LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True,
                                  first_wall_id=first_wall_id)
     paths = [] if walls is None else [walls] if isinstance(walls, (str, Path)) else list(walls)
-    files = ContactFiles(pairs, pair_layout, tuple(WallSource(Path(path), wall_layout) for path in paths),
+    files = ContactFiles(contacts, pair_layout, tuple(WallSource(Path(path), wall_layout) for path in paths),
                          keep_zero_force=keep_zero_force, touching_tolerance=touching_tolerance)
     return iter_frames(particles, files, timesteps, plane)
 
 
+@renamed(pairs="contacts")
 def read_liggghts(
-    particles: str | Path, pairs: str | Path | None, walls: str | Path | Sequence[str | Path] | None = None,
+    particles: str | Path, contacts: str | Path | None = None, walls: str | Path | Sequence[str | Path] | None = None,
     keywords: Sequence[str] = DEFAULT_KEYWORDS, wall_keywords: Sequence[str] = DEFAULT_KEYWORDS, history: int = 0,
     wall_history: int | None = None, timestep: int | None = None, first_wall_id: int = -1,
     plane: str | None = AUTO, keep_zero_force: bool = False, touching_tolerance: float = TOUCHING_SLACK,
@@ -235,6 +238,6 @@ def read_liggghts(
         Naming the file, the line and the problem, or when a file has no frame at `timestep`.
     """
     wanted = None if timestep is None else {timestep}
-    frames = iter_liggghts_frames(particles, pairs, walls, keywords, wall_keywords, history, wall_history, wanted,
+    frames = iter_liggghts_frames(particles, contacts, walls, keywords, wall_keywords, history, wall_history, wanted,
                                   first_wall_id, plane, keep_zero_force, touching_tolerance)
     return first_snapshot(frames, particles, timestep)

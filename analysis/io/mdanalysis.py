@@ -36,7 +36,7 @@ by our reader).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +47,8 @@ from ..snapshot import Snapshot
 from .assemble import AUTO, ContactFiles, Frame, describe_steps, in_plane, with_contacts
 from .checks import TOUCHING_SLACK
 from .columns import ColumnSpec
-from .dump import DumpFile, FrameHeader
+from .text.dump import DumpFile
+from .text.header import FrameHeader
 
 SIZE_COLUMNS = ("radius", "diameter")
 
@@ -161,19 +162,27 @@ def read_mdanalysis(
     return with_contacts(particles, Path(trajectory.filename), files)
 
 
-def iter_mdanalysis_frames(universe: Any, **readings: Any) -> Iterator[Frame]:
+def iter_mdanalysis_frames(
+    universe: Any, contacts: str | Path | None = None, timesteps: Collection[int] | None = None, **readings: Any,
+) -> Iterator[Frame]:
     """Every frame of a Universe (or of the dump at a path) as `Frame` ``(timestep, snapshot)``, in order.
 
     Parameters
     ----------
     universe : MDAnalysis.Universe, str or Path
+    contacts : path, optional
+        As `read_mdanalysis`.
+    timesteps : collection of int, optional
+        Only the frames of these timesteps (others are passed over unread).
     **readings
-        `read_mdanalysis`'s contact files, mappings, ``plane``, ``keep_zero_force`` and ``touching_tolerance``.
+        `read_mdanalysis`'s other contact files, mappings, ``plane``, ``keep_zero_force`` and ``touching_tolerance``.
     """
     if isinstance(universe, (str, Path)):
         universe = universe_from_dump(universe)
     for frame in range(len(universe.trajectory)):
-        snapshot = read_mdanalysis(universe, frame=frame, **readings)
+        if timesteps is not None and universe.trajectory[frame].data["step"] not in timesteps:
+            continue
+        snapshot = read_mdanalysis(universe, contacts, frame=frame, **readings)
         yield Frame(snapshot.provenance.timestep, snapshot)
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..finder import ForceChains
+from ..lib.readonly import read_only
 from .events import (
     CLASS_NAMES,
     CLASSES,
@@ -123,14 +124,14 @@ def track_chains(steps: Sequence[ChainStep | ForceChains], min_overlap: float = 
     rows = _rows(steps, prepared, transitions, tracks, ages)
     lifetimes = _lifetimes(rows["step"], rows["track"], rows["age"], len(steps))
     return ChainTracks(
-        labels=_read_only(labels),
-        rows=_read_only(rows),
-        events=_read_only(_events(labels, prepared, transitions)),
-        continuations=tuple(Continuation(_read_only(t.pairs), t.total_jaccard) for t in transitions),
-        lifetimes=_read_only(lifetimes),
-        survival=_read_only(_survival(lifetimes["last_step"][: tracks[0].shape[0]], len(steps))),
-        particle_ids=_read_only(prepared[0].sorted_ids),
-        particle_steps_in_chain=_read_only(sum((step.chain_of_particle >= 0).astype(np.int64) for step in prepared)),
+        labels=read_only(labels),
+        rows=read_only(rows),
+        events=read_only(_events(labels, prepared, transitions)),
+        continuations=tuple(Continuation(read_only(t.pairs), t.total_jaccard) for t in transitions),
+        lifetimes=read_only(lifetimes),
+        survival=read_only(_survival(lifetimes["last_step"][: tracks[0].shape[0]], len(steps))),
+        particle_ids=read_only(prepared[0].sorted_ids),
+        particle_steps_in_chain=read_only(sum((step.chain_of_particle >= 0).astype(np.int64) for step in prepared)),
         min_overlap=float(min_overlap),
     )
 
@@ -240,11 +241,6 @@ def _events(labels: np.ndarray, prepared: list[Prepared], transitions: list[Tran
         "matching_rate": matching_rate,
     }
 
-def _read_only(value):
-    """`value` (an array, or a dict of arrays) made non-writeable."""
-    for array in value.values() if isinstance(value, dict) else (value,):
-        array.flags.writeable = False
-    return value
 
 def csv_text(table: dict[str, np.ndarray]) -> str:
     """CSV text of a dict of equal-length columns: a header, floats at full precision (repr)."""

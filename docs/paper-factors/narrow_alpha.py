@@ -4,7 +4,7 @@
 
 For each alpha (degrees) and factor: in chains / highly stressed and mean length at 0% and 10% (whole bed),
 and the change of the chain count from 0% to 10% over the whole bed and under the punch (the column of
-`forcechains.study.factor_measure.under_punch_column`), mean ± sample standard deviation over the seeds.
+`forcechains.study.factors.measure.under_punch_column`), mean ± sample standard deviation over the seeds.
 """
 
 import statistics
@@ -12,8 +12,8 @@ import sys
 from pathlib import Path
 
 from analysis import find_force_chains
-from analysis.run_folder import read_run_scene, read_snapshot_file, snapshot_path
-from forcechains.study.factor_measure import under_punch_column
+from analysis.runs.folder import read_run_scene, read_snapshot_file, snapshot_path
+from forcechains.study.factors.measure import under_punch_column
 
 ALPHAS = (26.0, 28.0, 30.0, 45.0)
 FACTORS = ("base", "friction-0.5")

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.chains import find_links, start_order, strong_network, walk_chains
-from analysis.run_folder import read_snapshot_file
+from analysis.runs.folder import read_snapshot_file
 from analysis.snapshot import Snapshot
 from analysis.stress import particle_stress, principal_stresses
 

@@ -5,10 +5,10 @@
         --overlaps-of runs/factors/{base,liggghts-matched,walton-braun,thickness-1m}-seed-1 \
         > docs/paper-run-walton-braun/measured.md
 
-`forcechains.study.factor_measure.measure_factor_run` on the run folder at 0% and 10% (Section VI's numbers over
+`forcechains.study.factors.measure.measure_factor_run` on the run folder at 0% and 10% (Section VI's numbers over
 the whole bed and under the punch, the bed after levelling, the punch force over the bed's weight, the
 alignment of sigma3 and the equivalent search angle, the Section V readings), printed in the tables of
-`docs/paper-factors/factors.md` (`forcechains.study.factor_tables`) below the factor-study rows that isolate
+`docs/paper-factors/factors.md` (`forcechains.study.factors.tables`) below the factor-study rows that isolate
 what this run changes from the LAMMPS base: the engine (LIGGGHTS, matched elastic law), the law (Walton-Braun),
 the thickness (1 m). Those rows are read back from `docs/paper-factors/runs.csv` (per seed, 1/3 scale, 3 seeds);
 the full-scale LAMMPS run of `docs/paper-run/` from its summary.csv (whole bed only: its snapshots are not kept).
@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.run_folder import SCENE_FILE, read_snapshot_file, snapshot_path
-from forcechains.study.factor_measure import measure_factor_run
-from forcechains.study.factor_tables import ALIGNMENT, BED, SECTION_VI, summarise, table
+from analysis.runs.folder import SCENE_FILE, read_snapshot_file, snapshot_path
+from forcechains.study.factors.measure import measure_factor_run
+from forcechains.study.factors.tables import ALIGNMENT, BED, SECTION_VI, summarise, table
 from workflow.contact import WaltonBraun, law_of
 from workflow.scene_file import read_scene
 

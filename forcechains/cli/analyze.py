@@ -24,12 +24,13 @@ from pathlib import Path
 
 from analysis.errors import InputError
 from analysis.finder import BRANCHING, ForceChains
+from analysis.io import READERS
 from analysis.io.liggghts import DEFAULT_KEYWORDS
 from analysis.projection import PLANES
 from analysis.readings import START, STEP3, VOLUMES
 from forcechains.cli.arguments import number_between
 
-FORMATS = ("csv", "lammps", "liggghts", "mdanalysis")
+FORMATS = tuple(READERS)
 PLANE_ARGUMENTS = ("auto", *PLANES, "none")
 
 
@@ -70,9 +71,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--wall-keywords", type=keyword_list, metavar="K,K,...",
                         help="liggghts: the keywords of compute wall/gran/local (default: --keywords)")
     parser.add_argument("--history", type=int, default=0, help="liggghts: number of history values per contact")
-    parser.add_argument("--mesh-wall-id", type=int, default=-1, metavar="ID",
+    parser.add_argument("--first-wall-id", "--mesh-wall-id", dest="first_wall_id", type=int, default=-1, metavar="ID",
                         help="liggghts: wall id of mesh 0 of --walls, mesh m gets ID - m (default -1; -3 for a "
-                        "run of forcechains, whose only mesh is the punch)")
+                        "run of forcechains, whose only mesh is the punch; --mesh-wall-id is its old name)")
     parser.add_argument("--timestep", type=int, help="engine files: analyse the frame of this timestep in each file "
                         "(default: the first frame with atoms that every file has)")
     parser.add_argument(
@@ -253,7 +254,7 @@ def _reader_options(args: argparse.Namespace) -> dict:
     if args.format == "liggghts":
         return common | {"walls": args.walls, "keywords": args.keywords,
                          "wall_keywords": args.wall_keywords or args.keywords, "history": args.history,
-                         "first_wall_id": args.mesh_wall_id}
+                         "first_wall_id": args.first_wall_id}
     return common | {"columns": args.columns, "walls": args.walls, "wall_columns": args.wall_columns}
 
 
@@ -262,41 +263,23 @@ def frames_from_arguments(args: argparse.Namespace, timesteps=None):
 
     Returns an iterator of ``(timestep, snapshot)`` (`analysis.io.assemble.Frame`), lazily.
     """
-    options = _reader_options(args)
-    if args.format == "mdanalysis":
-        from analysis.io.mdanalysis import iter_mdanalysis_frames
-
-        frames = iter_mdanalysis_frames(args.particles, contacts=args.contacts, **options)
-        return (frame for frame in frames if timesteps is None or frame.timestep in timesteps)
-    if args.format == "lammps":
-        from analysis.io.lammps import iter_lammps_frames
-
-        return iter_lammps_frames(args.particles, args.contacts, timesteps=timesteps, **options)
-    from analysis.io.liggghts import iter_liggghts_frames
-
-    return iter_liggghts_frames(args.particles, args.contacts, timesteps=timesteps, **options)
+    reader = READERS[args.format]
+    return reader.frames(args.particles, args.contacts, timesteps=timesteps, **_reader_options(args))
 
 
 def snapshot_from_arguments(args: argparse.Namespace):
     """The snapshot named by --format, --particles, --contacts and their options."""
     _check_file_options(args)
+    reader = READERS[args.format]
     if args.format == "csv":
-        from analysis.io.csvfile import read_csv
         from analysis.projection import project_to_plane
 
         box = args.box
         periodic = None if args.periodic is None else [axis in args.periodic for axis in "xyz"[: len(box)]]
-        snapshot = read_csv(args.particles, args.contacts, box=box, periodic=periodic,
-                            keep_zero_force=args.keep_zero_force, touching_tolerance=args.touching_tolerance)
+        snapshot = reader.read(args.particles, args.contacts, box=box, periodic=periodic,
+                               keep_zero_force=args.keep_zero_force, touching_tolerance=args.touching_tolerance)
         return project_to_plane(snapshot, args.plane) if args.plane in PLANES else snapshot
-    if args.format == "mdanalysis":
-        from analysis.io.mdanalysis import read_mdanalysis
-
-        return read_mdanalysis(args.particles, args.contacts, timestep=args.timestep, **_reader_options(args))
-    from analysis.io.assemble import first_snapshot
-
-    wanted = None if args.timestep is None else {args.timestep}
-    return first_snapshot(frames_from_arguments(args, wanted), args.particles, args.timestep)
+    return reader.read(args.particles, args.contacts, timestep=args.timestep, **_reader_options(args))
 
 
 def file_labels(snapshot, args: argparse.Namespace) -> tuple[dict, list[str]]:
@@ -349,11 +332,11 @@ def region_bounds(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from analysis.runner import AnalysisOptions
+    from analysis.runs.runner import AnalysisOptions
 
     options = AnalysisOptions(alpha=args.alpha, thickness=args.thickness, branching=args.branching,
                               region=args.region, follow_punch=args.follow_punch, viewers=args.viewers,
-                              mean_filter=args.mean_filter, step3=args.step3, start_order=args.start_order,
+                              mean_filter=args.mean_filter, step3=args.step3, start=args.start_order,
                               start_seed=args.start_seed, strong_bands=args.strong_bands, volume=args.volume)
     if args.follow_punch and (args.run_folder is None or args.region is None):
         args.parser.error("--follow-punch needs a RUN folder and a --region")
@@ -373,12 +356,12 @@ def run(args: argparse.Namespace) -> int:
 
 def _analyze_one(args: argparse.Namespace, options) -> int:
     """One snapshot: print its summary, write what --json, --dump and --vtp ask for."""
-    from analysis.run_folder import write_analysis
+    from analysis.runs.folder import write_analysis
     from analysis.viewers import write_chains_vtp, write_ovito_dump
 
     snapshot = snapshot_from_arguments(args)
     labels, lines = file_labels(snapshot, args)
-    result = options.analyse(snapshot, 1.0 if args.thickness is None else args.thickness)
+    result = options.analyze(snapshot, 1.0 if args.thickness is None else args.thickness)
     if args.json:
         write_analysis(args.json, result, labels)  # streamed: the document is never built in memory
     if args.dump:
@@ -393,8 +376,8 @@ def _analyze_one(args: argparse.Namespace, options) -> int:
 
 def _analyze_run(folder: Path, options, workers: int, scheduler: str | None) -> int:
     """Every snapshot of a run folder into RUN/analysis/."""
-    from analysis.run_folder import ANALYSIS_DIR
-    from analysis.runner import analyze_run
+    from analysis.runs.folder import ANALYSIS_DIR
+    from analysis.runs.runner import analyze_run
 
     rows = analyze_run(folder, options, workers, scheduler)
     _print_rows(rows, folder / ANALYSIS_DIR)
@@ -403,7 +386,7 @@ def _analyze_run(folder: Path, options, workers: int, scheduler: str | None) -> 
 
 def _analyze_frames(args: argparse.Namespace, options) -> int:
     """Every frame of multi-frame engine files into --out-dir (read lazily, 2 x workers frames at a time)."""
-    from analysis.runner import ChainAnalysis, engine_frames
+    from analysis.runs.runner import ChainAnalysis, engine_frames
 
     _check_file_options(args)
     frames = frames_from_arguments(args)
@@ -419,7 +402,7 @@ def _analyze_frames(args: argparse.Namespace, options) -> int:
 
 def _print_rows(rows: list[dict], out: Path) -> None:
     """One line per analysed frame, and where the summary is."""
-    from analysis.run_folder import SUMMARY_FILE
+    from analysis.runs.folder import SUMMARY_FILE
 
     for row in rows:
         where = f"depth {row['depth_percent']:5.1f}%" if "depth_percent" in row else f"step {row['timestep']}"

@@ -24,7 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from analysis.compare import compare, markdown, plot
+    from analysis.runs.compare import compare, markdown
+    from forcechains.figures.compare import plot
 
     comparison = compare(args.a, args.b)
     text = markdown(comparison)

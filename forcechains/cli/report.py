@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from analysis.run_folder import REPORT_DIR
+from analysis.runs.folder import REPORT_DIR
 from forcechains.cli.analyze import alpha_degrees
 
 NAME = "report"

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import SCENE_FILE, SNAPSHOT_DIR, STATE_FILE
+from analysis.runs.folder import SCENE_FILE, SNAPSHOT_DIR, STATE_FILE
 from workflow.engines import ENGINES
 
 NAME = "simulate"

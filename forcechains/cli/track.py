@@ -46,14 +46,16 @@ def overlap_fraction(text: str) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from analysis.run_tracks import track_run, write_run_tracks
+    from analysis.runs.tracks import track_run, write_run_tracks
+    from forcechains.figures.tracks import draw_run_tracks
 
     if args.follow_punch and args.region is None:
         args.parser.error("--follow-punch needs a --region (the default window follows the punch already)")
     follow = args.follow_punch or args.region is None
     for folder in args.runs:
         tracks = track_run(folder, args.min_overlap, args.region, follow)
-        out = write_run_tracks(tracks, args.age_depth)
+        out = write_run_tracks(tracks)
+        draw_run_tracks(tracks, args.age_depth)
         print(summary(tracks))
         print(f"{folder}: tracks of {tracks.whole.labels.shape[0]} depths in {out} (under the punch: "
               f"{out.name}/under-punch)")
@@ -62,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
 
 def summary(tracks) -> str:
     """Two lines, whole bed and under the punch: chains, tracks, matching rate, the change and its parts."""
-    from analysis.run_tracks import pooled_matching_rate
+    from analysis.runs.tracks import pooled_matching_rate
 
     lines = []
     for where, result in (("whole bed", tracks.whole), ("under the punch", tracks.under)):

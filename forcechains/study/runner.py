@@ -1,10 +1,13 @@
 """Run the simulations of a study plan: branches from the base run, several at a time.
 
-Each run of `forcechains.study.plan` gets a folder ``WORK/<run.folder>`` and
-is one ``forcechains simulate`` process on one core (then ``forcechains
-analyze``; `forcechains.pipeline`), so that `workers` runs share the machine and each one's wall
-time is that of one core. A branched run starts from a restart file of the
-base run (`branch`); it waits until the base run is done.
+Every study (`forcechains.study.speed`, `.factors`, `.spacing`) goes through
+here. Each `PlannedRun` of a plan gets a folder ``WORK/<run.folder>`` and is one
+``forcechains simulate`` process on one core (then ``forcechains analyze``;
+`forcechains.pipeline`), so that `workers` runs share the machine and each
+one's wall time is that of one core. A branched run starts from a restart
+file of the run it names as its parent (`branch`); it waits until that run is
+done. A run filled from scratch gets its scene file in ``scenes/`` beside its
+folder.
 
 Nothing is lost on a crash: a run's outcome is kept in
 ``WORK/<run.folder>.outcome.json`` once it is known (done, refused by a
@@ -25,11 +28,11 @@ import tomli_w
 from tqdm import tqdm
 
 from analysis.errors import InputError
-from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, write_atomically
+from analysis.runs.folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, write_atomically
 from workflow.runstate import PHASES, RunState
 
 from ..pipeline import Outcome, run_pipeline
-from .plan import Run
+from .scenes import PlannedRun
 
 OUTCOME_SUFFIX = ".outcome.json"
 
@@ -74,28 +77,35 @@ def branch(base: Path, phase: str, data: dict, folder: Path) -> None:
     ).save(folder)
 
 
-def _outcome_file(work: Path, run: Run) -> Path:
+def _outcome_file(work: Path, run: PlannedRun) -> Path:
     return work / f"{run.folder}{OUTCOME_SUFFIX}"
 
 
-def read_outcome(work: Path, run: Run) -> Outcome | None:
+def read_outcome(work: Path, run: PlannedRun) -> Outcome | None:
     """The recorded outcome of a run, None when it has not ended yet."""
     file = _outcome_file(work, run)
     return Outcome(**json.loads(file.read_text())) if file.exists() else None
 
 
-def execute(run: Run, work: Path) -> Outcome:
+def recorded(runs: list[PlannedRun], work: Path) -> dict[str, Outcome]:
+    """The recorded outcomes of those of ``runs`` that have ended, by folder name; none is started."""
+    outcomes = {run.folder: read_outcome(work, run) for run in runs}
+    return {folder: outcome for folder, outcome in outcomes.items() if outcome is not None}
+
+
+def execute(run: PlannedRun, work: Path) -> Outcome:
     """Simulate (fresh, branched or resumed) and analyse one run; record and return its outcome."""
-    recorded = read_outcome(work, run)
-    if recorded is not None:
-        return recorded
+    known = read_outcome(work, run)
+    if known is not None:
+        return known
     folder = work / run.folder
+    folder.parent.mkdir(parents=True, exist_ok=True)
     scene = None
     if not (folder / STATE_FILE).exists():
         if run.branch is not None:
             branch(work / run.parent, run.branch, run.data, folder)
         else:
-            scene = write_scene(work / "scenes" / f"{run.folder}.toml", run.data, f"study run {run.folder}")
+            scene = write_scene(folder.parent / "scenes" / f"{folder.name}.toml", run.data, f"study run {folder.name}")
     extra = (("--max-dt-ratio", repr(run.max_dt_ratio)) if run.max_dt_ratio is not None else ())
     extra += () if run.snapshots else ("--no-snapshots",)
     environment = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
@@ -105,12 +115,12 @@ def execute(run: Run, work: Path) -> Outcome:
     return _record(work, run, outcome)
 
 
-def _record(work: Path, run: Run, outcome: Outcome) -> Outcome:
+def _record(work: Path, run: PlannedRun, outcome: Outcome) -> Outcome:
     write_atomically(_outcome_file(work, run), json.dumps(asdict(outcome)) + "\n")
     return outcome
 
 
-def run_all(runs: list[Run], work: Path, workers: int = 2, progress: bool | None = None) -> dict[str, Outcome]:
+def run_all(runs: list[PlannedRun], work: Path, workers: int = 2, progress: bool | None = None) -> dict[str, Outcome]:
     """Run every run of ``runs``, ``workers`` at a time: of the ready runs, the lowest rank, then the costliest.
 
     Branched runs wait for the run they start from (their ``parent``, which
@@ -131,7 +141,7 @@ def run_all(runs: list[Run], work: Path, workers: int = 2, progress: bool | None
     condition = threading.Condition()
     bar = tqdm(total=len(runs), desc="study", unit="run", disable=None if progress is None else not progress)
 
-    def ready(run: Run) -> bool:
+    def ready(run: PlannedRun) -> bool:
         return run.branch is None or run.parent in outcomes
 
     def worker() -> None:

@@ -2,23 +2,34 @@
 
 The driver (`workflow.lammps.driver`) and the input script written into the run
 folder use the same command blocks, so a LAMMPS user can rerun a scene with
-the plain ``lmp -in in.lammps`` and get the same physics. Only the
-ingredients a scene switches on are emitted: no rolling friction without
-``[rolling]``, no gravity fix without ``[gravity]``, no side walls (x then
-periodic) without ``[walls] sides``, no punch without ``[punch]``.
+the plain ``lmp -in in.lammps`` and get the same physics. Every block that
+writes the contact law takes the law (`lammps_law`, derived once per run
+by the engine) and reads its numbers from it alone: `law_variables` opens
+every simulation with them as commented ``variable`` definitions (their
+keys and the scene file's comments on them, Table I's values) and the
+granular model they make, once (``variable model string "hooke ${kn}
+..."``); ``pair_coeff`` and every granular wall refer to it with their own
+friction coefficient (``pair_coeff * * ${model} ${mu}``). They are string
+variables, so ``${kn}`` gives back every digit of the value as written
+(``repr``: the double itself), where an equal-style one would print 15.
+
+Only the ingredients a scene switches on are emitted: no rolling friction
+without ``[rolling]``, no gravity fix without ``[gravity]``, no side walls (x
+then periodic) without ``[walls] sides``, no punch without ``[punch]``.
 
 Contact model (``pair_style granular``, the same on the walls):
 ``hooke kn e_c damping coeff_restitution limit_damping`` is a linear normal
 spring whose dashpot never pulls; e_c is chosen so that the rebound has the
 scene's restitution e despite the clipping (`workflow.restitution`);
-``tangential linear_history kt x_t mu`` a tangential spring with a Coulomb
-slider (mu: ``[contact] friction`` between disks, ``wall_friction`` on the
-bottom and the punch, ``[walls] side_friction`` on the side walls);
 ``rolling sds k_roll gamma mu_roll`` the rolling spring, k_roll =
-K_rot / R_eff^2 (see `workflow.scene.Rolling`). Disks: ``set density/disc``
-with density x thickness gives m = rho t pi r^2 and ``fix nve/sphere disc``
-the disk inertia m r^2 / 2. With ``[contact] model = "matched"``
-(`workflow.contact.Matched`) the model is the one LIGGGHTS expresses too
+K_rot / R_eff^2 (see `workflow.scene.Rolling`); ``tangential linear_history
+kt x_t mu`` a tangential spring with a Coulomb slider, last, so that each
+surface appends its mu (``[contact] friction`` between disks,
+``wall_friction`` on the bottom and the punch, ``[walls] side_friction`` on
+the side walls; LAMMPS takes the sub-models in any order). Disks: ``set
+density/disc`` with density x thickness gives m = rho t pi r^2 and ``fix
+nve/sphere disc`` the disk inertia m r^2 / 2. With ``[contact] model =
+"matched"`` (`workflow.contact.Matched`) the model is the one LIGGGHTS expresses too
 (``hooke kn gamma_n damping mass_velocity limit_damping``, no tangential or
 rolling dashpot, ``rolling sds`` with k_roll = kt), the disk inertia as
 LIGGGHTS' ``nve/sphere`` takes it in 2D; ``model = "viscoelastic"``
@@ -30,11 +41,14 @@ LAMMPS 2025.7 is linear and hysteretic.
 
 from __future__ import annotations
 
+import re
+import textwrap
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import snapshot_stem
+from analysis.runs.folder import snapshot_stem
 
 from .. import script
 from ..contact import DISK_INERTIA, HookeRestitution, Matched, Viscoelastic, WaltonBraun, law_of
@@ -44,7 +58,7 @@ from ..scene import Scene
 from ..script import float_text, thermo_style
 
 DATA_FILE = "fill.data"
-"""The fill's LAMMPS data file; the fix ID of each wall is its name in `analysis.run_folder.WALL_IDS`."""
+"""The fill's LAMMPS data file; the fix ID of each wall is its name in `analysis.runs.folder.WALL_IDS`."""
 
 
 @dataclass(frozen=True)
@@ -56,12 +70,69 @@ class Names:
     ke: str = "ke"
     rot: str = "rot"
     top: str = "top"
+    model: str = "model"
+    """The granular model of the law, up to its friction coefficient (`law_variables`)."""
+    friction: str = "mu"
+    wall_friction: str = "mu_wall"
+    side_friction: str = "mu_side"
+    fill_friction: str = "mu_fill"
 
 
 NAMES = Names()
+LammpsLaw = HookeRestitution | Matched | Viscoelastic
 
 
-def lammps_law(scene: Scene) -> HookeRestitution | Matched | Viscoelastic:
+@dataclass(frozen=True)
+class LawNumber:
+    """One variable of `law_variables`: its units (None: a pure number), what it is, the scene key it comes from,
+    the units that key's comment starts with, and the key's default where the scene may leave it out."""
+
+    units: str | None
+    what: str
+    key: str
+    key_units: str | None = None
+    default: str | None = None
+
+    def comment(self, sources: Mapping[str, str]) -> str:
+        """Units, what it is, and its key with its source: its comment in the scene file (`sources`,
+        `workflow.scene.Scene.sources`) to the end of its first clause, past the key's units."""
+        source = sources.get(self.key)
+        if source and self.key_units and source.startswith(f"{self.key_units};"):
+            source = source[len(self.key_units) + 1:].strip()
+        origin = self.key
+        if source:
+            origin += ": " + _FIRST_CLAUSE.split(source, maxsplit=1)[0]
+        elif sources and source is None and self.default:
+            origin += f" not given: {self.default}"
+        return f"{self.units + ', ' if self.units else ''}{self.what} ({origin})"
+
+
+_FIRST_CLAUSE = re.compile(r"(?<!e\.g)[;.]\s")
+LAW_NUMBERS = {
+    "kn": LawNumber("N/m", "normal spring", "[contact] kn", "N/m"),
+    "e_c": LawNumber(None, "coeff_restitution: rebound at [contact] restitution despite limit_damping",
+                     "[contact] restitution"),
+    "gamma_n": LawNumber("1/s", "normal dashpot per unit effective mass, for the restitution of two mean disks",
+                         "[contact] restitution"),
+    "c_n": LawNumber("N s/m", "normal dashpot of every contact, for the restitution of two mean disks",
+                     "[contact] restitution"),
+    "kt": LawNumber("N/m", "tangential spring", "[contact] kt", "N/m"),
+    "x_t": LawNumber(None, "tangential dashpot over the normal one", "[contact] tangential_damping"),
+    "k_roll": LawNumber("N/m", "rolling spring: torque stiffness / (r_mean / 2)^2", "[rolling] stiffness", "N m/rad"),
+    "gamma_roll": LawNumber("N s/m", "rolling dashpot", "[rolling] damping", "N s/m"),
+    "mu_roll": LawNumber(None, "rolling friction", "[rolling] friction"),
+    NAMES.friction: LawNumber(None, "friction between disks", "[contact] friction"),
+    NAMES.wall_friction: LawNumber(None, "friction on the bottom and the punch", "[contact] wall_friction"),
+    NAMES.side_friction: LawNumber(None, "friction on the side walls", "[walls] side_friction",
+                                   default="[contact] wall_friction"),
+    NAMES.fill_friction: LawNumber(None, "friction between disks while the bed is poured", "[fill] friction"),
+}
+"""Every number `law_variables` may define, by variable name."""
+COMMENT_WIDTH = 120
+"""Width of the commented variable lines of `law_variables`."""
+
+
+def lammps_law(scene: Scene) -> LammpsLaw:
     """The law LAMMPS runs `scene` with.
 
     Raises
@@ -80,29 +151,89 @@ def lammps_law(scene: Scene) -> HookeRestitution | Matched | Viscoelastic:
     return law
 
 
-def granular_model(scene: Scene, friction: float) -> str:
-    """Arguments of ``pair_coeff * *`` (or a granular wall) for one friction, under the scene's contact law."""
-    law = lammps_law(scene)
-    if isinstance(law, Viscoelastic):
-        return (f"hooke {law.kn!r} {law.damping!r} damping velocity limit_damping "
-                f"tangential linear_history {law.kt!r} 0.0 {friction!r}")
-    if isinstance(law, Matched):
-        model = (
-            f"hooke {law.kn!r} {law.gamma_n!r} damping mass_velocity limit_damping "
-            f"tangential linear_history {law.kt!r} 0.0 {friction!r}"
-        )
-        if law.rolling_friction is not None:
-            model += f" rolling sds {law.kt!r} 0.0 {law.rolling_friction!r}"
-        return model
-    assert isinstance(law, HookeRestitution)
-    model = (
-        f"hooke {float_text(law.kn)} {float_text(law.coefficient)} damping coeff_restitution limit_damping "
-        f"tangential linear_history {float_text(law.kt)} {float_text(law.tangential_damping)} {float_text(friction)}"
-    )
-    if scene.rolling is not None:
-        r = scene.rolling
-        model += f" rolling sds {float_text(r.k_roll(scene.particles))} {float_text(r.damping)} {float_text(r.friction)}"
-    return model
+def model_arguments(law: LammpsLaw, number: Callable[[str, float], str]) -> str:
+    """The granular model of `law` (``pair_coeff * *`` or a granular wall) without its friction coefficient.
+
+    Each number is written as ``number(name, value)``: a `LAW_NUMBERS`
+    variable and the law's value of it. The tangential model comes last,
+    so that each surface appends its own coefficient.
+    """
+    kn = number("kn", law.kn)
+    if isinstance(law, HookeRestitution):
+        normal = f"hooke {kn} {number('e_c', law.coefficient)} damping coeff_restitution"
+    elif isinstance(law, Matched):
+        normal = f"hooke {kn} {number('gamma_n', law.gamma_n)} damping mass_velocity"
+    else:
+        normal = f"hooke {kn} {number('c_n', law.damping)} damping velocity"
+    kt = number("kt", law.kt)
+    dashpot = number("x_t", law.tangential_damping) if isinstance(law, HookeRestitution) else "0.0"
+    rolling = ""
+    if isinstance(law, HookeRestitution) and law.k_roll is not None:
+        rolling = (f" rolling sds {number('k_roll', law.k_roll)} {number('gamma_roll', law.rolling_damping)} "
+                   f"{number('mu_roll', law.rolling_friction)}")
+    elif isinstance(law, Matched) and law.rolling_friction is not None:
+        rolling = f" rolling sds {kt} 0.0 {number('mu_roll', law.rolling_friction)}"
+    return f"{normal} limit_damping{rolling} tangential linear_history {kt} {dashpot}"
+
+
+def granular_model(law: LammpsLaw, friction: float) -> str:
+    """The granular model of `law` for one friction coefficient, every number written out: what LAMMPS reads
+    from ``${model} ${mu}`` (`law_variables`, `on`)."""
+    return f"{model_arguments(law, lambda name, value: float_text(value))} {float_text(friction)}"
+
+
+def frictions(scene: Scene, law: LammpsLaw) -> dict[str, float]:
+    """The friction coefficient of each surface the scene has, by variable name: disks, the bottom and the punch,
+    the side walls, and the disks while the bed is poured (``[fill] friction``)."""
+    n = NAMES
+    surfaces = {n.friction: law.friction}
+    if scene.walls.bottom or scene.punch is not None:
+        surfaces[n.wall_friction] = law.wall_friction
+    if scene.walls.sides:
+        surfaces[n.side_friction] = law.side_friction
+    if scene.fill.friction is not None:
+        surfaces[n.fill_friction] = scene.fill.friction
+    return surfaces
+
+
+def on(friction: str) -> str:
+    """The granular model on a surface of friction coefficient variable `friction` (a `frictions` name)."""
+    return f"${{{NAMES.model}}} ${{{friction}}}"
+
+
+def law_variables(scene: Scene, law: LammpsLaw) -> list[str]:
+    """The law's numbers as commented ``variable`` definitions, then the granular model they make (``model``).
+
+    Each number is a string variable holding ``repr`` of the law's double:
+    ``${kn}`` gives that text back, which LAMMPS parses to the same double.
+    Its comment says its units, what it is and its scene key, with the
+    scene file's comment on that key (`workflow.scene.Scene.sources`).
+    """
+    values: dict[str, float] = {}
+
+    def variable(name: str, value: float) -> str:
+        values.setdefault(name, value)
+        return f"${{{name}}}"
+
+    model = model_arguments(law, variable)
+    values.update(frictions(scene, law))
+    name_width, value_width = max(map(len, values)), max(len(float_text(v)) for v in values.values())
+    where = f" in {scene.source.name}" if scene.source is not None else ""
+    lines = textwrap.wrap(
+        f'The contact law (workflow.contact.{type(law).__name__}, [contact] model = "{law.model}"), SI units, each '
+        f"number with its key{where} and the source its comment there gives. String variables: ${{kn}} is the text "
+        "as written, the double the driver runs with (an equal-style variable would print 15 digits).",
+        COMMENT_WIDTH, initial_indent="# ", subsequent_indent="# ")
+    for name, value in values.items():
+        head = f"variable {name:<{name_width}} string {float_text(value):<{value_width}}  # "
+        comment = LAW_NUMBERS[name].comment(scene.sources).replace("&", "and")  # a last & would continue the line
+        wrapped = textwrap.wrap(comment, COMMENT_WIDTH - len(head)) or [""]
+        lines += [head + wrapped[0], *(" " * (len(head) - 2) + "# " + more for more in wrapped[1:])]
+    return lines + [
+        "# the granular model of disk pairs and walls alike, but the friction coefficient each of them appends",
+        f'variable {NAMES.model} string "{model}"',
+        "",
+    ]
 
 
 def fixed_walls(scene: Scene) -> list[str]:
@@ -137,25 +268,34 @@ def resume(scene: Scene, restart: str) -> list[str]:
     return [f"processors {scene.numerics.processors}", f"read_restart {restart}", "comm_modify vel yes"]
 
 
-def interactions(scene: Scene) -> list[str]:
-    """Pair style, integrator, walls, gravity and the computes snapshots read."""
+def fresh(scene: Scene, law: LammpsLaw) -> list[str]:
+    """A new simulation: the law's variables, the box and the disks of the data file, the interactions."""
+    return [*law_variables(scene, law), *header(scene), *create(scene), *interactions(scene, law)]
+
+
+def restarted(scene: Scene, law: LammpsLaw, restart: str) -> list[str]:
+    """A simulation from restart file `restart`: the law's variables (a restart holds none), the interactions."""
+    return [*law_variables(scene, law), *resume(scene, restart), *interactions(scene, law)]
+
+
+def interactions(scene: Scene, law: LammpsLaw) -> list[str]:
+    """Pair style, integrator, walls, gravity and the computes snapshots read (after `law_variables`)."""
     n = NAMES
     cmds = [
         "pair_style granular",
-        f"pair_coeff * * {granular_model(scene, scene.contact.friction)}",
+        f"pair_coeff * * {on(n.friction)}",
         f"neighbor {float_text(scene.numerics.skin)} bin",
         "neigh_modify delay 0 every 1 check yes",
         f"timestep {float_text(scene.numerics.timestep)}",
-        "fix integrate all nve/sphere" + (" disc" if lammps_law(scene).inertia == DISK_INERTIA else ""),
+        "fix integrate all nve/sphere" + (" disc" if law.inertia == DISK_INERTIA else ""),
     ]
     if scene.gravity is not None:
         cmds.append(f"fix gravity all gravity {float_text(scene.gravity)} vector 0 -1 0")
-    wall_model = granular_model(scene, scene.contact.wall_friction)
     if scene.walls.bottom:
-        cmds.append(f"fix bottom all wall/gran granular {wall_model} yplane 0 NULL contacts")
+        cmds.append(f"fix bottom all wall/gran granular {on(n.wall_friction)} yplane 0 NULL contacts")
     if scene.walls.sides:
-        side_model = granular_model(scene, scene.walls.side_friction)
-        cmds.append(f"fix sides all wall/gran granular {side_model} xplane 0 {float_text(scene.box.width)} contacts")
+        cmds.append(f"fix sides all wall/gran granular {on(n.side_friction)} xplane 0 {float_text(scene.box.width)} "
+                    "contacts")
     cmds += [
         "fix planar all enforce2d",
         f"compute {n.ke} all ke",
@@ -218,8 +358,7 @@ def punch(scene: Scene, y0: str, step0: str, lead: float = 0.0) -> list[str]:
         f"variable depth equal -(v_punch_dy{shifted})/{float_text(scene.box.bed_height)}",
         f"region punch block {float_text(centre - half)} {float_text(centre + half)} ${{punch_y0}} $(v_punch_y0+{float_text(p.height)}) "
         "INF INF side out move NULL v_punch_dy NULL units box",
-        f"fix punch all wall/gran/region granular {granular_model(scene, scene.contact.wall_friction)} "
-        "region punch contacts",
+        f"fix punch all wall/gran/region granular {on(NAMES.wall_friction)} region punch contacts",
         "unfix planar",
         "fix planar all enforce2d",
         "compute punch_force all reduce sum f_punch[2] f_punch[3]",
@@ -260,7 +399,7 @@ def settle_start(scene: Scene, phase: str) -> list[str]:
     is poured (``settle_fill``), ``[fill] friction`` between disks."""
     cmds = [f"fix settle_damping all viscous {float_text(scene.settle.damping)}"] if scene.settle.damping > 0 else []
     if phase == "settle_fill" and scene.fill.friction is not None:
-        cmds.append(f"pair_coeff * * {granular_model(scene, scene.fill.friction)}")
+        cmds.append(f"pair_coeff * * {on(NAMES.fill_friction)}")
     return cmds
 
 
@@ -268,7 +407,7 @@ def settle_end(scene: Scene, phase: str) -> list[str]:
     """Undo `settle_start`: the scene's own interactions again."""
     cmds = ["unfix settle_damping"] if scene.settle.damping > 0 else []
     if phase == "settle_fill" and scene.fill.friction is not None:
-        cmds.append(f"pair_coeff * * {granular_model(scene, scene.contact.friction)}")
+        cmds.append(f"pair_coeff * * {on(NAMES.friction)}")
     return cmds
 
 
@@ -277,15 +416,13 @@ def settle_phase(scene: Scene, phase: str) -> list[str]:
     return [*settle_start(scene, phase), *settle_loop(scene, phase), *settle_end(scene, phase)]
 
 
-def input_script(scene: Scene) -> str:
-    """The whole run as one LAMMPS input: fill, settle, level, settle, indent."""
+def input_script(scene: Scene, law: LammpsLaw) -> str:
+    """The whole run of `scene` under `law` as one LAMMPS input: fill, settle, level, settle, indent."""
     lines = [
         f"# forcechains scene '{scene.name}': 2D flat punch after Peters et al., PRE 72, 041307 (2005).",
         "# Generated by `forcechains simulate`; run it in the run folder: lmp -in in.lammps",
         "",
-        *header(scene),
-        *create(scene),
-        *interactions(scene),
+        *fresh(scene, law),
     ]
     packing = scene.fill.positions
     state = packing is not None and packing.is_state

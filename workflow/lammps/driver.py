@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from analysis.run_folder import snapshot_path
+from analysis.runs.folder import snapshot_path
 
 from ..engine import (
     ForcesLog,
@@ -39,6 +39,7 @@ from ..fill import overlap_energy
 from ..runstate import RunState
 from ..scene import Scene
 from . import commands
+from .commands import LammpsLaw
 from .probe import take_snapshot
 from .restarts import Restarts
 from .session import Session
@@ -48,10 +49,12 @@ FINAL_DUMP = "final.atoms.dump"
 
 
 class Driver:
-    """One run on one rank of the communicator; rank 0 also writes the files."""
+    """One run of `scene` under `law` on one rank of the communicator; rank 0 also writes the files."""
 
-    def __init__(self, scene: Scene, folder: Path, options: Options, comm, state: RunState, report: list[str]):
-        self.scene, self.folder, self.options, self.state, self.report = scene, folder, options, state, report
+    def __init__(self, scene: Scene, law: LammpsLaw, folder: Path, options: Options, comm, state: RunState,
+                 report: list[str]):
+        self.scene, self.law, self.folder, self.options, self.state = scene, law, folder, options, state
+        self.report = report
         self.rank = comm.Get_rank()
         self.log = run_logger(folder if self.rank == 0 else None, echo_warnings=True)
         self.session = Session(comm, report)
@@ -67,7 +70,7 @@ class Driver:
         session.command(f"log {LAMMPS_LOG}{' append' if resume else ''}")
         if resume and s.restart is not None:
             self.log.info("resuming %s in phase %s from %s (step %d)", self.folder, s.phase, s.restart, s.step)
-            session.commands(commands.resume(self.scene, s.restart) + commands.interactions(self.scene))
+            session.commands(commands.restarted(self.scene, self.law, s.restart))
             if self.rank == 0:
                 ForcesLog(self.folder, []).truncate(s.step)
             # a restart written in the indent phase comes after its depth's set-up and snapshot;
@@ -107,9 +110,9 @@ class Driver:
         session, s = self.session, self.state
         for line in self.report:
             self.log.info("%s", line)
-        session.commands(commands.header(self.scene) + commands.create(self.scene) + commands.interactions(self.scene))
+        session.commands(commands.fresh(self.scene, self.law))
         # the elastic energy of a [fill] positions packing's overlaps is released too
-        initial = session.potential_energy(self.scene.gravity) + overlap_energy(self.scene)
+        initial = session.potential_energy(self.scene.gravity) + overlap_energy(self.scene, self.law)
         names = commands.NAMES
         s.energy_budget = 2.0 * (initial + session.scalar(names.ke) + session.scalar(names.rot))
         s.particles = session.natoms
@@ -211,7 +214,7 @@ class Driver:
                 if not stepped:
                     self._log_forces(forces, since_log)
                 if self.options.snapshots and not snapshot_path(self.folder, depth).exists():
-                    take_snapshot(session, scene, self.folder, s, depth, walls, self.log)
+                    take_snapshot(session, scene, self.law, self.folder, s, depth, walls, self.log)
         self.clock.stop()
 
     def _log_forces(self, forces: ForcesLog, steps: int) -> None:

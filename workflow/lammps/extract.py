@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
-from analysis.run_folder import WALL_IDS
+from analysis.runs.folder import WALL_IDS
 from analysis.snapshot import Snapshot
 
 from .commands import NAMES

@@ -15,7 +15,7 @@ step.
 ``depth-0.0300.atoms.dump`` (per-atom, with the wall contact columns) and
 ``depth-0.0300.contacts.dump`` (``dump local``: atom ids, normal and
 tangential force on the first) are LAMMPS' text dumps of the step whose NPZ
-`analysis.run_folder.write_snapshot` writes, readable by OVITO or
+`analysis.runs.folder.write_snapshot` writes, readable by OVITO or
 MDAnalysis. Each appears atomically: written under a temporary name, then
 renamed.
 """
@@ -26,12 +26,13 @@ import logging
 import os
 from pathlib import Path
 
-from analysis.run_folder import RESTART_DIR, TEMPORARY, snapshot_stem
+from analysis.runs.folder import RESTART_DIR, TEMPORARY, snapshot_stem
 
 from ..engine import save_snapshot
 from ..runstate import RunState
 from ..scene import Scene
 from . import commands
+from .commands import LammpsLaw
 from .session import Session, new_instance
 
 PROBE_RESTART = f"{RESTART_DIR}/probe.restart"
@@ -51,10 +52,10 @@ def write_dump(lmp, scene: Scene, folder: Path, depth: float, kind: str, rank: i
         os.replace(folder / f"{temporary_stem}.{kind}.dump", folder / f"{stem}.{kind}.dump")
 
 
-def take_snapshot(
-    session: Session, scene: Scene, folder: Path, state: RunState, depth: float, walls: list[str], log: logging.Logger
-) -> None:
-    """Write the snapshot of the current step, just after a set-up (collective; rank 0 writes the NPZ)."""
+def take_snapshot(session: Session, scene: Scene, law: LammpsLaw, folder: Path, state: RunState, depth: float,
+                  walls: list[str], log: logging.Logger) -> None:
+    """Write the snapshot of the current step under the run's `law`, just after a set-up (collective; rank 0
+    writes the NPZ)."""
     from .extract import box_of, local_atoms, local_pairs, local_walls, merge  # needs the lammps module, after MPI
 
     rank = session.comm.Get_rank()
@@ -62,7 +63,7 @@ def take_snapshot(
     session.command(f"write_restart {PROBE_RESTART}")  # right after a set-up: moves no atom
     probe = new_instance(session.comm)
     try:
-        lines = commands.resume(scene, PROBE_RESTART) + commands.interactions(scene)
+        lines = commands.restarted(scene, law, PROBE_RESTART)
         lead = scene.punch.velocity * scene.numerics.timestep
         lines += commands.punch(scene, repr(state.punch_y0), str(state.punch_step0), lead=lead)
         for line in lines + [commands.run_command(0, pre=True)]:

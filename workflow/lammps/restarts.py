@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from analysis.run_folder import RESTART_DIR
+from analysis.runs.folder import RESTART_DIR
 
 from ..engine import PhaseClock
 from ..runstate import RunState

@@ -20,18 +20,21 @@ from analysis.snapshot import Snapshot
 
 from ..scene import Scene
 from . import commands
+from .commands import LammpsLaw
 from .mpi import world
 from .session import new_instance
 
 
-def evaluate_state(scene: Scene, folder: Path, centres: np.ndarray, radii: np.ndarray, punch_y: float | None,
-                   steps: int) -> Snapshot:
+def evaluate_state(scene: Scene, law: LammpsLaw, folder: Path, centres: np.ndarray, radii: np.ndarray,
+                   punch_y: float | None, steps: int) -> Snapshot:
     """The snapshot of disks started at rest at `centres` after `steps` steps (0: the first evaluation).
 
     Parameters
     ----------
     scene : Scene
-        Its law, walls, gravity and time step; its punch, if any, has its face at `punch_y`.
+        Its walls, gravity and time step; its punch, if any, has its face at `punch_y`.
+    law : LammpsLaw
+        The scene's law (`workflow.lammps.commands.lammps_law`).
     folder : Path
         Where LAMMPS writes its data file and log (created).
     centres, radii : (N, 2) and (N,) float64, m
@@ -52,8 +55,7 @@ def evaluate_state(scene: Scene, folder: Path, centres: np.ndarray, radii: np.nd
     lmp = new_instance(comm)
     try:
         with contextlib.chdir(folder):
-            lines = [f"log {folder / 'log.lammps'}"] + commands.header(scene) + commands.create(scene)
-            lines += commands.interactions(scene)
+            lines = [f"log {folder / 'log.lammps'}", *commands.fresh(scene, law)]
             walls = commands.fixed_walls(scene)
             if scene.punch is not None and punch_y is not None:
                 lines += commands.punch(scene, repr(punch_y), "0")

@@ -51,7 +51,7 @@ restart file), the punch start, each snapshot.
 
 from __future__ import annotations
 
-from analysis.run_folder import RESTART_DIR, snapshot_stem
+from analysis.runs.folder import RESTART_DIR, snapshot_stem
 
 from .. import script
 from ..engine import depth_steps
@@ -279,8 +279,8 @@ def indent_block(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset())
     ]
 
 
-def input_script(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset()) -> str:
-    """The whole run as one LIGGGHTS input: fill, settle, level, settle, indent.
+def input_script(scene: Scene, law: LiggghtsLaw, *, done: set[float] = frozenset()) -> str:
+    """The whole run of `scene` under `law` as one LIGGGHTS input: fill, settle, level, settle, indent.
 
     Snapshot depths in `done` are run through without snapshots.
     """

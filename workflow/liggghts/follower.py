@@ -21,7 +21,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from analysis.run_folder import RESTART_DIR, snapshot_path, snapshot_stem
+from analysis.runs.folder import RESTART_DIR, snapshot_path, snapshot_stem
 
 from ..engine import (
     ForcesLog,

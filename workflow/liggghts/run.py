@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
+from analysis.runs.folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, snapshot_path
 
 from ..contact import WaltonBraun
 from ..engine import (
@@ -37,7 +37,6 @@ from ..fill import overlap_energy
 from ..runstate import RunState
 from ..scene import Scene
 from ..scene_file import copy_scene
-from ..stability import check_stability
 from . import commands, data
 from .follower import Follower
 from .models import LiggghtsLaw, liggghts_law
@@ -62,7 +61,7 @@ def prepare_folder(scene: Scene, law: LiggghtsLaw, folder: Path, snapshots: bool
     (folder / RESTART_DIR).mkdir(exist_ok=True)
     copy_scene(scene, folder / SCENE_FILE)
     skipped = set() if snapshots or scene.punch is None else set(scene.punch.depths)
-    (folder / INPUT_FILE).write_text(commands.input_script(scene, law, skipped))
+    (folder / INPUT_FILE).write_text(commands.input_script(scene, law, done=skipped))
     data.write_data_file(folder / data.DATA_FILE, scene)
     if scene.punch is not None:
         data.write_punch_stl(folder / data.PUNCH_STL, scene)
@@ -78,13 +77,13 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
     missing.
     """
     options = options or Options()
-    law = liggghts_law(scene)
+    law, stability = ENGINE.checked(scene, options.max_dt_ratio)
     if isinstance(law, WaltonBraun) and options.ranks > 1:
         raise InputError(
             f'--ranks {options.ranks}: model = "walton-braun" runs on one rank: LIGGGHTS 3.8 negates a '
             "contact's deltaMax when another rank stores the pair, which resets it to the loading line"
         )
-    report = check_stability(scene, options.max_dt_ratio, law).lines()
+    report = stability.lines()
     folder = folder.resolve()
     if resume:
         state = RunState.load(folder)
@@ -103,7 +102,7 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
         if (folder / STATE_FILE).exists():
             raise InputError(f"{folder} already holds a run: resume it, or choose another folder")
         prepare_folder(scene, law, folder, options.snapshots)
-        budget = 2.0 * (initial_energy(scene) + overlap_energy(scene))  # overlaps of [fill] positions are released
+        budget = 2.0 * (initial_energy(scene, law) + overlap_energy(scene, law))  # overlaps of [fill] positions too
         state = RunState(energy_budget=budget, particles=scene.particles.count)
         state.save(folder)
         script, log = INPUT_FILE, LIGGGHTS_LOG
@@ -164,9 +163,7 @@ class LiggghtsEngine(Engine):
     """Debian's LIGGGHTS 3.8, as a subprocess (`workflow.liggghts.process`)."""
 
     input_file, name = INPUT_FILE, "liggghts"
-
-    def input_script(self, scene: Scene) -> str:
-        return commands.input_script(scene, self.law(scene))
+    input_writer = staticmethod(commands.input_script)
 
     def law(self, scene: Scene) -> LiggghtsLaw:
         """The matched, viscoelastic or Walton-Braun law (`workflow.liggghts.models.liggghts_law` refuses the others)."""
@@ -176,8 +173,8 @@ class LiggghtsEngine(Engine):
         return 0  # a subprocess: this process is its only driver
 
     def evaluate_state(self, scene: Scene, folder: Path, centres, radii, punch_y: float | None, steps: int):
-        """`workflow.liggghts.state.evaluate_state`, a LIGGGHTS subprocess in `folder`."""
-        return evaluate_state(scene, folder, centres, radii, punch_y, steps)
+        """`workflow.liggghts.state.evaluate_state`, a LIGGGHTS subprocess in `folder`, under the scene's law here."""
+        return evaluate_state(scene, self._derived(scene).law, folder, centres, radii, punch_y, steps)
 
     def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
         return simulate(scene, folder, resume, options)

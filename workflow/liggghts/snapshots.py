@@ -2,7 +2,7 @@
 
 `workflow.liggghts.commands` writes three dumps per depth (``atoms``,
 ``pairs``, ``walls``, full precision). Here they become one `Snapshot` in
-the layout of the LAMMPS route (`analysis.run_folder.write_snapshot`): particles
+the layout of the LAMMPS route (`analysis.runs.folder.write_snapshot`): particles
 sorted by id; pair contacts with the total force on the first disk and the
 contact point LIGGGHTS reports; wall contacts with ids -1 (bottom), -2
 (sides), -3 (punch). A disk touches a primitive wall where its overlap r -
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.errors import InputError
-from analysis.io.dump import first_frame
+from analysis.io.text.dump import first_frame
 from analysis.snapshot import Snapshot
 
 from ..scene import Scene

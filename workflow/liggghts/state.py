@@ -15,13 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.run_folder import RESTART_DIR
+from analysis.runs.folder import RESTART_DIR
 from analysis.snapshot import Snapshot
 
 from ..engine import SimulationError
 from ..scene import Scene
 from . import commands, data
-from .models import liggghts_law
+from .models import LiggghtsLaw
 from .process import command_line, error_message
 from .snapshots import read_snapshot
 
@@ -30,18 +30,17 @@ LOG = "log.state.liggghts"
 STEM = "state"
 
 
-def evaluate_state(scene: Scene, folder: Path, centres: np.ndarray, radii: np.ndarray, punch_y: float | None,
-                   steps: int) -> Snapshot:
+def evaluate_state(scene: Scene, law: LiggghtsLaw, folder: Path, centres: np.ndarray, radii: np.ndarray,
+                   punch_y: float | None, steps: int) -> Snapshot:
     """The snapshot of disks started at rest at `centres` after `steps` steps (0: the first evaluation).
 
-    Parameters as `workflow.lammps.state.evaluate_state`.
+    Parameters as `workflow.lammps.state.evaluate_state`; `law` is the scene's (`workflow.liggghts.models.liggghts_law`).
 
     Raises
     ------
     SimulationError
         With LIGGGHTS' ERROR line.
     """
-    law = liggghts_law(scene)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / RESTART_DIR).mkdir(exist_ok=True)
     data.write_data_file(folder / data.DATA_FILE, scene, centres, radii)

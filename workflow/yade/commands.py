@@ -24,14 +24,15 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from analysis.foreign_run import CONTACTS_SUFFIX, PARTICLES_SUFFIX
-from analysis.run_folder import RESTART_DIR, SNAPSHOT_DIR, WALL_IDS, snapshot_stem
+from analysis.runs.foreign import CONTACTS_SUFFIX, PARTICLES_SUFFIX
+from analysis.runs.folder import RESTART_DIR, SNAPSHOT_DIR, WALL_IDS, snapshot_stem
 
 from ..contact import Viscoelastic
 from ..engine import depth_steps
 from ..scene import Scene
 from .data import FILL_FILE, LOG_FILE, MARKER, RESUME_LOG_FILE
 from .law import Materials, series
+from .process import yade_python
 
 PROGRAM = Path(__file__).with_name("program.py")
 WALL_SIZE = 4.0
@@ -155,12 +156,14 @@ def punch_block(scene: Scene) -> list[str]:
     ]
 
 
-def program(scene: Scene, law: Viscoelastic, modules: str) -> str:
-    """The script without the call of ``main``: the header, the scene's numbers, the program."""
+def program(scene: Scene, law: Viscoelastic, *, modules: str | None = None) -> str:
+    """The script without the call of ``main``: the header, the scene's numbers, the program (`input_script`)."""
+    modules = yade_python()[1] if modules is None else modules
     return "\n".join([*header(scene, modules), *scene_block(scene, law), PROGRAM.read_text()])
 
 
-def input_script(scene: Scene, law: Viscoelastic, modules: str) -> str:
-    """The whole ``script.yade.py`` of `scene`, YADE's modules in folder `modules`."""
-    return program(scene, law, modules) + "\n\nmain(sys.argv[1:])\n"
+def input_script(scene: Scene, law: Viscoelastic, *, modules: str | None = None) -> str:
+    """The whole ``script.yade.py`` of `scene` under `law`, YADE's modules in folder `modules` (None: those of
+    the installed YADE, `workflow.yade.process.yade_python`)."""
+    return program(scene, law, modules=modules) + "\n\nmain(sys.argv[1:])\n"
 

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.run_folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE
+from analysis.runs.folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE
 
 from ..contact import Viscoelastic
 from ..engine import (
@@ -40,12 +40,11 @@ from ..fill import overlap_energy
 from ..runstate import RunState
 from ..scene import Scene
 from ..scene_file import copy_scene
-from ..stability import check_stability
 from . import commands
 from .data import FILL_FILE, LOG_FILE, RESUME_LOG_FILE, write_fill
 from .follower import Follower
 from .law import yade_law
-from .process import STDERR_FILE, command_line, environment, error_message, stopped_message, yade_python
+from .process import STDERR_FILE, command_line, environment, error_message, stopped_message
 from .state import evaluate_state
 
 INPUT_FILE = ENGINES["yade"].input_file
@@ -57,7 +56,7 @@ def prepare_folder(scene: Scene, law: Viscoelastic, folder: Path) -> None:
     (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
     (folder / RESTART_DIR).mkdir(exist_ok=True)
     copy_scene(scene, folder / SCENE_FILE)
-    (folder / INPUT_FILE).write_text(commands.input_script(scene, law, yade_python()[1]))
+    (folder / INPUT_FILE).write_text(commands.input_script(scene, law))
     write_fill(folder / FILL_FILE, scene)
 
 
@@ -71,10 +70,10 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
     is for LAMMPS: here reading them leaves the trajectory as it is).
     """
     options = options or Options()
-    law = yade_law(scene)
+    law, stability = ENGINE.checked(scene, options.max_dt_ratio)
     if options.ranks > 1:
         raise InputError(f"--ranks {options.ranks}: YADE runs on one thread here (--ranks is for LIGGGHTS)")
-    report = check_stability(scene, options.max_dt_ratio, law).lines()
+    report = stability.lines()
     folder = folder.resolve()
     if resume:
         state = RunState.load(folder)
@@ -85,7 +84,7 @@ def simulate(scene: Scene, folder: Path, resume: bool = False, options: Options 
         if (folder / STATE_FILE).exists():
             raise InputError(f"{folder} already holds a run: resume it, or choose another folder")
         prepare_folder(scene, law, folder)
-        budget = 2.0 * (initial_energy(scene) + overlap_energy(scene))  # overlaps of [fill] positions are released
+        budget = 2.0 * (initial_energy(scene, law) + overlap_energy(scene, law))  # overlaps of [fill] positions too
         state = RunState(energy_budget=budget, particles=scene.particles.count)
         state.save(folder)
     log = RESUME_LOG_FILE if state.restart else LOG_FILE
@@ -130,9 +129,7 @@ class YadeEngine(Engine):
     """Debian's YADE 2023.02, its Python module run as a subprocess (`workflow.yade.process`)."""
 
     input_file, name = INPUT_FILE, "yade"
-
-    def input_script(self, scene: Scene) -> str:
-        return commands.input_script(scene, self.law(scene), yade_python()[1])
+    input_writer = staticmethod(commands.input_script)
 
     def law(self, scene: Scene) -> Viscoelastic:
         """The viscoelastic law (`workflow.yade.law.yade_law` refuses every other scene)."""
@@ -142,8 +139,8 @@ class YadeEngine(Engine):
         return 0  # a subprocess: this process is its only driver
 
     def evaluate_state(self, scene: Scene, folder: Path, centres, radii, punch_y: float | None, steps: int):
-        """`workflow.yade.state.evaluate_state`, a YADE subprocess in `folder`."""
-        return evaluate_state(scene, folder, centres, radii, punch_y, steps)
+        """`workflow.yade.state.evaluate_state`, a YADE subprocess in `folder`, under the scene's law here."""
+        return evaluate_state(scene, self._derived(scene).law, folder, centres, radii, punch_y, steps)
 
     def simulate(self, scene: Scene, folder: Path, resume: bool = False, options: Options | None = None) -> RunState:
         return simulate(scene, folder, resume, options)

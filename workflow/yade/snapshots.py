@@ -1,7 +1,7 @@
 """The script's CSV files of a depth -> `analysis.Snapshot` -> the run folder's NPZ.
 
 At each depth the script writes the observed step's state in the CSV
-interchange, its files named as a foreign run's (`analysis.foreign_run`):
+interchange, its files named as a foreign run's (`analysis.runs.foreign`):
 they are read with the generic reader (`analysis.io.csvfile.read_csv`), in
 the scene's box, so that the NPZ snapshot is exactly what reading the CSV
 files gives.
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.foreign_run import CONTACTS_SUFFIX, PARTICLES_SUFFIX
+from analysis.runs.foreign import CONTACTS_SUFFIX, PARTICLES_SUFFIX
 from analysis.io.csvfile import read_csv
-from analysis.run_folder import snapshot_stem
+from analysis.runs.folder import snapshot_stem
 from analysis.snapshot import Snapshot
 
 from ..scene import Scene

@@ -18,14 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.foreign_run import CONTACTS_SUFFIX, PARTICLES_SUFFIX
+from analysis.runs.foreign import CONTACTS_SUFFIX, PARTICLES_SUFFIX
 from analysis.io.csvfile import read_csv
 from analysis.snapshot import Snapshot
 
 from ..engine import SimulationError
+from ..contact import Viscoelastic
 from ..scene import Scene
 from . import commands
-from .law import yade_law
 from .process import STDERR_FILE, environment, error_message, yade_python
 
 SCRIPT = "state.yade.py"
@@ -58,24 +58,23 @@ evaluate_state({steps!r}, {punch_y!r})
 """
 
 
-def evaluate_state(scene: Scene, folder: Path, centres: np.ndarray, radii: np.ndarray, punch_y: float | None,
-                   steps: int) -> Snapshot:
+def evaluate_state(scene: Scene, law: Viscoelastic, folder: Path, centres: np.ndarray, radii: np.ndarray,
+                   punch_y: float | None, steps: int) -> Snapshot:
     """The snapshot of disks started at rest at `centres` after `steps` steps (0: the first evaluation).
 
-    Parameters as `workflow.lammps.state.evaluate_state`.
+    Parameters as `workflow.lammps.state.evaluate_state`; `law` is the scene's (`workflow.yade.law.yade_law`).
 
     Raises
     ------
     SimulationError
         With YADE's error line.
     """
-    law = yade_law(scene)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / STATE_FILE).write_text("x,y,radius\n" + "".join(
         f"{x!r},{y!r},{r!r}\n" for (x, y), r in zip(np.asarray(centres, dtype=float).tolist(), radii.tolist())))
     python, modules = yade_python()
     punch_y = None if scene.punch is None else punch_y
-    (folder / SCRIPT).write_text(f"{commands.program(scene, law, modules)}\nSTATE_FILE, STEM = {STATE_FILE!r}, {STEM!r}"
+    (folder / SCRIPT).write_text(f"{commands.program(scene, law, modules=modules)}\nSTATE_FILE, STEM = {STATE_FILE!r}, {STEM!r}"
                                  + MAIN.format(steps=int(steps), punch_y=punch_y))
     with open(folder / STDERR_FILE, "w") as stderr:
         done = subprocess.run([python, SCRIPT], cwd=folder, stdout=subprocess.DEVNULL, stderr=stderr,

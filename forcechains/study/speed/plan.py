@@ -1,0 +1,243 @@
+"""What the speed study runs (``forcechains study --plan speed``): the sweeps, as scene variants of one base scene.
+
+The base scene is shortened to `SpeedOptions.final_depth` (snapshots every
+1% of the bed height up to it) and run once from the fill (the *base run*).
+Every other simulation of the study is a variant of it that either starts
+from one of the base run's restart files (a *branch*: the same levelled
+bed, so that per-particle chain membership can be compared) or runs fresh:
+
+========== ====================================== ============= ======================
+sweep      setting                                starts from   reference
+========== ====================================== ============= ======================
+dt         dt / t_c (t_c: two smallest disks)     settle_level  the smallest dt / t_c
+stiffness  kn, kt, rolling stiffness / f,         settle_fill   f = 1 (Table I)
+           dt x sqrt(f) (dt / t_c unchanged)      (re-settles)
+ingredients rolling resistance, side-wall         settle_fill   all ingredients
+           friction dropped                       (re-settles)
+snapshots  snapshot interval (% of bed height),   settle_level  every 1%
+           none
+count      scene scale s (lengths x s, disks x    fresh, K      the largest scale
+           s^2), K seeds each                     seeds
+alpha      search angle, degrees (analysis only)  base run      45 (the paper's)
+========== ====================================== ============= ======================
+
+Settings that are the same simulation share one run folder: the dt sweep's
+Table I step is the snapshot sweep's "every 1%" (``table-i-indent``), the
+stiffness sweep's f = 1 is the ingredients sweep's reference
+(``table-i-settle``), the count sweep's scale 1, first seed is the base run.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from analysis.errors import InputError
+from workflow.scene_file import parse_scene
+from workflow.stability import stability
+
+from ..scenes import BASE, PlannedRun, seeds, with_depths
+
+SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha")
+SIMULATED = ("dt", "stiffness", "ingredients", "snapshots", "count")
+
+
+@dataclass(frozen=True)
+class SpeedOptions:
+    """The settings each sweep visits (see the module table)."""
+
+    final_depth: float = 0.02
+    dt_ratios: tuple[float, ...] = (0.01, 0.03, 0.1, 0.195)
+    forced_dt_ratio: float | None = 0.25
+    softening: tuple[float, ...] = (10.0, 100.0, 1000.0)
+    snapshot_intervals: tuple[float, ...] = (0.0025,)
+    scales: tuple[float, ...] = (0.3, 0.6, 1.0)
+    seeds: int = 3
+    alphas: tuple[float, ...] = (15.0, 30.0, 45.0, 60.0, 75.0)
+    sweeps: tuple[str, ...] = SWEEPS
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One row of the study: a sweep's setting, its runs and the reference runs.
+
+    ``runs`` and ``reference`` hold one run each, except in the count sweep
+    (one per seed). ``value`` is the swept number, ``label`` says it for a
+    reader. The alpha sweep's runs are the base run, analysed at ``value``.
+    """
+
+    sweep: str
+    label: str
+    value: float
+    runs: tuple[PlannedRun, ...]
+    reference: tuple[PlannedRun, ...]
+
+
+def shortened(data: dict[str, Any], final_depth: float) -> dict[str, Any]:
+    """The scene with snapshots every 1% of the bed height up to ``final_depth``."""
+    return with_depths(data, final_depth, 0.01)
+
+
+def dt_ratio(data: dict[str, Any]) -> float:
+    """dt / t_c of a scene, t_c the collision time of its two stiffest contacts (`workflow.stability`)."""
+    return stability(parse_scene(copy.deepcopy(data))).worst
+
+
+def with_dt_ratio(data: dict[str, Any], ratio: float) -> dict[str, Any]:
+    """The scene with its time step set to ``ratio`` x its shortest collision time."""
+    variant = copy.deepcopy(data)
+    variant["numerics"]["timestep"] = data["numerics"]["timestep"] * ratio / dt_ratio(data)
+    return variant
+
+
+def softened(data: dict[str, Any], factor: float) -> dict[str, Any]:
+    """Every spring divided by ``factor`` and dt multiplied by sqrt(factor): dt / t_c unchanged.
+
+    The normal and tangential contact springs and the rolling spring are
+    softened together (softening only kn would leave the rolling spring's
+    omega dt past the Verlet limit at the longer step).
+    """
+    variant = copy.deepcopy(data)
+    variant["contact"]["kn"] = data["contact"]["kn"] / factor
+    variant["contact"]["kt"] = data["contact"]["kt"] / factor
+    if "rolling" in variant and "stiffness" in variant["rolling"]:
+        variant["rolling"]["stiffness"] = data["rolling"]["stiffness"] / factor
+    variant["numerics"]["timestep"] = data["numerics"]["timestep"] * math.sqrt(factor)
+    return variant
+
+
+def scaled(data: dict[str, Any], scale: float, seed: int) -> dict[str, Any]:
+    """The scene at ``scale``: box, fill height and punch lengths x scale, disks x scale^2; fill ``seed``.
+
+    Grain size, materials, punch speed and depths (fractions of the bed
+    height) are kept, so the scale changes only the number of disks.
+    """
+    variant = copy.deepcopy(data)
+    for key in ("width", "bed_height", "fill_height"):
+        variant["box"][key] = data["box"][key] * scale
+    variant["particles"]["count"] = max(3, round(data["particles"]["count"] * scale**2))
+    for key in ("width", "height"):
+        variant["punch"][key] = data["punch"][key] * scale
+    variant["scene"]["seed"] = seed
+    return variant
+
+
+def without(data: dict[str, Any], ingredient: str) -> dict[str, Any]:
+    """The scene without rolling resistance (``"rolling"``) or side-wall friction (``"side_friction"``)."""
+    variant = copy.deepcopy(data)
+    if ingredient == "rolling":
+        variant.pop("rolling", None)
+    elif ingredient == "side_friction":
+        variant.setdefault("walls", {})["side_friction"] = 0.0
+    else:
+        raise ValueError(f"unknown ingredient {ingredient!r}")
+    return variant
+
+
+@dataclass(frozen=True)
+class SpeedPlan:
+    """The base run and every setting of the chosen sweeps, in the order of `SWEEPS`."""
+
+    base: PlannedRun
+    settings: list[Setting]
+
+    def runs(self) -> list[PlannedRun]:
+        """The distinct simulations, the base run first (every branch starts from it)."""
+        seen = {self.base.folder: self.base}
+        for setting in self.settings:
+            for run in setting.runs + setting.reference:
+                seen.setdefault(run.folder, run)
+        return list(seen.values())
+
+
+def plan(data: dict[str, Any], options: SpeedOptions = SpeedOptions()) -> SpeedPlan:
+    """The speed study of a base scene.
+
+    Parameters
+    ----------
+    data : dict
+        The base scene (parsed TOML); it needs a ``[punch]``.
+    options : SpeedOptions
+
+    Returns
+    -------
+    SpeedPlan
+
+    Raises
+    ------
+    InputError
+        When the scene has no punch, a sweep is unknown or a setting is impossible.
+    """
+    unknown = sorted(set(options.sweeps) - set(SWEEPS))
+    if unknown:
+        raise InputError(f"unknown sweep(s) {', '.join(unknown)}; choose from {', '.join(SWEEPS)}")
+    if "punch" not in data:
+        raise InputError("the study needs a scene with a [punch]")
+    short = shortened(data, options.final_depth)
+    base = PlannedRun(BASE, short, cost=8.0)  # fill and first settling: about 7 indentations
+    settings: list[Setting] = []
+    table_ratio = dt_ratio(short)
+    indent = PlannedRun("table-i-indent", short, "settle_level")  # the base run's indentation, branched
+    full = PlannedRun("table-i-settle", short, "settle_fill", cost=1.5)  # ... and its second settling too
+
+    if "dt" in options.sweeps:
+        ratios = sorted({*options.dt_ratios, table_ratio})
+        runs = {
+            r: indent if r == table_ratio else PlannedRun(f"dt-{r:.4f}", with_dt_ratio(short, r), "settle_level", cost=table_ratio / r)
+            for r in ratios
+        }
+        if options.forced_dt_ratio is not None:
+            r = options.forced_dt_ratio
+            runs[r] = PlannedRun(f"dt-{r:.4f}-forced", with_dt_ratio(short, r), "settle_level", max_dt_ratio=10.0, cost=0.5)
+        reference = runs[ratios[0]]
+        for r, run in sorted(runs.items()):
+            note = " (Table I)" if r == table_ratio else " (forced past the guard)" if run.max_dt_ratio else ""
+            settings.append(Setting("dt", f"dt/t_c = {r:.3g}{note}", r, (run,), (reference,)))
+
+    if "stiffness" in options.sweeps:
+        settings.append(Setting("stiffness", "kn (Table I)", 1.0, (full,), (full,)))
+        for f in options.softening:
+            run = PlannedRun(f"soft-{f:g}", softened(short, f), "settle_fill", cost=1.5 / math.sqrt(f))
+            settings.append(Setting("stiffness", f"kn / {f:g}", f, (run,), (full,)))
+
+    if "ingredients" in options.sweeps:
+        settings.append(Setting("ingredients", "all (Table I)", 0.0, (full,), (full,)))
+        cases = [("rolling",), ("side_friction",), ("rolling", "side_friction")]
+        for number, dropped in enumerate(cases, start=1):
+            variant = short
+            for ingredient in dropped:
+                variant = without(variant, ingredient)
+            names = {"rolling": "rolling resistance", "side_friction": "side-wall friction"}
+            label = "without " + " and ".join(names[i] for i in dropped)
+            run = PlannedRun("no-" + "-".join(d.replace("_", "-") for d in dropped), variant, "settle_fill", cost=1.5)
+            settings.append(Setting("ingredients", label, float(number), (run,), (full,)))
+
+    if "snapshots" in options.sweeps:
+        settings.append(Setting("snapshots", "every 1%", 0.01, (indent,), (indent,)))
+        for interval in options.snapshot_intervals:
+            variant = with_depths(data, options.final_depth, interval)
+            run = PlannedRun(f"snap-{100 * interval:g}pct", variant, "settle_level")
+            settings.append(Setting("snapshots", f"every {100 * interval:g}%", interval, (run,), (indent,)))
+        none = PlannedRun("snap-none", short, "settle_level", snapshots=False)
+        settings.append(Setting("snapshots", "none (set-ups kept)", 0.0, (none,), (indent,)))
+
+    if "count" in options.sweeps:
+        fills = seeds(data, options.seeds)
+        first, largest = fills.start, max(options.scales)
+
+        def seed_runs(scale: float) -> tuple[PlannedRun, ...]:
+            return tuple(
+                base if scale == 1.0 and seed == first
+                else PlannedRun(f"scale-{scale:g}-seed-{seed}", scaled(short, scale, seed), cost=8.0 * scale**2.5)
+                for seed in fills
+            )
+
+        for scale in sorted(options.scales):
+            settings.append(Setting("count", f"scale {scale:g}", scale, seed_runs(scale), seed_runs(largest)))
+
+    if "alpha" in options.sweeps:
+        for alpha in options.alphas:
+            settings.append(Setting("alpha", f"alpha = {alpha:g} deg", alpha, (base,), (base,)))
+    return SpeedPlan(base, settings)
