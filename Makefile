@@ -57,7 +57,7 @@ factors: setup
 	$(BIN)/forcechains study inputs/punch-default.toml --plan factors --work $(RUNS)/factors --out docs/paper-factors --workers $(RANKS)
 
 crosscheck: setup
-	$(BIN)/pytest -q tests/test_crosscheck.py -m "slow or not slow"
+	$(BIN)/pytest -q tests/forcechains/test_crosscheck.py -m "slow or not slow"
 
 clean:
 	rm -rf $(VENV) build *.egg-info analysis/lib/_kernels*.so

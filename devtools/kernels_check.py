@@ -1,4 +1,4 @@
-"""The C kernels against the numba kernels, bit for bit: ``python -m devtools.kernels_check`` (and tests/test_kernels.py).
+"""The C kernels against the numba kernels, bit for bit: ``python -m devtools.kernels_check`` (and tests/analysis/lib/test_kernels.py).
 
 Each stage of `find_force_chains` (stress, principal stresses, the eq. (5)
 sum, links, link sorting, walks) runs in both builds on the same inputs, and

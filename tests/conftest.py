@@ -1,12 +1,17 @@
-"""What the test modules share: the data paths, the skip guards, the ``engine`` marker, the two finders.
+"""The markers and fixtures every test folder shares (the paths: `tests.support`).
 
-* ``@pytest.mark.engine("lammps")`` / ``("liggghts")`` / ``("yade")`` marks a
-  test that runs that engine (``pytest -m "not engine"`` runs the
-  pure-analysis layer alone); it is skipped, with the reason, where the
-  engine is not installed (YADE: no ``/usr/bin/yade``).
-* The ``shared_data`` fixture is the folder of the nine real LIGGGHTS
-  snapshots (``../shared/datasets/liggghts-compression-2d``, see its README);
-  a test that asks for it is skipped where it is absent.
+The tests mirror the packages: ``tests/analysis/`` (with ``io/``, ``lib/``,
+``runs/``, ``tracking/``), ``tests/workflow/``, ``tests/forcechains/`` (with
+``figures/``, ``study/``) and ``tests/cli/``. Three markers select layers:
+
+* ``@pytest.mark.engine("lammps")`` / ``("liggghts")`` / ``("yade")``: the
+  test runs that engine; skipped, with the reason, where it is not installed
+  (YADE: no ``/usr/bin/yade``). ``-m "not engine"``: the pure-analysis layer.
+* ``@pytest.mark.data``: the test reads the nine real LIGGGHTS snapshots of
+  ``../shared/datasets/liggghts-compression-2d`` (see its README); skipped
+  where they are absent. A test that takes the ``shared_data`` fixture is
+  marked so by itself. ``-m "not data"``: what a clone alone can run.
+* ``@pytest.mark.slow``: long runs, left out of the default suite (``make test-slow``).
 """
 
 import importlib.util
@@ -17,15 +22,7 @@ import pytest
 
 from analysis import find_force_chains
 
-ROOT = Path(__file__).resolve().parents[1]
-INPUTS = ROOT / "inputs"
-VENV_BIN = ROOT / ".venv" / "bin"
-SHARED_DATA = ROOT.parent / "shared" / "datasets" / "liggghts-compression-2d"
-"""The real LIGGGHTS dataset beside the checkout (not part of it)."""
-SHARED_STEPS = tuple(range(0, 4001, 500))
-"""Timesteps of its nine snapshots."""
-needs_shared_data = pytest.mark.skipif(not SHARED_DATA.is_dir(), reason=f"LIGGGHTS dataset not found at {SHARED_DATA}")
-"""For parameters (``pytest.param(..., marks=needs_shared_data)``); tests take the `shared_data` fixture."""
+from tests.support import SHARED_DATA
 
 _INSTALLED = {
     "lammps": lambda: importlib.util.find_spec("lammps") is not None,
@@ -35,9 +32,18 @@ _INSTALLED = {
 _HOW = {"lammps": "pip install 'forcechains[sim]'", "liggghts": "apt-get install liggghts", "yade": "apt-get install yade"}
 
 
+def pytest_collection_modifyitems(items):
+    """A test that takes the ``shared_data`` fixture is marked ``data``."""
+    for item in items:
+        if "shared_data" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.data)
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item):
-    """Skip a test marked ``engine(name, ...)`` when one of its engines is not installed."""
+    """Skip a test marked ``data`` without the shared dataset, or ``engine(name, ...)`` without that engine."""
+    if item.get_closest_marker("data") is not None and not SHARED_DATA.is_dir():
+        pytest.skip(f"LIGGGHTS dataset not found at {SHARED_DATA}")
     for marker in item.iter_markers("engine"):
         for name in marker.args:
             if not _INSTALLED[name]():
@@ -46,9 +52,7 @@ def pytest_runtest_setup(item):
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
-    """The shared LIGGGHTS dataset folder; skips the test where it is absent."""
-    if not SHARED_DATA.is_dir():
-        pytest.skip(f"LIGGGHTS dataset not found at {SHARED_DATA}")
+    """The shared LIGGGHTS dataset folder (the test is marked ``data``: skipped where it is absent)."""
     return SHARED_DATA
 
 

@@ -5,7 +5,7 @@ and, for formats with frames, iterates them. Every reader takes the same
 positional pair ``(particles, contacts)`` and the keyword options its
 `Reader.options` lists; the frame iterators also take ``timesteps``
 (a collection of int: only those frames). The conformance suite
-(``tests/test_readers_conformance.py``) runs every registered reader, so a
+(``tests/analysis/io/test_conformance.py``) runs every registered reader, so a
 reader added here without a route there fails the suite.
 """
 

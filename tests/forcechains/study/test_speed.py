@@ -1,0 +1,181 @@
+"""`forcechains study`: the speed study's error measures on known cases, its plan, one small real study; the scene loader."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from analysis.runs import accuracy
+from analysis.snapshot import Snapshot
+from workflow.scene_file import parse_scene
+from workflow.stability import stability
+from forcechains.study.scenes import read_scene_data
+from forcechains.study.speed.plan import SpeedOptions, plan, scaled, softened, with_dt_ratio
+from forcechains.study.speed.tables import pareto_front
+
+from tests.support import INPUTS
+from tests.support.workflow import scene_data
+
+
+def _snapshot(forces: np.ndarray) -> Snapshot:
+    n = len(forces) + 1
+    return Snapshot(
+        ids=np.arange(1, n + 1),
+        positions=np.column_stack([np.arange(n, dtype=float), np.zeros(n)]),
+        radii=np.full(n, 0.5),
+        pairs=np.column_stack([np.arange(n - 1), np.arange(1, n)]),
+        forces=forces,
+    )
+
+
+def test_punch_curve_error_of_known_curves():
+    """Same curve: 0; a curve 3% higher everywhere: 0.03; a linear curve on another grid: 0 (interpolation exact)."""
+    depth = np.linspace(0, 0.02, 41)
+    force = 5.0 * depth + 0.1
+    assert accuracy.punch_curve_error((depth, force), (depth, force)) == 0.0
+    assert accuracy.punch_curve_error((depth, force), (depth, 1.03 * force)) == pytest.approx(0.03, rel=1e-12)
+    other = np.linspace(0, 0.02, 7)
+    assert accuracy.punch_curve_error((depth, force), (other, 5.0 * other + 0.1)) == pytest.approx(0.0, abs=1e-14)
+    assert accuracy.punch_curve_error((depth, force), (depth + 1.0, force)) is None
+    assert accuracy.punch_curve_error((depth, 0 * force), (depth, force)) is None
+
+
+@given(st.lists(st.floats(0.01, 100.0), min_size=2, max_size=40), st.integers(-40, 40))
+def test_contact_force_distance_ignores_the_force_scale(magnitudes, exponent):
+    """|f| / <|f|> is compared: scaling every force (e.g. softer springs, same shape) changes nothing.
+
+    The scale is a power of two so that the normalised forces are the same
+    numbers exactly: a KS distance resolves any difference, rounding included.
+    """
+    forces = np.column_stack([np.asarray(magnitudes), np.zeros(len(magnitudes))])
+    assert accuracy.contact_force_distance(_snapshot(forces), _snapshot(2.0**exponent * forces)) == 0.0
+
+
+def test_contact_force_distance_of_known_distributions():
+    """Equal forces (|f|/<|f|> = 1) against a spread with half its mass below 1: the CDFs differ by 1/2 at 1.
+
+    Against a spread with a quarter below 1 (0.1, 1.2, 1.3, 1.4 over their mean 1): 3/4.
+    """
+    equal = np.column_stack([np.ones(4), np.zeros(4)])
+    spread = np.column_stack([np.array([0.1, 0.2, 1.8, 1.9]), np.zeros(4)])
+    skewed = np.column_stack([np.array([0.1, 1.2, 1.3, 1.4]), np.zeros(4)])
+    assert accuracy.contact_force_distance(_snapshot(equal), _snapshot(spread)) == 0.5
+    assert accuracy.contact_force_distance(_snapshot(equal), _snapshot(skewed)) == 0.75
+    assert accuracy.contact_force_distance(_snapshot(0 * equal), _snapshot(spread)) is None
+
+
+def _document(ids, chains, stats) -> dict:
+    member = {i: k for k, chain in enumerate(chains) for i in chain}
+    return {
+        "stats": {"n_particles": len(ids), "n_chains": len(chains), **stats},
+        "chains": chains,
+        "particles": {"id": ids, "high_stress": [i in member for i in ids], "chain": [member.get(i, -1) for i in ids]},
+    }
+
+
+def test_chain_errors_are_relative_and_jaccard_counts_members():
+    """Statistics 10% and 20% off; chain members {1,2,3} against {2,3,4}: Jaccard 2/4."""
+    stats = {"fraction_high_stress": 0.5, "fraction_in_chains": 0.3, "mean_length": 4.0, "decay_length": 2.0}
+    reference = _document([1, 2, 3, 4, 5], [[1, 2, 3]], stats)
+    other = _document([1, 2, 3, 4, 5], [[2, 3, 4]], {**stats, "fraction_in_chains": 0.33, "mean_length": 3.2})
+    errors = accuracy.chain_errors(reference, other)
+    assert errors["fraction_in_chains_error"] == pytest.approx(0.1)
+    assert errors["mean_length_error"] == pytest.approx(-0.2)
+    assert errors["decay_length_error"] == 0.0
+    assert errors["jaccard_in_chains"] == 0.5
+    assert accuracy.chain_errors(reference, _document([6, 7], [], stats))["jaccard_in_chains"] is None
+
+
+@given(st.lists(st.tuples(st.floats(0.1, 100), st.floats(0, 1)), min_size=1, max_size=30))
+def test_pareto_front_is_the_set_nothing_beats(points):
+    """No front point is beaten in both time and error by any point, and every other point is beaten by one."""
+    front = pareto_front(points)
+    for t, e in front:
+        assert not any(u <= t and f < e or u < t and f <= e for u, f in points)
+    for t, e in set(points) - set(front):
+        assert any(u <= t and f <= e for u, f in front)
+
+
+def test_plan_variants_change_only_what_they_say():
+    """Softening keeps dt / t_c and the rolling omega dt; dt ratios hit their value; scales scale lengths and counts."""
+    data = scene_data("punch-default")
+    base = stability(parse_scene(data))
+    soft = stability(parse_scene(softened(data, 1000.0)))
+    assert soft.pair == pytest.approx(base.pair, rel=1e-12)
+    assert soft.rolling == pytest.approx(base.rolling, rel=1e-12)
+    assert stability(parse_scene(with_dt_ratio(data, 0.01))).worst == pytest.approx(0.01, rel=1e-12)
+    half = parse_scene(scaled(data, 0.5, seed=7))
+    assert half.box.width == pytest.approx(0.5 * data["box"]["width"])
+    assert half.punch.width == pytest.approx(0.5 * data["punch"]["width"])
+    assert half.particles.count == round(0.25 * data["particles"]["count"])
+    assert half.seed == 7 and half.particles.radius_min == data["particles"]["radius_min"]
+
+
+def test_plan_shares_runs_and_starts_branches_from_the_base():
+    """Each distinct simulation runs once; the Table I settings are the base scene itself, shortened."""
+    data = scene_data("punch-default")
+    study = plan(data, SpeedOptions())
+    runs = study.runs()
+    assert runs[0] is study.base and len({r.folder for r in runs}) == len(runs)
+    assert study.base.data["punch"]["depths"] == [0.0, 0.01, 0.02]
+    table = [s for s in study.settings if "Table I" in s.label]
+    assert {s.runs[0].folder for s in table} == {"table-i-indent", "table-i-settle"}
+    assert all(s.runs[0].data == study.base.data for s in table)
+    for setting in study.settings:
+        assert all(run.branch in (None, "settle_fill", "settle_level") for run in setting.runs)
+        if setting.sweep == "dt" and "forced" not in setting.label:
+            assert stability(parse_scene(setting.runs[0].data)).worst == pytest.approx(setting.value, rel=1e-9)
+    refs = {s.sweep: s.reference[0].folder for s in study.settings if s.sweep in ("dt", "stiffness", "snapshots")}
+    assert refs == {"dt": "dt-0.0100", "stiffness": "table-i-settle", "snapshots": "table-i-indent"}
+
+
+@pytest.mark.engine("lammps")
+def test_study_of_the_tiny_scene_writes_its_tables(tmp_path, capsys):
+    """A small real study (tiny scene, two dt settings, a forced one, two alphas): files, rows and refusal.
+
+    The reference row has zero error and Jaccard 1 by construction; the
+    forced run is refused by the rolling-spring guard and says so.
+    """
+    pytest.importorskip("lammps")
+    from forcechains import cli
+
+    out = tmp_path / "out"
+    status = cli.main([
+        "study", str(INPUTS / "punch-tiny.toml"), "--work", str(tmp_path / "work"), "--out", str(out),
+        "--workers", "2", "--sweeps", "dt,alpha", "--dt-ratios", "0.1", "--alphas", "30,45", "--final-depth", "0.01",
+    ])
+    assert status == 0
+    rows = list(csv.DictReader(open(out / "study.csv")))
+    by_setting = {row["setting"]: row for row in rows}
+    reference = by_setting["dt/t_c = 0.1"]
+    assert float(reference["punch_force_error"]) == 0.0 and float(reference["jaccard_in_chains"]) == 1.0
+    table = by_setting["dt/t_c = 0.179 (Table I)"]
+    assert table["status"] == "done" and 0 < float(table["atom_steps_per_second"])
+    assert math.isfinite(float(table["punch_force_error"]))
+    forced = by_setting["dt/t_c = 0.25 (forced past the guard)"]
+    assert forced["status"] == "refused" and "Verlet" in forced["message"]
+    assert float(by_setting["alpha = 45 deg"]["fraction_in_chains_error"]) == 0.0
+    assert (out / "pareto.png").stat().st_size > 0
+    assert "Time step" in (out / "study.md").read_text()
+    assert "dt-0.2500-forced: refused" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("plan_name", ["speed", "factors", "spacing"])
+def test_every_plan_reads_its_scene_with_one_loader_and_one_error_style(tmp_path, capsys, plan_name):
+    """A missing or broken scene file: one line, the same for every plan, exit status 2, nothing run."""
+    from forcechains import cli
+
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[scene\nname = 1\n")
+    for scene, message in ((tmp_path / "missing.toml", "no such scene file"), (broken, "not valid TOML: ")):
+        status = cli.main(["study", str(scene), "--plan", plan_name, "--work", str(tmp_path / "work"),
+                           "--out", str(tmp_path / "out")])
+        err = capsys.readouterr().err
+        assert status == 2 and err.startswith(f"forcechains study: error: {scene}: {message}") and err.count("\n") == 1
+    assert not (tmp_path / "work").exists() and not (tmp_path / "out").exists()
+    assert read_scene_data(INPUTS / "punch-tiny.toml")["scene"]["name"] == "punch-tiny"
