@@ -52,7 +52,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..lib.renamed import renamed
 from ..snapshot import Snapshot
-from .assemble import AUTO, ContactFiles, Frame, FrameStream, WallSource, first_snapshot, iter_frames
+from .assemble import AUTO, ContactFiles, FrameStream, WallSource, first_snapshot, iter_frames
 from .checks import TOUCHING_SLACK
 from .columns import Source
 from .text.header import AXES, FrameHeader

@@ -36,6 +36,7 @@ from .folder import (
     depth_name,
     read_run_scene,
     read_snapshot_file,
+    run_thickness,
     snapshot_files,
     write_analysis,
     write_atomically,
@@ -181,10 +182,12 @@ class Frame:
 def run_folder_frames(folder: Path, options: AnalysisOptions) -> tuple[list[Frame], float]:
     """The snapshots of a run folder as frames (read in the workers), and the disk thickness to use, m.
 
-    The thickness is ``options.thickness``, else the scene's (``[particles] thickness``).
+    The thickness is ``options.thickness``, else the run's (`analysis.runs.folder.run_thickness`: the
+    scene's ``[particles] thickness``, a foreign run's ``thickness``), else the snapshot's rule
+    (`analysis.stress.disk_thickness`).
     """
     scene = read_run_scene(folder)
-    thickness = options.thickness if options.thickness is not None else float(scene["particles"]["thickness"])
+    thickness = options.thickness if options.thickness is not None else run_thickness(folder)
     bed_height = float(scene["box"]["bed_height"]) if options.follow_punch else 0.0
     frames = [Frame("", "depth_percent", 0.0, file=file, bed_height=bed_height) for file in snapshot_files(folder)]
     return frames, thickness

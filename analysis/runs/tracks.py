@@ -54,7 +54,6 @@ from .folder import (
     snapshot_path,
     write_atomically,
 )
-from ..snapshot import Snapshot
 from ..tracking import MIN_OVERLAP, ChainStep, ChainTracks, csv_text, track_chains
 
 

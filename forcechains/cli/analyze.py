@@ -361,7 +361,7 @@ def _analyze_one(args: argparse.Namespace, options) -> int:
 
     snapshot = snapshot_from_arguments(args)
     labels, lines = file_labels(snapshot, args)
-    result = options.analyze(snapshot, 1.0 if args.thickness is None else args.thickness)
+    result = options.analyze(snapshot, args.thickness)
     if args.json:
         write_analysis(args.json, result, labels)  # streamed: the document is never built in memory
     if args.dump:

@@ -36,7 +36,7 @@ OLD_SUMMARY_COLUMNS = [
 ]
 """``summary.csv``'s columns before the strong network: they keep their positions."""
 REPORT_DEPTHS = (0.0, 0.01, 0.02)
-"""The depths of `test_report.build_run`."""
+"""The depths of `tests.support.builders.build_run`."""
 NEW_SUMMARY_COLUMNS = ["strong_clusters", "strong_largest", "strong_largest_fraction", "outside_isolated",
                        "outside_pairs", "outside_larger"]
 

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from tests.support.builders import SCENE, build_run
+from tests.support.builders import build_run
 
 FIGURES = ("contacts-under-punch", "contacts-bed", "sigma3", "directions", "chains-under-punch", "chains-bed",
            "evolution", "lengths", "punch-force")

@@ -1,6 +1,6 @@
 """The report draws the analysis it reports: the maps use the options the analysis documents record (issue 19).
 
-Run folders are built without an engine (`test_report.build_run`), analysed
+Run folders are built without an engine (`tests.support.builders.build_run`), analysed
 with `analysis.runs.runner.analyze_run` and reported in this process, the map
 functions of `forcechains.figures.paper` wrapped to catch the `ForceChains` they draw.
 """
@@ -8,7 +8,6 @@ functions of `forcechains.figures.paper` wrapped to catch the `ForceChains` they
 import json
 from dataclasses import replace
 
-import numpy as np
 import pytest
 
 import forcechains.figures.paper as paper_figures

@@ -38,11 +38,12 @@ import numpy as np
 
 from analysis.finder import ForceChains, find_force_chains
 from analysis.region import box_mask
-from analysis.runs.folder import read_forces, read_run_scene, read_snapshot_file, snapshot_path, write_atomically
+from analysis.runs.folder import read_forces, write_atomically
 from analysis.snapshot import Snapshot
 from workflow.runstate import RunState
 
 from ...pipeline import DONE, Outcome
+from ...run import Run
 from .plan import Factor, FactorOptions, FactorPlan
 
 PAPER_FRACTION = 0.5
@@ -219,13 +220,13 @@ def measure_factor_run(folder: Path, depths: tuple[float, ...]) -> dict:
     Columns are suffixed with the depth in percent (`depth_tag`); a depth
     the run has no snapshot of is left out.
     """
-    scene = read_run_scene(folder)
+    run = Run(folder)
+    scene = run.table
     row = preparation(folder, scene)
     for depth in depths:
-        file = snapshot_path(folder, depth)
-        if not file.exists():
+        if round(depth, 6) not in run.snapshots:
             continue
-        _, snapshot = read_snapshot_file(file)
+        snapshot = run.snapshots[depth]
         tag = depth_tag(depth)
         if depth == 0.0:
             row.update(bed(snapshot, scene))

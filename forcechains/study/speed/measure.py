@@ -27,11 +27,11 @@ from analysis.runs.folder import (
     read_run_scene,
     read_snapshot_file,
     snapshot_files,
-    snapshot_path,
 )
 from workflow.runstate import RunState
 
 from ...pipeline import Outcome
+from ...run import Run
 from ..scenes import PlannedRun
 from .plan import Setting, SpeedPlan
 
@@ -64,8 +64,8 @@ def _cost(folder: Path) -> dict:
 
 def _snapshot_at(folder: Path, depth: float):
     """The run's snapshot at ``depth`` (fraction of the bed height), None when it has none."""
-    file = snapshot_path(folder, depth)
-    return read_snapshot_file(file)[1] if file.exists() else None
+    snapshots = Run(folder).snapshots
+    return snapshots[depth] if round(depth, 6) in snapshots else None
 
 
 def _statistics(document: dict) -> dict:
@@ -135,8 +135,9 @@ def measure_alphas(settings: list[Setting], work: Path, reference_alpha: float =
     if not settings:
         return []
     folder = work / settings[0].runs[0].folder
-    depth, snapshot = read_snapshot_file(snapshot_files(folder)[-1])
-    thickness = read_run_scene(folder)["particles"]["thickness"]
+    run = Run(folder)
+    depth = run.depths[-1]
+    snapshot, thickness = run.snapshots[depth], run.thickness
     documents, seconds = {}, {}
     find_force_chains(snapshot, thickness=thickness)  # compiles the kernels: not part of any timing
     for alpha in sorted({s.value for s in settings} | {reference_alpha}):
