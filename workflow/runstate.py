@@ -15,7 +15,16 @@ from pathlib import Path
 from analysis.errors import InputError
 from analysis.runs.folder import STATE_FILE, write_atomically
 
-PHASES = ("settle_fill", "settle_level", "indent", "done")
+from .scene import Scene
+
+PHASES = ("settle_fill", "settle_level", "compress", "indent", "done")
+
+
+def following_phase(phase: str, scene: Scene) -> str:
+    """The phase after `phase` in a run of `scene`: the compression only with ``[compress]``, the indent only
+    with a ``[punch]``."""
+    runs = [p for p in PHASES if (p != "compress" or scene.compress is not None) and (p != "indent" or scene.punch)]
+    return runs[runs.index(phase) + 1]
 
 
 @dataclass
@@ -46,6 +55,10 @@ class RunState:
         cost measure of `forcechains study`).
     run_seconds : float
         Wall time LAMMPS spent in ``run`` commands for those atom-steps, s.
+    walls : dict or None
+        After ``[compress]``: each moved wall's position when the compression
+        began and its displacement since, m (``{"left": [x0, dx], "right":
+        [x1, dx], "lid": [y0, dy]}``); None before, and without ``[compress]``.
     phase_ends : dict
         For each finished phase, the ``step`` it ended at and the
         ``energy_budget`` then (J): what a run branched from that phase's
@@ -64,6 +77,7 @@ class RunState:
     atom_steps: int = 0
     run_seconds: float = 0.0
     phase_ends: dict[str, dict] = field(default_factory=dict)
+    walls: dict[str, list[float]] | None = None
 
     def save(self, folder: Path) -> None:
         """Write ``state.json`` atomically."""

@@ -4,7 +4,8 @@ A scene holds every physical and numerical parameter of one run. Each
 physical ingredient is a table of the scene file that switches it on:
 without ``[rolling]`` there is no rolling resistance (`Scene.rolling` is
 None), without ``[gravity]`` no gravity, without ``[punch]`` no punch;
-``[walls]`` says which walls exist. `workflow.scene_file` reads and
+``[walls]`` says which walls exist, ``[compress]`` closes a lid and
+compresses the bed (`Compress`). `workflow.scene_file` reads and
 validates scene files into these; the contact law a scene's numbers make is
 `workflow.contact.law_of`.
 """
@@ -219,6 +220,48 @@ class Settle:
 
 
 @dataclass(frozen=True)
+class Compress:
+    """A bed without a depth gradient: after the levelling settle, a lid closes on the bed and the lid and both
+    side walls move, each under a servo on its own measured force, until each carries ``pressure``.
+
+    The lid starts on the highest disk. A wall's normal stress is sigma = F / (L t): F the force of the
+    bed on it (N), L its length in the plane (the lid: the distance between the side walls; a side wall:
+    the height of the lid), t the disk thickness; compressive stresses here are positive magnitudes (the
+    paper's sign convention, tension positive, gives the bed's stress -``pressure``). Each chunk of
+    ``[settle] chunk`` steps a wall moves inward at ``speed`` x (``pressure`` - sigma) / ``pressure``,
+    clipped to +-``speed``. The compression ends when every wall's sigma is within ``tolerance`` of
+    ``pressure`` and the mean kinetic energy per disk is below ``mean_ke`` (or after ``max_time``,
+    with a warning); the walls then stay where they are. Without a ``[punch]`` the compressed bed is the
+    run's one snapshot (depth 0); with one, the lid opens above the punch's face, which starts at the lid.
+
+    Attributes
+    ----------
+    pressure : float, Pa
+        Target normal stress on every wall.
+    gravity : bool
+        False: gravity is switched off from the compression on.
+    speed : float, m/s
+        The fastest a wall moves.
+    tolerance : float
+        Relative: |sigma / pressure - 1| every wall must reach.
+    mean_ke : float, J per disk
+        The bed is at rest below it; by default ``[settle] mean_ke``. At Table I's time step a compressed
+        bed never gets there: its disks, held by several sticking contacts, make the tangential dashpot
+        ring (kinetic energy 7e-7 J per disk on the tiny bed at 100 rho g H, 3e-10 without that dashpot,
+        1.3e-11 at dt / 2), so the compressed scenes run at dt / 2.
+    max_time : float, s
+        Simulated time after which the compression stops anyway.
+    """
+
+    pressure: float
+    gravity: bool
+    speed: float
+    tolerance: float
+    mean_ke: float
+    max_time: float
+
+
+@dataclass(frozen=True)
 class Numerics:
     """How the equations are integrated: the ``timestep`` (s), the neighbour-list ``skin`` (m), the bound
     ``max_dt_ratio`` on dt / t_c (`workflow.stability`), the wall time between restart files
@@ -254,6 +297,7 @@ class Scene:
     numerics: Numerics
     source: Path | None = None
     sources: Mapping[str, str] = field(default_factory=dict, compare=False)
+    compress: Compress | None = None
 
 
 GRID_SPACING, GRID_JITTER = 1.1, 0.5

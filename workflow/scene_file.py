@@ -31,6 +31,7 @@ from .scene import (
     GRID_JITTER,
     GRID_SPACING,
     Box,
+    Compress,
     Contact,
     Fill,
     Numerics,
@@ -99,7 +100,8 @@ class _Table:
 
 
 _REQUIRED = object()
-_TABLES = ("scene", "box", "particles", "contact", "rolling", "gravity", "walls", "punch", "fill", "settle", "numerics")
+_TABLES = ("scene", "box", "particles", "contact", "rolling", "gravity", "walls", "punch", "fill", "settle", "numerics",
+           "compress")
 
 
 def read_scene(path: str | Path) -> Scene:
@@ -234,8 +236,11 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
     )
     numerics_t.done()
 
+    compress = None
+    if "compress" in data:
+        compress = _compress(table("compress"), box, particles, contact, walls, fill, settle, numerics.timestep, where)
     scene = Scene(name, seed, box, particles, contact, rolling, gravity, walls, punch, fill, settle, numerics, source,
-                  sources or {})
+                  sources or {}, compress)
     if fill.positions is None:
         _check_fill_fits(scene, where)
     elif punch is not None:
@@ -287,6 +292,39 @@ def _contact(contact_t: _Table, where: str) -> Contact:
     except ValueError as error:
         raise InputError(f"{where}: [contact] {error}") from None
     return contact
+
+
+SERVO_GAIN = 0.25
+"""The default ``[compress] speed`` closes this share of a wall's stress error per chunk (a bed of modulus kn / t)."""
+
+
+def _compress(compress_t: _Table, box: Box, particles: Particles, contact: Contact, walls: Walls, fill: Fill,
+              settle: Settle, timestep: float, where: str) -> Compress:
+    """``[compress]``: its keys, and the walls it moves (the bottom, both sides; a lid of its own).
+
+    The default ``speed`` (m/s) makes the servo close `SERVO_GAIN` of the error per chunk on a bed of
+    height ``bed_height`` and modulus kn / thickness: speed = gain H p t / (kn chunk dt); faster servos
+    overshoot, and one of gain 2 or more diverges.
+    """
+    pressure = compress_t.number("pressure")
+    default_speed = SERVO_GAIN * box.bed_height * pressure * particles.thickness / (
+        contact.kn * settle.chunk * timestep)
+    compress = Compress(
+        pressure=pressure,
+        gravity=compress_t.flag("gravity", True),
+        speed=compress_t.number("speed", default_speed),
+        tolerance=compress_t.number("tolerance", 0.01, at_most=0.5),
+        mean_ke=compress_t.number("mean_ke", settle.mean_ke),
+        max_time=compress_t.number("max_time", settle.max_time),
+    )
+    compress_t.done()
+    if not (walls.bottom and walls.sides):
+        raise InputError(f"{where}: [compress] needs [walls] bottom = true and sides = true (it moves the side walls "
+                         "and closes a lid against the bottom)")
+    if fill.positions is not None and fill.positions.is_state:
+        raise InputError(f"{where}: [compress] and [fill] state: an exported bed continues from the indent, "
+                         "after any compression; drop one of them")
+    return compress
 
 
 def _check_punch_over_disks(scene: Scene, where: str) -> None:

@@ -49,6 +49,13 @@ FIELDS = ("id1", "id2", "fx", "fy", "fz", "cx", "cy", "cz", "wall", "periodic", 
 WALL_IDS = {"bottom": -1, "sides": -2, "punch": -3}
 """This project's walls: name (its fix ID in the engines' inputs) -> its (negative) id in snapshots."""
 WALL_NAMES = {wall_id: name for name, wall_id in WALL_IDS.items()}
+LID_ID = -4
+"""The lid of a compressed bed (``[compress]``, LAMMPS only) in snapshots."""
+WALL_FIXES = {**WALL_IDS, "left": WALL_IDS["sides"], "right": WALL_IDS["sides"], "lid": LID_ID, "lid_left": LID_ID,
+              "lid_right": LID_ID}
+"""Fix ID of a wall in this project's LAMMPS inputs -> its id in snapshots: a compressed bed's side walls
+(``left``, ``right``: moved by the servo) are the side walls, -2; its lid (``lid``, or ``lid_left`` and
+``lid_right`` either side of a punch) -4."""
 
 
 @dataclass(frozen=True)
@@ -173,14 +180,14 @@ def project_wall_columns(header: FrameHeader, axes: tuple[str, ...]) -> tuple[Co
     Returns
     -------
     tuple of ColumnMap
-        One per wall of `WALL_IDS` (in its order) of which the header
+        One per wall fix of `WALL_FIXES` (in its order) of which the header
         has every column ``f_<wall>[k]`` of `PROJECT_WALL_FIELDS` the
         dimension needs, mapping those fields, ``id1`` (the ``id`` column)
         and the constant wall id; empty when the header has none.
     """
     needed = [name for name in PROJECT_WALL_FIELDS if name == "touching" or name[1] in axes]
     mappings = []
-    for wall, wall_id in WALL_IDS.items():
+    for wall, wall_id in WALL_FIXES.items():
         fields = {name: Source((f"f_{wall}[{PROJECT_WALL_FIELDS[name]}]",)) for name in needed}
         if all(source.columns[0] in header.columns for source in fields.values()):
             mappings.append(ColumnMap({"id1": Source(("id",)), **fields, "wall": Source(offset=float(wall_id))}))

@@ -29,7 +29,8 @@ from tqdm import tqdm
 
 from analysis.errors import InputError
 from analysis.runs.folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FILE, write_atomically
-from workflow.runstate import PHASES, RunState
+from workflow.runstate import RunState, following_phase
+from workflow.scene_file import read_scene
 
 from ..pipeline import Outcome, run_pipeline
 from .scenes import PlannedRun
@@ -67,7 +68,7 @@ def branch(base: Path, phase: str, data: dict, folder: Path) -> None:
     (folder / SNAPSHOT_DIR).mkdir(exist_ok=True)
     shutil.copyfile(restart, folder / RESTART_DIR / restart.name)
     write_scene(folder / SCENE_FILE, data, f"study branch of {base.name} at the end of {phase}")
-    following = PHASES[PHASES.index(phase) + 1]
+    following = following_phase(phase, read_scene(folder / SCENE_FILE))
     RunState(
         phase=following,
         restart=f"{RESTART_DIR}/{restart.name}",

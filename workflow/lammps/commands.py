@@ -17,6 +17,18 @@ Only the ingredients a scene switches on are emitted: no rolling friction
 without ``[rolling]``, no gravity fix without ``[gravity]``, no side walls (x
 then periodic) without ``[walls] sides``, no punch without ``[punch]``.
 
+``[compress]`` (`workflow.scene.Compress`): after the levelling settle the
+fixed side walls give way to two granular region walls (``left``,
+``right``: planes) and a lid (``lid``: a block on the highest disk, or
+``lid_left`` and ``lid_right`` either side of a punch's face, over which
+a ``lid_centre`` block closes the lid during the compression); each is a region at the place the compression began,
+displaced by the equal-style variable ``<wall>_d`` = ``<wall>_d0 +
+<wall>_v (step - <wall>_s0) dt``. Before each chunk the servo
+(`compress_servo`) restarts each displacement from where it is, at the
+velocity of that wall's stress error; afterwards (`compress_hold`) the
+velocities are 0 and a restarted run defines the same walls with
+constant displacements (`held_walls`).
+
 Contact model (``pair_style granular``, the same on the walls):
 ``hooke kn e_c damping coeff_restitution limit_damping`` is a linear normal
 spring whose dashpot never pulls; e_c is chosen so that the rebound has the
@@ -57,6 +69,11 @@ from ..fill import fill_positions
 from ..scene import Scene
 from ..script import float_text, thermo_style
 
+COMPRESS_WALLS = (("left", 1.0), ("right", -1.0), ("lid", -1.0))
+"""The walls ``[compress]`` moves, each with the sign of its inward motion along its axis (x, x, y)."""
+LID_HEIGHT = 4.0
+"""The lid block's height, in largest disk radii (only its lower face touches disks)."""
+
 DATA_FILE = "fill.data"
 """The fill's LAMMPS data file; the fix ID of each wall is its name in `analysis.runs.folder.WALL_IDS`."""
 
@@ -70,6 +87,7 @@ class Names:
     ke: str = "ke"
     rot: str = "rot"
     top: str = "top"
+    top_all: str = "top_all"
     model: str = "model"
     """The granular model of the law, up to its friction coefficient (`law_variables`)."""
     friction: str = "mu"
@@ -236,9 +254,16 @@ def law_variables(scene: Scene, law: LammpsLaw) -> list[str]:
     ]
 
 
-def fixed_walls(scene: Scene) -> list[str]:
-    """Fix IDs of the walls that exist before the punch."""
-    return [name for name, on in (("bottom", scene.walls.bottom), ("sides", scene.walls.sides)) if on]
+def fixed_walls(scene: Scene, compressed: bool | None = None) -> list[str]:
+    """Fix IDs of the walls that exist before the punch: the bottom, and the side walls or, once the bed is
+    compressed (by default: whenever the scene has a ``[compress]``), the compressed bed's walls."""
+    if compressed is None:
+        compressed = scene.compress is not None
+    if compressed:
+        sides = ["left", "right", *(fix for fix, _, _ in lid_pieces(scene))]
+    else:
+        sides = ["sides"] if scene.walls.sides else []
+    return (["bottom"] if scene.walls.bottom else []) + sides
 
 
 def header(scene: Scene) -> list[str]:
@@ -273,13 +298,18 @@ def fresh(scene: Scene, law: LammpsLaw) -> list[str]:
     return [*law_variables(scene, law), *header(scene), *create(scene), *interactions(scene, law)]
 
 
-def restarted(scene: Scene, law: LammpsLaw, restart: str) -> list[str]:
-    """A simulation from restart file `restart`: the law's variables (a restart holds none), the interactions."""
-    return [*law_variables(scene, law), *resume(scene, restart), *interactions(scene, law)]
+def restarted(scene: Scene, law: LammpsLaw, restart: str, walls: Mapping[str, list[float]] | None = None) -> list[str]:
+    """A simulation from restart file `restart`: the law's variables (a restart holds none), the interactions;
+    after a compression, with its walls where they are (`workflow.runstate.RunState.walls`)."""
+    return [*law_variables(scene, law), *resume(scene, restart), *interactions(scene, law, walls)]
 
 
-def interactions(scene: Scene, law: LammpsLaw) -> list[str]:
-    """Pair style, integrator, walls, gravity and the computes snapshots read (after `law_variables`)."""
+def interactions(scene: Scene, law: LammpsLaw, walls: Mapping[str, list[float]] | None = None) -> list[str]:
+    """Pair style, integrator, walls, gravity and the computes snapshots read (after `law_variables`).
+
+    `walls`: a compressed bed's walls (`workflow.runstate.RunState.walls`), held where the compression left
+    them (`held_walls`), in place of the side walls; gravity then only if ``[compress] gravity``.
+    """
     n = NAMES
     cmds = [
         "pair_style granular",
@@ -289,13 +319,15 @@ def interactions(scene: Scene, law: LammpsLaw) -> list[str]:
         f"timestep {float_text(scene.numerics.timestep)}",
         "fix integrate all nve/sphere" + (" disc" if law.inertia == DISK_INERTIA else ""),
     ]
-    if scene.gravity is not None:
+    if scene.gravity is not None and (walls is None or scene.compress.gravity):
         cmds.append(f"fix gravity all gravity {float_text(scene.gravity)} vector 0 -1 0")
     if scene.walls.bottom:
         cmds.append(f"fix bottom all wall/gran granular {on(n.wall_friction)} yplane 0 NULL contacts")
-    if scene.walls.sides:
+    if scene.walls.sides and walls is None:
         cmds.append(f"fix sides all wall/gran granular {on(n.side_friction)} xplane 0 {float_text(scene.box.width)} "
                     "contacts")
+    if walls is not None:
+        cmds += held_walls(scene, walls)
     cmds += [
         "fix planar all enforce2d",
         f"compute {n.ke} all ke",
@@ -305,8 +337,9 @@ def interactions(scene: Scene, law: LammpsLaw) -> list[str]:
         f"compute {n.pair_atoms} all property/local patom1 patom2 cutoff radius",
     ]
     thermo = ["step", "time", "atoms", f"c_{n.ke}", f"c_{n.rot}", "v_ke_mean"]
-    for wall in fixed_walls(scene):
-        cmds.append(f"compute {wall}_force all reduce sum f_{wall}[2] f_{wall}[3]")
+    for wall in fixed_walls(scene, compressed=walls is not None):
+        if walls is None or wall == "bottom":  # the compressed walls' computes come with them (`wall_fixes`)
+            cmds.append(force_compute(wall))
         thermo += [f"c_{wall}_force[1]", f"c_{wall}_force[2]"]
     if scene.punch is not None:
         half = 0.5 * scene.punch.width
@@ -317,6 +350,153 @@ def interactions(scene: Scene, law: LammpsLaw) -> list[str]:
         ]
         thermo.append(f"c_{n.top}")
     return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo)]
+
+
+def force_compute(wall: str) -> str:
+    """``compute <wall>_force``: the sum of the wall's forces on the disks (x, y), N; minus the bed's on the wall."""
+    return f"compute {wall}_force all reduce sum f_{wall}[2] f_{wall}[3]"
+
+
+def lid_pieces(scene: Scene, centre: bool = False) -> list[tuple[str, str, str]]:
+    """The lid's blocks as (fix ID, x from, x to): the whole width (``lid``), or, with a punch, both sides of
+    its face (``lid_left``, ``lid_right``) and, during the compression only (`centre`), the piece over it
+    (``lid_centre``), which the punch replaces."""
+    if scene.punch is None:
+        return [("lid", "INF", "INF")]
+    middle, half = 0.5 * scene.box.width, 0.5 * scene.punch.width
+    left, right = float_text(middle - half), float_text(middle + half)
+    return [("lid_left", "INF", left), ("lid_right", right, "INF")] + ([("lid_centre", left, right)] if centre else [])
+
+
+def wall_fixes(scene: Scene, origin: Mapping[str, float | None], centre: bool) -> list[str]:
+    """The compressed bed's walls as granular region walls, each at its `origin` (m: ``left``, ``right`` x,
+    ``lid`` y, where the compression began; a lid origin None: the variable ``lid_y0``), displaced by
+    ``v_<wall>_d``, each with its force compute; `centre`: the lid's piece over a punch's face too
+    (`lid_pieces`)."""
+    n = NAMES
+    height = LID_HEIGHT * scene.particles.radius_max
+    if origin["lid"] is None:
+        y0, y1 = "$(v_lid_y0)", f"$(v_lid_y0+{float_text(height)})"
+    else:
+        y0, y1 = float_text(origin["lid"]), float_text(origin["lid"] + height)
+    regions = [
+        ("left", f"plane {float_text(origin['left'])} 0 0 1 0 0 side in move v_left_d NULL NULL", n.side_friction),
+        ("right", f"plane {float_text(origin['right'])} 0 0 -1 0 0 side in move v_right_d NULL NULL", n.side_friction),
+        *((fix, f"block {lo} {hi} {y0} {y1} INF INF side out move NULL v_lid_d NULL", n.wall_friction)
+          for fix, lo, hi in lid_pieces(scene, centre)),
+    ]
+    cmds = []
+    for fix, region, friction in regions:
+        cmds += [f"region {fix}_wall {region} units box",
+                 f"fix {fix} all wall/gran/region granular {on(friction)} region {fix}_wall contacts", force_compute(fix)]
+    return cmds
+
+
+def held_walls(scene: Scene, walls: Mapping[str, list[float]]) -> list[str]:
+    """A compressed bed's walls where the compression left them: `wall_fixes` at constant displacements
+    (`workflow.runstate.RunState.walls`: each wall's origin and displacement, m)."""
+    displacements = [f"variable {wall}_d equal {float_text(walls[wall][1])}" for wall, _ in COMPRESS_WALLS]
+    return displacements + wall_fixes(scene, {wall: walls[wall][0] for wall, _ in COMPRESS_WALLS}, centre=False)
+
+
+def compress_stresses(scene: Scene) -> list[str]:
+    """Each moved wall's normal stress (Pa, compressive positive: the force of the bed on it over its length
+    and the disk thickness) as ``v_sigma_<wall>``, its relative error ``v_<wall>_error`` = 1 - sigma /
+    target, and ``v_compressed``: 1 when every error is within the tolerance and the mean kinetic energy
+    per disk below ``[settle] mean_ke``."""
+    c, t, width = scene.compress, float_text(scene.particles.thickness), float_text(scene.box.width)
+    assert c is not None
+    lid = "+".join(f"c_{fix}_force[2]" for fix, _, _ in lid_pieces(scene, centre=True))
+    p, tolerance = float_text(c.pressure), float_text(c.tolerance)
+    within = "&&".join(f"(abs(v_{wall}_error)<{tolerance})" for wall, _ in COMPRESS_WALLS)
+    errors = [f"variable {wall}_error equal 1-v_sigma_{wall}/{p}" for wall, _ in COMPRESS_WALLS]
+    return [
+        f"variable bed_width equal ({width}+v_right_d)-(0.0+v_left_d)",
+        "variable bed_height equal v_lid_y0+v_lid_d",
+        f"variable sigma_left equal c_left_force[1]/(v_bed_height*{t})",
+        f"variable sigma_right equal -c_right_force[1]/(v_bed_height*{t})",
+        f"variable sigma_lid equal -({lid})/(v_bed_width*{t})",
+        *errors,
+        f"variable compressed equal {within}&&(v_ke_mean<{float_text(c.mean_ke)})",
+    ]
+
+
+def compress_start(scene: Scene) -> list[str]:
+    """The start of the compression: the lid on the highest disk (``v_lid_y0``), the side walls where the fixed
+    ones were; these walls replace those, at rest; gravity off where ``[compress] gravity = false``."""
+    n, c = NAMES, scene.compress
+    assert c is not None
+    cmds = [
+        f"variable {n.top_all} atom y+radius",
+        f"compute {n.top_all} all reduce max v_{n.top_all}",
+        *thermo_style(["step", f"c_{n.top_all}"]),
+        run_command(0, pre=True),
+        f"variable lid_y0 equal $(c_{n.top_all})",
+        "unfix sides",
+        "uncompute sides_force",
+    ]
+    if scene.gravity is not None and not c.gravity:
+        cmds.append("unfix gravity")
+    for wall, _ in COMPRESS_WALLS:
+        cmds += [f"variable {wall}_d0 equal 0.0", f"variable {wall}_v equal 0.0", f"variable {wall}_s0 equal $(step)",
+                 f"variable {wall}_d equal v_{wall}_d0+v_{wall}_v*(step-v_{wall}_s0)*dt"]
+    cmds += wall_fixes(scene, {"left": 0.0, "right": scene.box.width, "lid": None}, centre=True)
+    cmds += ["unfix planar", "fix planar all enforce2d", *compress_stresses(scene)]
+    walls = ["bottom", "left", "right", *(fix for fix, _, _ in lid_pieces(scene, centre=True))]
+    thermo = ["step", "time", "atoms", f"c_{n.ke}", f"c_{n.rot}", "v_ke_mean",
+              *(f"c_{wall}_force[{k}]" for wall in walls for k in (1, 2)),
+              *(f"v_sigma_{wall}" for wall, _ in COMPRESS_WALLS), "v_compressed"]
+    return [*cmds, f"thermo {scene.settle.chunk}", *thermo_style(thermo), run_command(0, pre=True)]
+
+
+def compress_servo(scene: Scene) -> list[str]:
+    """Before a chunk: each wall's displacement restarts from where it is, inward at ``[compress] speed`` x
+    (target - sigma) / target, clipped to +-speed (m/s)."""
+    c = scene.compress
+    assert c is not None
+    speed = float_text(c.speed)
+    cmds = []
+    for wall, inward in COMPRESS_WALLS:
+        error = f"v_{wall}_error"
+        clipped = f"ternary({error}>1,1,ternary({error}<-1,-1,{error}))"
+        cmds += [f"variable {wall}_d0 equal $(v_{wall}_d)", f"variable {wall}_s0 equal $(step)",
+                 f"variable {wall}_v equal $({float_text(inward)}*{speed}*{clipped})"]
+    return cmds
+
+
+def compress_hold(scene: Scene) -> list[str]:
+    """After the compression: the walls stop where they are; over a punch's face, the lid's centre piece goes
+    (the punch takes its place)."""
+    cmds = []
+    for wall, _ in COMPRESS_WALLS:
+        cmds += [f"variable {wall}_d0 equal $(v_{wall}_d)", f"variable {wall}_s0 equal $(step)",
+                 f"variable {wall}_v equal 0.0"]
+    if scene.punch is not None:
+        cmds += ["unfix lid_centre", "uncompute lid_centre_force"]
+    n = NAMES
+    thermo = ["step", "time", "atoms", f"c_{n.ke}", f"c_{n.rot}", "v_ke_mean",
+              *(f"c_{wall}_force[{k}]" for wall in fixed_walls(scene, compressed=True) for k in (1, 2))]
+    return cmds + thermo_style(thermo)
+
+
+def compress_loop(scene: Scene) -> list[str]:
+    """The compression in the input script: servo, chunk, until ``v_compressed`` or ``[compress] max_time``."""
+    c = scene.compress
+    assert c is not None
+    chunks = max(1, round(c.max_time / (scene.settle.chunk * scene.numerics.timestep)))
+    return [
+        *compress_start(scene),
+        f"variable compress loop {chunks}",
+        "label compress_next",
+        *compress_servo(scene),
+        run_command(scene.settle.chunk, pre=True),
+        'if "${compressed} > 0" then "jump SELF compress_done"',
+        "next compress",
+        "jump SELF compress_next",
+        "label compress_done",
+        "variable compress delete",
+        *compress_hold(scene),
+    ]
 
 
 def level(scene: Scene) -> list[str]:
@@ -437,8 +617,17 @@ def input_script(scene: Scene, law: LammpsLaw) -> str:
             *settle_phase(scene, "settle_level"),
             "write_restart settled.restart",
         ]
+    if scene.compress is not None:
+        lines += ["", "# [compress]: a lid on the highest disk, lid and side walls under a servo to the target stress",
+                  *compress_loop(scene)]
+        if scene.punch is None:
+            lines += ["# the compressed bed: run 0 evaluates all forces for the dumps", run_command(0, pre=True),
+                      *dumps(scene, snapshot_stem(0.0))]
     if scene.punch is not None:
-        if state and packing.punch_face is not None:
+        if scene.compress is not None:
+            start = ["", "# indent: the punch starts at the lid's face, through its opening",
+                     *punch(scene, "$(v_lid_y0+v_lid_d)", "$(step)")]
+        elif state and packing.punch_face is not None:
             start = ["", f"# indent: the exported bed of {packing.path.name} continues, the punch face where it was",
                      *punch(scene, repr(packing.punch_face), "$(step)")]
         else:

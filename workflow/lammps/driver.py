@@ -5,7 +5,12 @@
    scene's threshold (or its maximum time has passed, with a warning);
 2. level: delete the disks reaching above the bed height, then settle again
    (``settle_level``);
-3. indent: the punch starts on the highest disk under its face and moves
+3. compress (``[compress]`` only): a lid on the highest disk, lid and side
+   walls under a servo until each carries the target stress
+   (`workflow.lammps.commands.compress_start`); without a punch the
+   compressed bed is the snapshot at depth 0;
+4. indent: the punch starts on the highest disk under its face (after a
+   compression: at the lid's face, through its opening) and moves
    down at constant speed; at each snapshot depth (the exact step of that
    depth) the state is written (`workflow.lammps.probe`), and every
    ``log_every`` steps a row of ``forces.csv`` (`workflow.engine.ForcesLog`).
@@ -36,7 +41,7 @@ from ..engine import (
     run_logger,
 )
 from ..fill import overlap_energy
-from ..runstate import RunState
+from ..runstate import RunState, following_phase
 from ..scene import Scene
 from . import commands
 from .commands import LammpsLaw
@@ -70,7 +75,7 @@ class Driver:
         session.command(f"log {LAMMPS_LOG}{' append' if resume else ''}")
         if resume and s.restart is not None:
             self.log.info("resuming %s in phase %s from %s (step %d)", self.folder, s.phase, s.restart, s.step)
-            session.commands(commands.restarted(self.scene, self.law, s.restart))
+            session.commands(commands.restarted(self.scene, self.law, s.restart, s.walls))
             if self.rank == 0:
                 ForcesLog(self.folder, []).truncate(s.step)
             # a restart written in the indent phase comes after its depth's set-up and snapshot;
@@ -88,7 +93,10 @@ class Driver:
             self._end_phase("settle_fill", "settle_level")
         if s.phase == "settle_level":
             self._settle("settle_level")
-            self._end_phase("settle_level", "indent" if self.scene.punch else "done")
+            self._end_phase("settle_level", following_phase("settle_level", self.scene))
+        if s.phase == "compress":
+            self._compress()
+            self._end_phase("compress", following_phase("compress", self.scene))
         if s.phase == "indent":
             self._indent()
             self._end_phase("indent", "done")
@@ -159,6 +167,49 @@ class Driver:
                 self.restarts.periodic()
         self.session.commands(commands.settle_end(self.scene, phase))
         log_settled(self.log, self.scene, phase, mean, s.chunks * settle.chunk * dt)
+        self.clock.stop()
+
+    def _compress(self) -> None:
+        """``[compress]``: the servo chunk by chunk (`workflow.lammps.commands.compress_servo`) until every wall
+        carries the target stress and the bed is at rest, or ``max_time``; then the walls stay (state.json)."""
+        scene, s, session = self.scene, self.state, self.session
+        compress, chunk, dt = scene.compress, scene.settle.chunk, scene.numerics.timestep
+        chunks = max(1, round(compress.max_time / (chunk * dt)))
+        self.clock.start("compress")
+        session.commands(commands.compress_start(scene))
+        sigmas, converged = {}, False
+        with self._bar("compress", total=round(chunks * chunk * dt, 6), unit="s") as bar:
+            for done in range(1, chunks + 1):
+                session.commands(commands.compress_servo(scene))
+                speeds = {wall: abs(session.variable(f"{wall}_v")) for wall, _ in commands.COMPRESS_WALLS}
+                self.advance(chunk, pre=True)
+                sigmas = {wall: session.variable(f"sigma_{wall}") for wall, _ in commands.COMPRESS_WALLS}
+                lengths = {"left": session.variable("bed_height"), "right": session.variable("bed_height"),
+                           "lid": session.variable("bed_width")}
+                work = sum(abs(sigmas[w]) * lengths[w] * scene.particles.thickness * speeds[w] for w in sigmas)
+                s.energy_budget += 2.0 * work * chunk * dt
+                bar.update(round(chunk * dt, 6))
+                bar.set_postfix_str(" ".join(f"{w}={v:.4g}" for w, v in sigmas.items()) + " Pa")
+                converged = session.variable("compressed") > 0
+                if converged:
+                    break
+        session.commands(commands.compress_hold(scene))
+        s.walls = {wall: [0.0 if wall == "left" else scene.box.width if wall == "right" else session.variable("lid_y0"),
+                          session.variable(f"{wall}_d")] for wall, _ in commands.COMPRESS_WALLS}
+        left, right, lid = (sum(s.walls[w]) for w, _ in commands.COMPRESS_WALLS)
+        stresses = ", ".join(f"{wall} {value:.6g}" for wall, value in sigmas.items())
+        message = (f"compress: wall stresses {stresses} Pa (target {compress.pressure:.6g}) after {done * chunk * dt:.4g} "
+                   f"s; walls at x = {left:.6g}, {right:.6g} m, lid at y = {lid:.6g} m")
+        if converged:
+            self.log.info("%s", message)
+        else:
+            self.log.warning("%s: not within %g of the target at rest after the maximum %.4g s; continuing", message,
+                             compress.tolerance, compress.max_time)
+        if scene.punch is not None:
+            s.punch_y0, s.punch_step0 = lid, session.step  # the punch starts at the lid's face
+        elif self.options.snapshots:
+            self.advance(0, pre=True)
+            take_snapshot(session, scene, self.law, self.folder, s, 0.0, commands.fixed_walls(scene), self.log)
         self.clock.stop()
 
     def _place_punch(self) -> None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
-from analysis.runs.folder import WALL_IDS
+from analysis.io.columns import WALL_FIXES
 from analysis.snapshot import Snapshot
 
 from .commands import NAMES
@@ -61,7 +61,7 @@ def local_walls(lmp, walls: list[str]) -> dict[str, np.ndarray]:
         contacts = np.zeros((0, 8)) if contacts is None else np.asarray(contacts)[:nlocal]
         touching = contacts[:, 0] > 0
         wall_atoms.append(ids[touching])
-        wall_ids.append(np.full(touching.sum(), WALL_IDS[wall], dtype=np.int64))
+        wall_ids.append(np.full(touching.sum(), WALL_FIXES[wall], dtype=np.int64))
         wall_forces.append(contacts[touching, 1:3])
         wall_points.append(contacts[touching, 4:6])
     return {

@@ -63,9 +63,10 @@ def take_snapshot(session: Session, scene: Scene, law: LammpsLaw, folder: Path, 
     session.command(f"write_restart {PROBE_RESTART}")  # right after a set-up: moves no atom
     probe = new_instance(session.comm)
     try:
-        lines = commands.restarted(scene, law, PROBE_RESTART)
-        lead = scene.punch.velocity * scene.numerics.timestep
-        lines += commands.punch(scene, repr(state.punch_y0), str(state.punch_step0), lead=lead)
+        lines = commands.restarted(scene, law, PROBE_RESTART, state.walls)
+        if scene.punch is not None:  # a compressed bed without a punch has its snapshot at rest
+            lead = scene.punch.velocity * scene.numerics.timestep
+            lines += commands.punch(scene, repr(state.punch_y0), str(state.punch_step0), lead=lead)
         for line in lines + [commands.run_command(0, pre=True)]:
             probe.command(line)
         part.update(local_pairs(probe))

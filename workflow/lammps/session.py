@@ -75,6 +75,10 @@ class Session:
 
         return float(self.lmp.numpy.extract_compute(compute, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR))
 
+    def variable(self, name: str) -> float:
+        """An equal-style variable, evaluated now (its computes must be current: just after a run)."""
+        return float(self.lmp.extract_variable(name))
+
     def vector(self, compute: str) -> np.ndarray:
         """A global vector compute."""
         from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR

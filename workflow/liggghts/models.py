@@ -56,7 +56,8 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
     ------
     InputError
         For the LAMMPS route's model, for a Walton-Braun kt other than kn, and
-        for the LAMMPS-only settings ``[fill] friction`` and ``[settle] damping``.
+        for the LAMMPS-only settings ``[fill] friction``, ``[settle] damping`` and ``[compress]`` (LIGGGHTS'
+        servo wall, ``mesh/surface/stress/servo``, runs a controller of its own, not this servo).
     """
     where, law = scene.source or "scene", law_of(scene)
     if isinstance(law, HookeRestitution):
@@ -67,7 +68,8 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
             "kt R*^2 (see workflow.contact)"
         )
     lammps_only = [name for name, given in (("[fill] friction", scene.fill.friction is not None),
-                                            ("[settle] damping", scene.settle.damping > 0)) if given]
+                                            ("[settle] damping", scene.settle.damping > 0),
+                                            ("[compress]", scene.compress is not None)) if given]
     if lammps_only:
         raise InputError(f"{where}: {' and '.join(lammps_only)} run in LAMMPS only; use --engine lammps or drop them")
     if isinstance(law, WaltonBraun) and law.kt != law.kn:

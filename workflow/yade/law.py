@@ -37,7 +37,7 @@ def yade_law(scene: Scene) -> Viscoelastic:
     ------
     InputError
         In one line naming the ingredient, for any other ``[contact] model``,
-        for ``[fill] friction`` and ``[settle] damping`` (LAMMPS only) and for
+        for ``[fill] friction``, ``[settle] damping`` and ``[compress]`` (LAMMPS only) and for
         ``[walls] sides = false`` (a periodic x axis, which this route does not write).
     """
     where, law = scene.source or "scene", law_of(scene)
@@ -49,6 +49,7 @@ def yade_law(scene: Scene) -> Viscoelastic:
     refused = [name for name, given in (
         ("[fill] friction (LAMMPS only)", scene.fill.friction is not None),
         ("[settle] damping (LAMMPS only)", scene.settle.damping > 0),
+        ("[compress] (LAMMPS only)", scene.compress is not None),
         ("[walls] sides = false (a periodic x axis)", not scene.walls.sides),
     ) if given]
     if refused:
