@@ -7,7 +7,9 @@ core) and its errors at the deepest depth both it and its reference reached
 of the seed means against the reference scale's, and ``*_spread`` columns
 give the seed-to-seed standard deviation over the reference mean. Alpha
 rows are analyses of the base run's deepest snapshot. Format rows give
-what one snapshot costs on disk and to read, per file format.
+what one snapshot costs on disk and to read, per file format. Prep rows add
+what the preparation cost (`forcechains.study.factors.measure.preparation`)
+and what it left in the bed at depth 0 (`settled_state`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from workflow.runstate import RunState
 
 from ...pipeline import Outcome
 from ...run import Run
+from ..factors.measure import disk_area, preparation
 from ..scenes import PlannedRun
 from .plan import Setting, SpeedPlan
 
@@ -39,7 +42,8 @@ COLUMNS = (
     "sweep", "setting", "value", "status", "disks", "wall_seconds", "indent_seconds", "atom_steps_per_second",
     "punch_force_error", "contact_force_ks", "fraction_in_chains_error", "mean_length_error", "decay_length_error",
     "jaccard_in_chains", "fraction_in_chains", "mean_length", "decay_length", "fraction_in_chains_spread",
-    "mean_length_spread", "decay_length_spread", "bytes_per_snapshot", "read_seconds", "message",
+    "mean_length_spread", "decay_length_spread", "bytes_per_snapshot", "read_seconds", "preparation_wall_seconds",
+    "preparation_steps", "preparation_time", "settled_mean_ke", "wall_force_per_weight", "message",
 )
 """The study table's columns (CSV header), in order."""
 
@@ -70,6 +74,22 @@ def _snapshot_at(folder: Path, depth: float):
 
 def _statistics(document: dict) -> dict:
     return {key: document["stats"].get(key) for key in accuracy.CHAIN_STATISTICS}
+
+
+def settled_state(folder: Path) -> dict:
+    """What the preparation left in the bed, from the depth-0 snapshot: ``settled_mean_ke``, the mean
+    translational kinetic energy per disk (J; masses rho pi r^2 t), and ``wall_force_per_weight``, the walls'
+    vertical force on the disks over their weight (1 in equilibrium before the punch touches)."""
+    run = Run(folder)
+    snapshot, particles = run.snapshots[0.0], run.table["particles"]
+    masses = particles["density"] * np.pi * snapshot.radii**2 * particles["thickness"]
+    row = {}
+    if snapshot.velocities is not None:
+        row["settled_mean_ke"] = float(0.5 * np.sum(masses * np.sum(snapshot.velocities**2, axis=1)) / masses.size)
+    weight = disk_area(snapshot) * particles["density"] * particles["thickness"] * run.table.get("gravity", {}).get("g", 0.0)
+    if weight > 0.0 and snapshot.wall_forces is not None:
+        row["wall_force_per_weight"] = float(snapshot.wall_forces[:, 1].sum() / weight)
+    return row
 
 
 def measure_run(run: PlannedRun, reference: PlannedRun, work: Path) -> dict:
@@ -207,7 +227,11 @@ def measure(plan: SpeedPlan, work: Path, outcomes: dict[str, Outcome]) -> list[d
         elif setting.sweep == "count":
             rows.append(_row(setting, Outcome("done"), measure_seeds(setting.runs, setting.reference, work)))
         else:
-            rows.append(_row(setting, Outcome("done"), measure_run(setting.runs[0], setting.reference[0], work)))
+            row = measure_run(setting.runs[0], setting.reference[0], work)
+            if setting.sweep == "prep":
+                folder = work / setting.runs[0].folder
+                row.update(preparation(folder, Run(folder).table), **settled_state(folder))
+            rows.append(_row(setting, Outcome("done"), row))
         if setting.sweep == "snapshots" and setting.runs == setting.reference and rows[-1]["status"] == "done":
             rows += measure_formats(setting.runs[0], work)
     alphas = [s for s in settings if s.sweep == "alpha"]

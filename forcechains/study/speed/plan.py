@@ -19,6 +19,11 @@ snapshots  snapshot interval (% of bed height),   settle_level  every 1%
 count      scene scale s (lengths x s, disks x    fresh, K      the largest scale
            s^2), K seeds each                     seeds
 alpha      search angle, degrees (analysis only)  base run      45 (the paper's)
+prep       the preparation: a frictionless pour,  fresh         the base run
+           a settle criterion x10, x100 looser,
+           dt / 2 throughout
+punch      punch speed x2, x4, x8                 settle_level  Table I's speed
+neighbor   neighbour-list skin x0.5, x2.5, x5     settle_level  0.2 r_min (the default)
 ========== ====================================== ============= ======================
 
 Settings that are the same simulation share one run folder: the dt sweep's
@@ -40,8 +45,9 @@ from workflow.stability import stability
 
 from ..scenes import BASE, PlannedRun, seeds, with_depths
 
-SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha")
-SIMULATED = ("dt", "stiffness", "ingredients", "snapshots", "count")
+SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha", "prep", "punch", "neighbor")
+PARETO_SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "punch", "neighbor")
+"""The sweeps of the Pareto figure: simulated, and costed by their indentation."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +62,9 @@ class SpeedOptions:
     scales: tuple[float, ...] = (0.3, 0.6, 1.0)
     seeds: int = 3
     alphas: tuple[float, ...] = (15.0, 30.0, 45.0, 60.0, 75.0)
+    settle_loosening: tuple[float, ...] = (10.0, 100.0)
+    punch_speedups: tuple[float, ...] = (2.0, 4.0, 8.0)
+    skin_factors: tuple[float, ...] = (0.5, 2.5, 5.0)
     sweeps: tuple[str, ...] = SWEEPS
 
 
@@ -134,6 +143,30 @@ def without(data: dict[str, Any], ingredient: str) -> dict[str, Any]:
     else:
         raise ValueError(f"unknown ingredient {ingredient!r}")
     return variant
+
+
+def changed(data: dict[str, Any], table: str, key: str, value: Any) -> dict[str, Any]:
+    """The scene with ``[table] key = value``."""
+    variant = copy.deepcopy(data)
+    variant.setdefault(table, {})[key] = value
+    return variant
+
+
+def skin(data: dict[str, Any]) -> float:
+    """The scene's neighbour-list skin, m (`workflow.scene.Numerics`: 0.2 r_min unless set)."""
+    return parse_scene(copy.deepcopy(data)).numerics.skin
+
+
+def inertial_number(data: dict[str, Any]) -> float:
+    """I = (v / H) d sqrt(rho / p) of the scene's punch: v its speed, H the bed height, d the mean diameter,
+    rho the disks' density and p = rho g H / 2 the mean lithostatic pressure of a solid column (an upper
+    bound on the bed's, so I is a lower bound)."""
+    scene = parse_scene(copy.deepcopy(data))
+    diameter = scene.particles.radius_min + scene.particles.radius_max
+    pressure = 0.5 * scene.particles.density * (scene.gravity or 0.0) * scene.box.bed_height
+    if pressure <= 0.0:
+        return math.inf
+    return scene.punch.velocity / scene.box.bed_height * diameter * math.sqrt(scene.particles.density / pressure)
 
 
 @dataclass(frozen=True)
@@ -240,4 +273,31 @@ def plan(data: dict[str, Any], options: SpeedOptions = SpeedOptions()) -> SpeedP
     if "alpha" in options.sweeps:
         for alpha in options.alphas:
             settings.append(Setting("alpha", f"alpha = {alpha:g} deg", alpha, (base,), (base,)))
+
+    if "prep" in options.sweeps:
+        settings.append(Setting("prep", "Table I (settle below 1e-9 J per disk)", 0.0, (base,), (base,)))
+        variants = [("pour-frictionless", "a frictionless pour", changed(short, "fill", "friction", 0.0))]
+        energy = parse_scene(copy.deepcopy(short)).settle.mean_ke
+        variants += [(f"settle-x{f:g}", f"settle below {energy * f:g} J per disk",
+                      changed(short, "settle", "mean_ke", energy * f)) for f in options.settle_loosening]
+        variants.append(("dt-half", "dt / 2 throughout",
+                         changed(short, "numerics", "timestep", 0.5 * short["numerics"]["timestep"])))
+        for number, (folder, label, variant) in enumerate(variants, start=1):
+            settings.append(Setting("prep", label, float(number), (PlannedRun(folder, variant, cost=8.0),), (base,)))
+
+    if "punch" in options.sweeps:
+        speed = short["punch"]["velocity"]
+        settings.append(Setting("punch", f"Table I speed (I = {inertial_number(short):.2g})", 1.0, (indent,), (indent,)))
+        for f in options.punch_speedups:
+            variant = changed(short, "punch", "velocity", speed * f)
+            run = PlannedRun(f"punch-x{f:g}", variant, "settle_level", cost=1.0 / f)
+            label = f"speed x{f:g} (I = {inertial_number(variant):.2g})"
+            settings.append(Setting("punch", label, f, (run,), (indent,)))
+
+    if "neighbor" in options.sweeps:
+        default = skin(short)
+        settings.append(Setting("neighbor", f"skin {default:.3g} m (default)", 1.0, (indent,), (indent,)))
+        for f in options.skin_factors:
+            run = PlannedRun(f"skin-x{f:g}", changed(short, "numerics", "skin", default * f), "settle_level")
+            settings.append(Setting("neighbor", f"skin {default * f:.3g} m (x{f:g})", f, (run,), (indent,)))
     return SpeedPlan(base, settings)

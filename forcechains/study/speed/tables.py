@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ...environment import installed_versions
 from .measure import COLUMNS
-from .plan import SIMULATED, SWEEPS
+from .plan import PARETO_SWEEPS, SWEEPS
 
 CSV_FILE, MARKDOWN_FILE, PARETO_FILE = "study.csv", "study.md", "pareto.png"
 _DPI, _MARKER = 120, math.sqrt(40)  # pareto.png's resolution; its markers' width, points (scatter s = 40)
@@ -31,6 +31,8 @@ _SHOWN = {
                "decay_length_error", "jaccard_in_chains"),
     "count": ("fraction_in_chains_spread", "mean_length_spread", "decay_length_spread"),
     "format": ("disks", "bytes_per_snapshot", "read_seconds"),
+    "prep": ("preparation_wall_seconds", "preparation_steps", "preparation_time", "settled_mean_ke",
+             "wall_force_per_weight"),
 }
 _HEADINGS = {
     "disks": "disks", "wall_seconds": "wall s", "indent_seconds": "indent s", "atom_steps_per_second": "atom-steps/s",
@@ -39,6 +41,8 @@ _HEADINGS = {
     "jaccard_in_chains": "chain Jaccard", "fraction_in_chains_spread": "in-chain spread",
     "mean_length_spread": "mean length spread", "decay_length_spread": "decay length spread",
     "bytes_per_snapshot": "bytes/snapshot", "read_seconds": "read s/snapshot",
+    "preparation_wall_seconds": "preparation s", "preparation_steps": "preparation steps",
+    "preparation_time": "simulated s", "settled_mean_ke": "KE/disk J", "wall_force_per_weight": "walls/weight",
 }
 _SWEEP_TITLES = {
     "dt": "Time step (dt / t_c; indentation from the same settled bed; reference: the smallest)",
@@ -48,6 +52,9 @@ _SWEEP_TITLES = {
     "format": "Snapshot format (one snapshot of the every-1% run)",
     "count": "Particle count (scene scale, fresh beds; errors of seed means against the largest scale)",
     "alpha": "Search angle alpha (analysis of the base run's deepest snapshot; reference: 45 degrees)",
+    "prep": "Preparation (fresh beds; reference: the base run, Table I's protocol)",
+    "punch": "Punch speed (indentation from the same settled bed; reference: Table I's 0.5 in/s)",
+    "neighbor": "Neighbour-list skin (indentation from the same settled bed; reference: 0.2 r_min)",
 }
 
 
@@ -102,7 +109,7 @@ def markdown(rows: list[dict], scene: Path, command: str, elapsed: float, worker
         elif sweep == "alpha":
             keys = ("wall_seconds", "fraction_in_chains", "mean_length", "decay_length", *_SHOWN["errors"][2:])
         else:
-            keys = _SHOWN["cost"] + _SHOWN["errors"] + (_SHOWN["count"] if sweep == "count" else ())
+            keys = _SHOWN["cost"] + _SHOWN["errors"] + _SHOWN.get(sweep, ())
         lines += ["", f"## {_SWEEP_TITLES[sweep]}", ""]
         lines.append("| setting | status | " + " | ".join(_HEADINGS.get(k, k.replace("_", " ")) for k in keys) + " |")
         lines.append("|---" * (len(keys) + 2) + "|")
@@ -174,12 +181,12 @@ def pareto_figure(rows: list[dict]):
 
     measures = (("punch force curve error", lambda r: r["punch_force_error"]),
                 ("chain statistics error (largest |relative|)", chain_error))
-    markers = dict(zip(SIMULATED, "osD^v"))
+    markers = dict(zip(PARETO_SWEEPS, "osD^vPX"))
     figure, axes = plt.subplots(1, 2, figsize=(13, 6), dpi=_DPI, constrained_layout=True)
     labelled = []
     for axis, (title, error_of) in zip(axes, measures):
         points = []
-        for sweep in SIMULATED:
+        for sweep in PARETO_SWEEPS:
             chosen = [(r["indent_seconds"], error_of(r), r["setting"]) for r in rows if r["sweep"] == sweep
                       and r["status"] == "done" and r["indent_seconds"] and error_of(r) is not None]
             if not chosen:

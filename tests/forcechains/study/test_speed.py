@@ -15,7 +15,7 @@ from analysis.snapshot import Snapshot
 from workflow.scene_file import parse_scene
 from workflow.stability import stability
 from forcechains.study.scenes import read_scene_data
-from forcechains.study.speed.plan import SpeedOptions, plan, scaled, softened, with_dt_ratio
+from forcechains.study.speed.plan import SpeedOptions, inertial_number, plan, scaled, skin, softened, with_dt_ratio
 from forcechains.study.speed.tables import pareto_front
 
 from tests.support import INPUTS
@@ -124,7 +124,7 @@ def test_plan_shares_runs_and_starts_branches_from_the_base():
     assert runs[0] is study.base and len({r.folder for r in runs}) == len(runs)
     assert study.base.data["punch"]["depths"] == [0.0, 0.01, 0.02]
     table = [s for s in study.settings if "Table I" in s.label]
-    assert {s.runs[0].folder for s in table} == {"table-i-indent", "table-i-settle"}
+    assert {s.runs[0].folder for s in table} == {"base", "table-i-indent", "table-i-settle"}  # base: prep's reference
     assert all(s.runs[0].data == study.base.data for s in table)
     for setting in study.settings:
         assert all(run.branch in (None, "settle_fill", "settle_level") for run in setting.runs)
@@ -132,6 +132,40 @@ def test_plan_shares_runs_and_starts_branches_from_the_base():
             assert stability(parse_scene(setting.runs[0].data)).worst == pytest.approx(setting.value, rel=1e-9)
     refs = {s.sweep: s.reference[0].folder for s in study.settings if s.sweep in ("dt", "stiffness", "snapshots")}
     assert refs == {"dt": "dt-0.0100", "stiffness": "table-i-settle", "snapshots": "table-i-indent"}
+
+
+def test_lever_sweeps_change_one_thing_each():
+    """prep runs fresh beds against the base run; punch and neighbor branch the same settled bed.
+
+    Each variant differs from the shortened base scene in the one key its
+    label names, by the factor it names; the inertial number grows with the
+    punch speed, I = (v / H) d sqrt(2 / (g H)) for p = rho g H / 2.
+    """
+    data = scene_data("punch-default")
+    study = plan(data, SpeedOptions(sweeps=("prep", "punch", "neighbor")))
+    base = study.base.data
+
+    def changes(variant: dict) -> dict:
+        return {(t, k): v for t in variant for k, v in variant[t].items() if base.get(t, {}).get(k) != v}
+
+    found = {(s.sweep, s.value): (s.runs[0], s.reference[0]) for s in study.settings}
+    assert changes(found["prep", 1.0][0].data) == {("fill", "friction"): 0.0}
+    assert changes(found["prep", 2.0][0].data) == {("settle", "mean_ke"): pytest.approx(1e-8)}
+    assert changes(found["prep", 4.0][0].data) == {("numerics", "timestep"): 0.5 * base["numerics"]["timestep"]}
+    assert all(run.branch is None and ref is study.base for (sweep, _), (run, ref) in found.items() if sweep == "prep")
+    for factor in (2.0, 4.0, 8.0):
+        run, ref = found["punch", factor]
+        assert changes(run.data) == {("punch", "velocity"): factor * base["punch"]["velocity"]}
+        assert run.branch == "settle_level" and ref.folder == "table-i-indent"
+        assert inertial_number(run.data) == pytest.approx(factor * inertial_number(base), rel=1e-12)
+    run, _ = found["neighbor", 5.0]
+    assert changes(run.data) == {("numerics", "skin"): pytest.approx(5 * 0.2 * base["particles"]["radius_min"])}
+    assert skin(run.data) == pytest.approx(5 * skin(base))
+    scene = parse_scene(base)
+    diameter = scene.particles.radius_min + scene.particles.radius_max
+    height = scene.box.bed_height
+    expected = scene.punch.velocity / height * diameter * math.sqrt(2.0 / (scene.gravity * height))
+    assert inertial_number(base) == pytest.approx(expected, rel=1e-12)
 
 
 @pytest.mark.engine("lammps")
