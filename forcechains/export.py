@@ -40,6 +40,7 @@ from analysis.io.csvfile import write_csv
 from analysis.io.text.dump import first_frame
 from analysis.runs.folder import SCENE_FILE, read_snapshot_file, read_state, snapshot_path
 from workflow.contact import law_of
+from workflow.engine import punch_face
 from workflow.fill import BED_FILE, STATE_CONTACTS, STATE_PARTICLES
 from workflow.scene_file import read_scene
 
@@ -87,16 +88,18 @@ def export_state(run: Path, depth: float, out: Path) -> Path:
     run_state = read_state(run) or {}
     if scene.punch is not None and run_state.get("punch_y0") is None:
         raise InputError(f"{run}: state.json has no punch start; is the run finished?")
+    step = int(np.load(file)["step"])
     bed = {
         "units": UNITS,
         "conventions": CONVENTIONS,
-        "source": {"run": str(run.resolve()), "depth": depth, "step": int(np.load(file)["step"])},
+        "source": {"run": str(run.resolve()), "depth": depth, "step": step},
         "box": {"width": scene.box.width, "bed_height": scene.box.bed_height, "fill_height": scene.box.fill_height},
         "walls": {"bottom": {"y": 0.0, "id": -1} if scene.walls.bottom else None,
                   "sides": {"x": [0.0, scene.box.width], "id": -2} if scene.walls.sides else None},
         "punch": None if scene.punch is None else {
             "x": [0.5 * (scene.box.width - scene.punch.width), 0.5 * (scene.box.width + scene.punch.width)],
-            "face_y": float(run_state["punch_y0"]) - depth * scene.box.bed_height, "velocity": scene.punch.velocity,
+            "face_y": punch_face(scene, float(run_state["punch_y0"]), int(run_state["punch_step0"]), step),
+            "velocity": scene.punch.velocity,
             "height": scene.punch.height, "id": -3},
         "gravity": scene.gravity,
         "particles": {"density": scene.particles.density, "thickness": scene.particles.thickness,

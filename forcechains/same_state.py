@@ -36,6 +36,7 @@ import numpy as np
 from analysis.errors import InputError
 from analysis.runs.folder import SCENE_FILE, read_snapshot_file, read_state, snapshot_path
 from analysis.snapshot import Snapshot
+from workflow.engine import punch_face
 from workflow.engines import engine_named
 from workflow.scene_file import read_scene
 
@@ -116,7 +117,7 @@ def same_state(run: Path, engines: list[str], depth: float = 0.0, out: Path | No
         state = read_state(run) or {}
         if state.get("punch_y0") is None:
             raise InputError(f"{run}: state.json has no punch start; is the run finished?")
-        punch_y = float(state["punch_y0"]) - depth * scene.box.bed_height
+        punch_y = punch_face(scene, float(state["punch_y0"]), int(state["punch_step0"]), int(np.load(file)["step"]))
     out = run / "same-state" if out is None else Path(out)
     chosen = [engine_named(name) for name in engines]
     for engine in chosen:

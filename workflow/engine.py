@@ -229,6 +229,16 @@ def punch_depth(scene: Scene, step0: int, step: int) -> float:
     return p.velocity * (step - step0) * scene.numerics.timestep / scene.box.bed_height
 
 
+def punch_face(scene: Scene, y0: float, step0: int, step: int) -> float:
+    """Height of the punch's face at `step`, m: its start `y0` (at step `step0`) less V dt per step since, as the
+    LAMMPS region moves it (``v_punch_dy``, `workflow.lammps.commands`); a snapshot depth is reached at the
+    nearest whole step (`depth_steps`), so this is where the face is in that snapshot, not the depth's exact
+    height."""
+    p = scene.punch
+    assert p is not None
+    return y0 - p.velocity * (step - step0) * scene.numerics.timestep
+
+
 def check_energy(kinetic: float, state: RunState, step: int, report: list[str]) -> None:
     """Stop a run whose kinetic energy (J) is NaN or above its energy budget (`RunState.energy_budget`).
 

@@ -60,6 +60,16 @@ def test_export_writes_the_state_with_units(round_trip):
     assert (round_trip / "bed" / "contacts.csv").read_text().splitlines()[0] == "i,j,fx,fy,cx,cy,overlap"
 
 
+def test_exported_punch_face_is_where_the_punch_touches(round_trip):
+    """face_y is the face at the snapshot's step (a depth is reached at the nearest whole step, up to V dt / 2
+    from the depth's exact height): the punch contacts' points lie on it to round-off."""
+    bed = json.loads((round_trip / "bed" / "bed.json").read_text())
+    _, snapshot = read_snapshot_file(round_trip / "first" / "snapshots" / "depth-0.0500.npz")
+    on_punch = snapshot.wall_ids == bed["punch"]["id"]
+    assert on_punch.any()
+    np.testing.assert_allclose(snapshot.wall_points[on_punch, 1], bed["punch"]["face_y"], rtol=0, atol=1e-14)
+
+
 def test_export_start_export_is_exact(round_trip):
     """The disks, their velocities and spins, the walls, punch and law: byte for byte. Contact forces: the normal
     parts to round-off; the tangential springs start relaxed (the engines' dumps do not hold them)."""
