@@ -25,7 +25,7 @@ SUBCOMMANDS = (analyze, simulate, pipeline, track, compare, report, study, cross
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="forcechains",
-        description="Granular punch simulations (LAMMPS, LIGGGHTS) and the force-chain "
+        description="Granular punch simulations (LAMMPS, LIGGGHTS, YADE) and the force-chain "
         "finder of Peters et al., Phys. Rev. E 72, 041307 (2005).",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)

@@ -69,18 +69,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="liggghts: the keywords of compute pair/gran/local (default id,pos,delta,force)",
     )
     parser.add_argument("--wall-keywords", type=keyword_list, metavar="K,K,...",
-                        help="liggghts: the keywords of compute wall/gran/local (default: --keywords)")
-    parser.add_argument("--history", type=int, default=0, help="liggghts: number of history values per contact")
+                        help="liggghts: the keywords each --walls dump's compute wall/gran/local was defined with, any "
+                        "order (default: those of --keywords)")
+    parser.add_argument("--history", type=int, default=0, metavar="N",
+                        help="liggghts: number of history values per contact, where history is among the keywords "
+                        "(default 0)")
     parser.add_argument("--first-wall-id", "--mesh-wall-id", dest="first_wall_id", type=int, default=-1, metavar="ID",
                         help="liggghts: wall id of mesh 0 of --walls, mesh m gets ID - m (default -1; -3 for a "
                         "run of forcechains, whose only mesh is the punch; --mesh-wall-id is its old name)")
-    parser.add_argument("--timestep", type=int, help="engine files: analyse the frame of this timestep in each file "
-                        "(default: the first frame with atoms that every file has)")
+    parser.add_argument("--timestep", type=int, metavar="T",
+                        help="engine files: analyse the frame of timestep T in each file, an error naming the "
+                        "timesteps there are where one has none (default: the first frame with atoms that every "
+                        "file has)")
     parser.add_argument(
         "--out-dir",
         type=Path,
         metavar="DIR",
-        help="engine files: analyse every frame of the files into DIR (step-N.json each, summary.csv)",
+        help="engine files: analyse every frame of the files into DIR (step-N.json each, N the timestep, and "
+        "summary.csv, one row per frame); not with --timestep, --json, --dump or --vtp",
     )
     parser.add_argument("--plane", choices=PLANE_ARGUMENTS,
                         help="read 3D (quasi-2D) data in this plane; auto (default for engine files): a z the same "

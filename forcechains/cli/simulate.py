@@ -1,8 +1,10 @@
-"""Run a punch scene in LAMMPS.
+"""Run a punch scene in LAMMPS, LIGGGHTS or YADE.
 
-Fill, settle, level, settle and indent the 2D flat punch of a scene file with LAMMPS (GRANULAR),
-writing contact snapshots at each depth into a run folder. Runs on the MPI ranks it is started on
-(mpiexec -n K).
+Fill, settle, level, settle and indent the 2D flat punch of a scene file, writing contact snapshots
+at each depth into a run folder. --engine chooses the DEM code: lammps (the default: LAMMPS' GRANULAR
+package in this process, on the MPI ranks it is started on, mpiexec -n K), liggghts (a subprocess on
+--ranks K; [contact] model = "matched" or "walton-braun") or yade (a subprocess on one thread;
+[contact] model = "viscoelastic").
 
     forcechains simulate inputs/punch-tiny.toml --out runs/tiny
     forcechains simulate --resume runs/tiny
@@ -11,6 +13,7 @@ writing contact snapshots at each depth into a run folder. Runs on the MPI ranks
     forcechains simulate inputs/punch-default.toml --out runs/seeds --seeds 3   # runs/seeds/seed-1, -2, -3
     forcechains simulate --engine liggghts --ranks 2 SCENE.toml --out runs/lig   # [contact] model = "matched"
     forcechains simulate --engine liggghts inputs/punch-paper-wb.toml           # model = "walton-braun": one rank
+    forcechains simulate --engine yade inputs/punch-tiny-three.toml --out runs/yade  # model = "viscoelastic"
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scene", nargs="?", type=Path, metavar="SCENE", help="scene file (TOML)")
     parser.add_argument("--out", type=Path, metavar="RUN", help="run folder (default runs/<scene name>)")
     parser.add_argument("--resume", type=Path, metavar="RUN", help="continue the run in this folder")
-    parser.add_argument("--dry-run", action="store_true", help="print the LAMMPS input and the time-step check")
+    parser.add_argument("--dry-run", action="store_true", help="print the engine's input (LAMMPS, LIGGGHTS or YADE script) and the time-step check; run nothing")
     parser.add_argument(
         "--seeds",
         type=int,
@@ -50,8 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--engine",
         choices=tuple(ENGINES),
         default="lammps",
-        help="LAMMPS (in this process, on its MPI ranks) or LIGGGHTS (a subprocess; needs [contact] "
-        'model = "matched" or "walton-braun", the latter LIGGGHTS only); --resume takes it from the run folder',
+        help="the DEM code: lammps (default; in this process, on its MPI ranks), liggghts (a subprocess; "
+        'needs [contact] model = "matched" or "walton-braun", the latter LIGGGHTS only) or yade (a subprocess, '
+        'one thread; needs [contact] model = "viscoelastic"); --resume takes it from the run folder',
     )
     parser.add_argument(
         "--no-snapshots",
@@ -59,7 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="LAMMPS only: write no snapshots (the trajectory is the same; to time what snapshots cost)",
     )
     parser.add_argument(
-        "--ranks", type=int, default=1, metavar="K", help='LIGGGHTS only: run it on K MPI ranks (1 for model = "walton-braun")'
+        "--ranks", type=int, default=1, metavar="K", help='LIGGGHTS only: run it on K MPI ranks (default 1; 1 for model = "walton-braun"; LAMMPS takes '
+        "the ranks of mpiexec -n K, YADE one thread)"
     )
 
 
