@@ -276,7 +276,7 @@ def find_force_chains(
         `high_stress` but are in no chain; ``stats["n_step3_dropped"]``
         counts them.
     start : {"stress", "id", "random"}
-        Section V step 4(a), the start particles' order: |sigma3|
+        Section V step 4(a), the start particles' order: ``|sigma3|``
         descending, ties by id (default); id ascending; or a permutation
         from ``numpy.random.default_rng(start_seed)``
         (`analysis.readings.reorder_starts`).

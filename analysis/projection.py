@@ -20,9 +20,9 @@ def project_to_plane(snapshot: Snapshot, plane: str = "xy") -> Snapshot:
     radii are unchanged. The result is analysed as disks (``volume="auto"``
     gives ``V = pi r^2 t``, stress in N/m per unit thickness).
 
-    When to use it
-    --------------
-    Project a *quasi-2D* packing: one layer of spheres between two close
+    Notes
+    -----
+    When to use it: project a *quasi-2D* packing: one layer of spheres between two close
     planes, whose out-of-plane coordinate varies only slightly (the LIGGGHTS
     ``liggghts-compression-2d`` dataset, or a LAMMPS ``dimension 2`` run
     dumped with its constant ``z``). The in-plane stress components

@@ -123,6 +123,43 @@ def iter_lammps_frames(
         Naming the file, the line and the problem (see
         `analysis.io.text.dump.DumpFile.read`, `Snapshot.validate`,
         `analysis.io.assemble.iter_frames`).
+
+    See Also
+    --------
+    read_lammps : one frame.
+
+    Examples
+    --------
+    Two frames of two touching disks (1 mm radius) and their contact, in
+    files whose columns carry the field names, so that no mapping is needed:
+
+    >>> from pathlib import Path
+    >>> import forcechains
+    >>> header = '''ITEM: TIMESTEP
+    ... {step}
+    ... ITEM: NUMBER OF {what}
+    ... {count}
+    ... ITEM: BOX BOUNDS ff ff pp
+    ... 0 0.004
+    ... 0 0.002
+    ... -0.0005 0.0005
+    ... '''
+    >>> atoms = '''ITEM: ATOMS id x y radius
+    ... 1 0.001 0.001 0.001
+    ... 2 0.003 0.001 0.001
+    ... '''
+    >>> pairs = '''ITEM: ENTRIES id1 id2 fx fy
+    ... 1 2 {force} 0
+    ... '''
+    >>> _ = Path("atoms.dump").write_text("".join(
+    ...     header.format(step=step, what="ATOMS", count=2) + atoms for step in (0, 100)))
+    >>> _ = Path("pairs.dump").write_text("".join(
+    ...     header.format(step=step, what="ENTRIES", count=1) + pairs.format(force=force)
+    ...     for step, force in ((0, -1.0), (100, -2.5))))
+    >>> for timestep, snapshot in forcechains.iter_lammps_frames("atoms.dump", "pairs.dump"):
+    ...     print(timestep, snapshot.forces[0].tolist())
+    0 [-1.0, 0.0]
+    100 [-2.5, 0.0]
     """
     files = ContactFiles.mapped(contacts, columns, walls, wall_columns, keep_zero_force, touching_tolerance)
     return iter_frames(particles, files, timesteps, plane)
@@ -135,14 +172,102 @@ def read_lammps(
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame of the particle file with atoms, or the one at `timestep`.
 
-    Parameters as `iter_lammps_frames`; the frame of every file is the one
-    with that timestep, later frames are not read.
+    Every other file's frame is the one with the particle frame's timestep;
+    later frames are not read (`iter_lammps_frames` reads them all, lazily).
+
+    Parameters
+    ----------
+    particles : str or Path
+        Per-atom dump (``dump custom ... id x y [z] radius ...``, module
+        docstring), one or more frames; frames with no atoms are skipped.
+    contacts : str or Path, optional
+        Particle-particle contacts (``dump local``). None: no pair contacts.
+    columns : mapping string, TOML path, dict or ColumnSource, optional
+        Column mapping of `contacts` (`analysis.io.columns`), e.g.
+        ``"id1=c_pl[1],id2=c_pl[2],fx=c_pf[1],fy=c_pf[2]"``; None: this
+        project's mapping on a contact file of its header, else fields read
+        from columns of their own names (``id1 id2 fx fy [fz] [cx cy [cz]]``).
+    walls : path, list of paths, or list of ``(path, mapping)`` pairs, optional
+        Wall contact files (`analysis.io.assemble.wall_sources`). None with
+        no `wall_columns`: the project's wall columns of `particles`, if it
+        has them, else no wall contacts.
+    wall_columns : mapping, or a list of mappings, optional
+        Column mappings of `walls` (each needs ``wall`` and ``cx cy [cz]``);
+        without `walls` they read `particles` (the ``fix wall/gran ...
+        contacts`` columns of the per-atom dump).
+    timestep : int, optional
+        Read the frame of this timestep in every file; None: the first
+        frame of `particles` with atoms.
+    plane : {"auto", "xy", "xz", "yz", None}
+        ``"auto"`` (default): a z the same for every particle is a 2D run,
+        read in xy; a plane: read in it; None: the file's own dimension.
+    keep_zero_force : bool
+        Keep contact rows whose force is exactly zero and that do not touch
+        (default: dropped, they are neighbours within the cutoff, not
+        contacts; ``provenance`` counts them).
+    touching_tolerance : float
+        How far beyond touching (relative to the sum of the radii) a pair may
+        reach before it is refused: 0.01; a cohesive law (JKR) may need 0.1.
+
+    Returns
+    -------
+    Snapshot
+        Validated; positions (N, d) in m, forces (M, d) in N, ``box`` (d, 2)
+        and ``periodic`` (d,) from the dump header, ``provenance`` saying
+        which timestep was read and what was dropped or decided.
 
     Raises
     ------
     InputError
-        As `iter_lammps_frames`, or when a file has no frame at `timestep`
-        (naming it and the timesteps it has).
+        As `iter_lammps_frames` (naming the file, the line and the problem),
+        or when a file has no frame at `timestep` (naming it and the
+        timesteps it has).
+
+    See Also
+    --------
+    iter_lammps_frames : every frame, lazily.
+    analysis.io.liggghts.read_liggghts : LIGGGHTS' ``pair/gran/local`` dumps.
+
+    Examples
+    --------
+    Three disks of radius 1 mm in a row, pressed together with 10 N: a
+    per-atom dump and a ``dump local`` of ``compute property/local patom1
+    patom2`` (``c_p``) and ``compute pair/local fx fy`` (``c_f``), as a
+    LAMMPS ``dimension 2`` run writes them (z = 0).
+
+    >>> from pathlib import Path
+    >>> import forcechains
+    >>> _ = Path("atoms.dump").write_text('''ITEM: TIMESTEP
+    ... 1000
+    ... ITEM: NUMBER OF ATOMS
+    ... 3
+    ... ITEM: BOX BOUNDS ff ff pp
+    ... 0 0.006
+    ... 0 0.002
+    ... -0.0005 0.0005
+    ... ITEM: ATOMS id x y z radius
+    ... 1 0.001 0.001 0 0.001
+    ... 2 0.003 0.001 0 0.001
+    ... 3 0.005 0.001 0 0.001
+    ... ''')
+    >>> _ = Path("pairs.dump").write_text('''ITEM: TIMESTEP
+    ... 1000
+    ... ITEM: NUMBER OF ENTRIES
+    ... 2
+    ... ITEM: BOX BOUNDS ff ff pp
+    ... 0 0.006
+    ... 0 0.002
+    ... -0.0005 0.0005
+    ... ITEM: ENTRIES c_p[1] c_p[2] c_f[1] c_f[2]
+    ... 1 2 -10 0
+    ... 2 3 -10 0
+    ... ''')
+    >>> snapshot = forcechains.read_lammps("atoms.dump", "pairs.dump",
+    ...                                    columns="id1=c_p[1],id2=c_p[2],fx=c_f[1],fy=c_f[2]")
+    >>> snapshot.dimension, snapshot.ids.tolist(), snapshot.pairs.tolist()
+    (2, [1, 2, 3], [[0, 1], [1, 2]])
+    >>> snapshot.provenance.timestep, snapshot.provenance.plane
+    (1000, 'xy')
     """
     wanted = None if timestep is None else {timestep}
     frames = iter_lammps_frames(particles, contacts, columns, walls, wall_columns, wanted, plane, keep_zero_force,

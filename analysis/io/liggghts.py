@@ -211,6 +211,15 @@ def iter_liggghts_frames(
     -------
     FrameStream
         Yields `Frame` ``(timestep, snapshot)``, validated, periodic flags checked.
+
+    Raises
+    ------
+    InputError
+        Naming the file, the line and the problem (while iterating).
+
+    See Also
+    --------
+    read_liggghts : one frame, and an example of the files.
     """
     pair_layout = LiggghtsLayout(tuple(keywords), history)
     wall_layout = LiggghtsLayout(tuple(wall_keywords), history if wall_history is None else wall_history, wall=True,
@@ -230,12 +239,95 @@ def read_liggghts(
 ) -> Snapshot:
     """One validated `Snapshot`: the first frame with atoms, or the one at `timestep`.
 
-    Parameters as `iter_liggghts_frames`.
+    Every other file's frame is the one with the particle frame's timestep;
+    later frames are not read (`iter_liggghts_frames` reads them all, lazily).
+
+    Parameters
+    ----------
+    particles : str or Path
+        Per-atom dump (LAMMPS format: ``dump custom ... id x y z radius``,
+        see `analysis.io.lammps`).
+    contacts : str or Path, optional
+        ``compute pair/gran/local`` dump (the old keyword ``pairs`` still
+        works). None: no pair contacts.
+    walls : str, Path or sequence of them, optional
+        ``compute wall/gran/local`` dumps (one per wall fix), each read with
+        `wall_keywords`; every wall contact of every file is kept.
+    keywords : sequence of str
+        Keywords ``compute pair/gran/local`` was defined with, any order
+        (LIGGGHTS writes them in a fixed order, module docstring); default
+        ``("id", "pos", "delta", "force")``; empty: LIGGGHTS' default set.
+    wall_keywords : sequence of str
+        The same for ``compute wall/gran/local`` (default as `keywords`).
+    history : int
+        History values per pair contact, where ``"history"`` is among the
+        keywords (default 0).
+    wall_history : int, optional
+        History values per wall contact; None: `history`.
+    timestep : int, optional
+        Read the frame of this timestep in every file; None: the first frame
+        of `particles` with atoms.
+    first_wall_id : int
+        Wall id of mesh 0 of each wall dump (mesh m: ``first_wall_id - m``);
+        -1 by default, -3 reads a run of this project, whose only mesh is the punch.
+    plane : {"auto", "xy", "xz", "yz", None}
+        ``"auto"`` (default): a z the same for every particle is a 2D run,
+        read in xy; a plane: read in it; None: keep 3D.
+    keep_zero_force : bool
+        Keep contact rows whose force is exactly zero and that do not touch.
+    touching_tolerance : float
+        How far beyond touching (relative to the sum of the radii) a pair may
+        reach before it is refused: 0.01; a cohesive law (JKR) may need 0.1.
+
+    Returns
+    -------
+    Snapshot
+        Validated, periodic flags checked; positions in m, forces in N (the
+        force on ``id1`` due to ``id2`` or the wall).
 
     Raises
     ------
     InputError
-        Naming the file, the line and the problem, or when a file has no frame at `timestep`.
+        Naming the file, the line and the problem (a column count that does
+        not match the keywords, an unknown id, a pair beyond touching...),
+        or when a file has no frame at `timestep`.
+
+    See Also
+    --------
+    iter_liggghts_frames : every frame, lazily.
+    analysis.io.lammps.read_lammps : LAMMPS dumps with a column mapping.
+
+    Examples
+    --------
+    Two touching spheres (radius 1 mm) of a flat LIGGGHTS bed (z = 0) and
+    their contact, from ``compute pair/gran/local id force`` (columns
+    ``id1 id2 periodic fx fy fz``):
+
+    >>> from pathlib import Path
+    >>> import forcechains
+    >>> box = '''ITEM: BOX BOUNDS ff ff ff
+    ... 0 0.004
+    ... 0 0.002
+    ... -0.001 0.001
+    ... '''
+    >>> _ = Path("atoms.dump").write_text('''ITEM: TIMESTEP
+    ... 500
+    ... ITEM: NUMBER OF ATOMS
+    ... 2
+    ... ''' + box + '''ITEM: ATOMS id x y z radius
+    ... 1 0.001 0.001 0 0.001
+    ... 2 0.003 0.001 0 0.001
+    ... ''')
+    >>> _ = Path("pairs.dump").write_text('''ITEM: TIMESTEP
+    ... 500
+    ... ITEM: NUMBER OF ENTRIES
+    ... 1
+    ... ''' + box + '''ITEM: ENTRIES c_pc[1] c_pc[2] c_pc[3] c_pc[4] c_pc[5] c_pc[6]
+    ... 1 2 0 -3.0 0 0
+    ... ''')
+    >>> snapshot = forcechains.read_liggghts("atoms.dump", "pairs.dump", keywords=("id", "force"))
+    >>> snapshot.dimension, snapshot.forces.tolist()
+    (2, [[-3.0, 0.0]])
     """
     wanted = None if timestep is None else {timestep}
     frames = iter_liggghts_frames(particles, contacts, walls, keywords, wall_keywords, history, wall_history, wanted,

@@ -67,9 +67,20 @@ def plot_chains(snapshot: Snapshot, result: ForceChains, ax=None, window: Window
 
 def plot_sigma3(snapshot: Snapshot, result: ForceChains, ax=None, window: Window | None = None,
                 title: str = "|sigma3|", colorbar: bool = True):
-    """Fig. 4 on `ax`: every particle coloured by |sigma3| (Pa; N/m per unit thickness in 2D), log scale.
+    """Fig. 4 on `ax`: every particle coloured by ``|sigma3|`` (Pa; N/m per unit thickness in 2D), log scale.
 
-    Parameters as `plot_chains`; `colorbar` adds one beside `ax`.
+    Parameters
+    ----------
+    snapshot : Snapshot
+    result : ForceChains
+        `analysis.find_force_chains` of `snapshot`.
+    ax : matplotlib Axes, optional
+        Drawn on; None: a new figure's.
+    window : Window, optional
+        The part of the bed drawn (m); None: all of it.
+    title : str
+    colorbar : bool
+        Add a colour bar of ``|sigma3|`` beside `ax`.
 
     Returns
     -------
