@@ -142,7 +142,7 @@ class ForceChains:
         return keys
 
     def to_json(self) -> dict:
-        """The JSON document of `forcechains analyze` (see README, "Output")."""
+        """The JSON document of `forcechains analyze` (the user guide's run-folder page, "Outputs")."""
         return {
             "alpha": self.alpha,
             **self.readings(),
@@ -250,8 +250,8 @@ def find_force_chains(
     min_length : int
         Fewest particles in a chain (3, Section IV).
     branching : {"paper", "all"}
-        ``"paper"``: the walks of Section V, one branch per chain (README,
-        "How chains are found"); ``"all"``: every connected cluster of
+        ``"paper"``: the walks of Section V, one branch per chain (the
+        documentation's method pages, "How chains are found"); ``"all"``: every connected cluster of
         linked particles is a chain, branches included
         (`analysis.chains.cluster_chains`).
     region : (N,) bool, optional
@@ -263,7 +263,8 @@ def find_force_chains(
         True (the paper, step 2 of Section V): only highly stressed particles
         (eq. 5) can link. False: every particle with a defined direction can,
         which is what the Force-Chain Finder of Ejtehadi et al. does in
-        practice (README, "Against the Force-Chain Finder"); `high_stress`
+        practice (the documentation's validation page, "Against the
+        Force-Chain Finder"); `high_stress`
         still reports eq. (5).
     step3 : {"walk", "literal", "fixed-point", "linked"}
         Section V step 3 (drop highly stressed particles with fewer than two
@@ -291,6 +292,44 @@ def find_force_chains(
     Returns
     -------
     ForceChains
+        Per-particle stress (eq. 1), principal stresses and sigma3 axis
+        (eqs. 2-4), the strong network (eq. 5), the chains (eqs. 6-7,
+        Section V) and their statistics (``stats``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown `volume`, `branching`, `step3` or `start`, a negative
+        `start_seed`, `strong_bands` < 1, or a `region` that is not a
+        non-empty (N,) boolean mask.
+
+    See Also
+    --------
+    track_chains : the chains of consecutive snapshots related.
+    analysis.io.csvfile.read_csv, analysis.io.lammps.read_lammps : snapshots from files.
+
+    Examples
+    --------
+    Five disks of unit radius in a row, pressed end to end by 10 N at each
+    contact, and three unloaded ones (`analysis.testing.normal_contacts`).
+    A middle disk carries two contacts, an end disk one, so eq. (1) gives
+    sigma3 = -2 x 10 N x 1 m / (pi 1 m^2 x 1 m) = -6.37 N/m^2 in the middle
+    and half that at the ends (tension positive: compression is negative);
+    the eq. (5) mean over the eight disks is 3.18, so the three middle disks
+    are highly stressed, and they form one chain of three.
+
+    >>> import numpy as np
+    >>> import forcechains
+    >>> from analysis.testing import chain_pairs, line, normal_contacts
+    >>> snapshot = normal_contacts(line([0, 0], [2, 0], 5), np.ones(5),
+    ...                            chain_pairs(range(5)), np.full(4, 10.0), spectators=3)
+    >>> result = forcechains.find_force_chains(snapshot, alpha=45.0)
+    >>> np.round(result.sigma3[:5], 2).tolist()
+    [-3.18, -6.37, -6.37, -6.37, -3.18]
+    >>> result.high_stress.tolist()
+    [False, True, True, True, False, False, False, False]
+    >>> result.stats["n_chains"], [chain.tolist() for chain in result.chains]
+    (1, [[2, 3, 4]])
     """
     check_readings(step3, start, start_seed, strong_bands)
     sigma = particle_stress(snapshot, volume, thickness)

@@ -60,16 +60,55 @@ class Snapshots(Mapping[float, Snapshot]):
 
 
 class Run:
-    """A run folder of ``forcechains simulate`` (or a foreign run folder), read lazily (module docstring).
+    """A run folder of ``forcechains simulate`` (or a foreign run folder), read lazily.
+
+    Each attribute is read from the folder when first asked for, and kept:
+    `scene` (the typed `workflow.scene.Scene`, None for a foreign run),
+    `table` (the scene as TOML tables), `thickness` (m), `bed_height` (m),
+    `depths` (fractions of the bed height), `snapshots` (depth -> `Snapshot`),
+    `analyses` (depth -> the document of ``forcechains analyze RUN``),
+    `forces` (``forces.csv``) and `tracks` (the tables of ``forcechains
+    track RUN``).
 
     Parameters
     ----------
     path : str or Path
+        The run folder (``forcechains simulate SCENE --out RUN``), or a
+        foreign run folder (``run.toml`` and CSV snapshots,
+        `analysis.runs.foreign`).
 
     Raises
     ------
     analysis.InputError
-        When a part asked for cannot be read (the message names the file).
+        When a part asked for cannot be read (the message names the file);
+        nothing is read, so nothing is raised, when the object is made.
+
+    See Also
+    --------
+    analysis.read_run : the snapshots alone, as ``(depth, snapshot)`` pairs.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from analysis.io.csvfile import write_csv
+    >>> from analysis.testing import random_packing
+    >>> folder = Path("other-code-run")
+    >>> folder.mkdir()
+    >>> _ = (folder / "run.toml").write_text("thickness = 0.001")
+    >>> for depth, seed in ((0.0, 1), (0.01, 2)):
+    ...     packing = random_packing(np.random.default_rng(seed), 8, 8, touching=True)
+    ...     write_csv(packing, folder / f"depth-{depth:.4f}.particles.csv",
+    ...               folder / f"depth-{depth:.4f}.contacts.csv")
+    >>> import forcechains
+    >>> run = forcechains.Run(folder)
+    >>> run
+    Run('other-code-run')
+    >>> run.depths, run.thickness, run.scene is None
+    ([0.0, 0.01], 0.001, True)
+    >>> snapshot = run.snapshots[0.01]
+    >>> snapshot.n_particles, snapshot.thickness
+    (64, 0.001)
     """
 
     def __init__(self, path: str | Path) -> None:

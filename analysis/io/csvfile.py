@@ -75,6 +75,36 @@ def read_csv(
         without contact point, a contact point partly empty, radius <= 0,
         empty file, a box of another dimension, a pair whose centres are more
         than 1% beyond the sum of its radii apart).
+
+    See Also
+    --------
+    write_csv : the inverse, exactly.
+    analysis.find_force_chains : what to do with the snapshot.
+
+    Examples
+    --------
+    Three disks of radius 1 mm in a row, pressed together with 10 N at each
+    contact (the force on ``i`` due to ``j``: compression pushes ``i`` away
+    from ``j``), the first resting on wall -1 (a negative ``j``, with its
+    contact point):
+
+    >>> from pathlib import Path
+    >>> import forcechains
+    >>> _ = Path("particles.csv").write_text('''id,x,y,radius
+    ... 1,0.001,0.001,0.001
+    ... 2,0.003,0.001,0.001
+    ... 3,0.005,0.001,0.001
+    ... ''')
+    >>> _ = Path("contacts.csv").write_text('''i,j,fx,fy,cx,cy
+    ... 1,2,-10.0,0.0,,
+    ... 2,3,-10.0,0.0,,
+    ... 1,-1,0.0,2.0,0.001,0.0
+    ... ''')
+    >>> snapshot = forcechains.read_csv("particles.csv", "contacts.csv")
+    >>> snapshot.dimension, snapshot.n_particles, snapshot.pairs.tolist()
+    (2, 3, [[0, 1], [1, 2]])
+    >>> snapshot.wall_ids.tolist(), snapshot.wall_forces.tolist()
+    ([-1], [[0.0, 2.0]])
     """
     particles_path, contacts_path = Path(particles), Path(contacts)
     header = read_header(particles_path)
@@ -215,6 +245,31 @@ def write_csv(
     `contact_columns` (name -> (pair values (M,), wall values (K,))). Values
     with 17 significant digits (``%.17g``: every float64 exactly), SI units.
     Each file is written under a temporary name and renamed.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    particles, contacts : str or Path
+        The two files written.
+    particle_columns : dict of str to (N,) array, optional
+        Extra particle columns, after the standard ones.
+    contact_columns : dict of str to ((M,) array, (K,) array), optional
+        Extra contact columns: the pair rows' values and the wall rows'.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from analysis.io.csvfile import read_csv, write_csv
+    >>> from analysis.testing import random_packing
+    >>> snapshot = random_packing(np.random.default_rng(0), 4, 4, touching=True)
+    >>> write_csv(snapshot, "particles.csv", "contacts.csv")
+    >>> again = read_csv("particles.csv", "contacts.csv")
+    >>> bool(np.array_equal(again.forces, snapshot.forces))
+    True
     """
     particle_columns, contact_columns = particle_columns or {}, contact_columns or {}
     d = snapshot.dimension

@@ -130,7 +130,57 @@ def _chi2_pvalue(lengths_a: list[int], lengths_b: list[int]) -> float | None:
 
 
 def compare(a_path: Path, b_path: Path) -> dict:
-    """Compare two analyses (run folders or JSON files); pairs keyed by depth or file names."""
+    """Compare two analyses (run folders or JSON files); pairs keyed by depth or file names.
+
+    What ``forcechains compare A B`` prints (as `markdown`) and writes.
+
+    Parameters
+    ----------
+    a_path, b_path : Path
+        Each a run folder analysed by ``forcechains analyze RUN`` (its
+        ``analysis/depth-*.json``, matched depth by depth) or one JSON file
+        of ``forcechains analyze --json`` (or `analysis.runs.folder.write_analysis`);
+        two JSON files make one pair.
+
+    Returns
+    -------
+    dict
+        ``a``, ``b`` (the paths as given) and ``pairs``: label -> the
+        comparison of one pair (`compare_pair`): the statistics of each side
+        (``a``, ``b``), ``ks_statistic``, ``ks_pvalue``, ``chi2_pvalue`` of
+        the chain lengths, and ``jaccard_high_stress``, ``jaccard_in_chains``
+        where both have the same particle ids (else None).
+
+    Raises
+    ------
+    InputError
+        When a path cannot be read as an analysis, or two run folders have
+        no depth in common.
+
+    Examples
+    --------
+    One packing analysed at two search angles (eqs. 6-7): the same strong
+    network (eq. 5 does not depend on alpha), fewer particles in chains at 30
+    degrees.
+
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import forcechains
+    >>> from analysis.runs.compare import compare, markdown
+    >>> from analysis.runs.folder import write_analysis
+    >>> from analysis.testing import random_packing
+    >>> snapshot = random_packing(np.random.default_rng(1), 8, 8, touching=True)
+    >>> for alpha in (45, 30):
+    ...     write_analysis(Path(f"alpha{alpha}.json"), forcechains.find_force_chains(snapshot, alpha=alpha))
+    >>> comparison = compare(Path("alpha45.json"), Path("alpha30.json"))
+    >>> pair = comparison["pairs"]["alpha45.json / alpha30.json"]
+    >>> pair["jaccard_high_stress"], pair["jaccard_in_chains"]
+    (1.0, 0.75)
+    >>> pair["a"]["fraction_in_chains"], pair["b"]["fraction_in_chains"]
+    (0.125, 0.09375)
+    >>> print(markdown(comparison).splitlines()[0])
+    # Comparison: A = `alpha45.json`, B = `alpha30.json`
+    """
     a, b = load_analyses(a_path), load_analyses(b_path)
     if len(a) == 1 and len(b) == 1:
         (label_a, doc_a), (label_b, doc_b) = next(iter(a.items())), next(iter(b.items()))
@@ -146,7 +196,19 @@ def _number(value: float | None, digits: int = 3) -> str:
 
 
 def markdown(comparison: dict) -> str:
-    """The comparison as Markdown tables, one row per pair."""
+    """The comparison as Markdown tables, one row per pair.
+
+    Parameters
+    ----------
+    comparison : dict
+        The result of `compare`.
+
+    Returns
+    -------
+    str
+        Two tables (the statistics of A and B side by side; the tests and
+        Jaccard indices) and a line saying what the tests are.
+    """
     lines = [f"# Comparison: A = `{comparison['a']}`, B = `{comparison['b']}`", ""]
     header = "| snapshot | " + " | ".join(f"{name} A | {name} B" for _, name in TABLE) + " |"
     lines += [header, "|" + "---|" * (1 + 2 * len(TABLE))]

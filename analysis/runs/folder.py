@@ -212,6 +212,34 @@ def read_run(path: str | Path) -> Iterator[tuple[float, Snapshot]]:
     ------
     InputError
         When the folder has no snapshots, one cannot be read, or its scene has no valid thickness.
+
+    See Also
+    --------
+    forcechains.Run : the same folder as one typed object (scene, forces, analyses, tracks).
+
+    Examples
+    --------
+    A run folder of ``forcechains simulate`` is read the same way; here a
+    foreign run folder (another code's snapshots as CSV, and a ``run.toml``
+    with the disk thickness) at two depths, 0% and 1% of the bed height:
+
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from analysis.io.csvfile import write_csv
+    >>> from analysis.testing import random_packing
+    >>> folder = Path("other-code-run")
+    >>> folder.mkdir()
+    >>> _ = (folder / "run.toml").write_text("thickness = 0.001")
+    >>> for depth, seed in ((0.0, 1), (0.01, 2)):
+    ...     packing = random_packing(np.random.default_rng(seed), 8, 8, touching=True)
+    ...     write_csv(packing, folder / f"depth-{depth:.4f}.particles.csv",
+    ...               folder / f"depth-{depth:.4f}.contacts.csv")
+    >>> import forcechains
+    >>> for depth, snapshot in forcechains.read_run(folder):
+    ...     result = forcechains.find_force_chains(snapshot)
+    ...     print(depth, snapshot.n_particles, snapshot.thickness, result.stats["n_chains"] >= 0)
+    0.0 64 0.001 True
+    0.01 64 0.001 True
     """
     files = snapshot_files(path)
     thickness = run_thickness(path)
@@ -246,10 +274,39 @@ def read_run_scene(path: str | Path) -> dict[str, Any]:
     A foreign run folder gives the same tables from its ``run.toml`` and
     files (`analysis.runs.foreign.foreign_scene`).
 
+    Parameters
+    ----------
+    path : str or Path
+        A run folder (``scene.toml``) or a foreign run folder (``run.toml``).
+
+    Returns
+    -------
+    dict
+        The scene's TOML tables (``particles``, ``box``, ``punch``,
+        ``contact`` ...), SI units; the typed scene is
+        `workflow.scene_file.read_scene` of ``scene.toml``.
+
     Raises
     ------
     InputError
         When the folder has no readable ``scene.toml`` (nor ``run.toml``).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from analysis.io.csvfile import write_csv
+    >>> from analysis.testing import random_packing
+    >>> folder = Path("other-code-run")
+    >>> folder.mkdir()
+    >>> _ = (folder / "run.toml").write_text("thickness = 0.001")
+    >>> for depth, seed in ((0.0, 1), (0.01, 2)):
+    ...     packing = random_packing(np.random.default_rng(seed), 8, 8, touching=True)
+    ...     write_csv(packing, folder / f"depth-{depth:.4f}.particles.csv",
+    ...               folder / f"depth-{depth:.4f}.contacts.csv")
+    >>> from analysis import read_run_scene
+    >>> read_run_scene(folder)["particles"]["thickness"]
+    0.001
     """
     if is_foreign(path):
         return foreign_scene(path)

@@ -99,12 +99,16 @@ def track_chains(steps: Sequence[ChainStep | ForceChains], min_overlap: float = 
         In order; a `ForceChains` result at position i is the step labelled i
         (without positions, so without centres and orientations).
     min_overlap : float
-        Overlap coefficient from which chains of consecutive steps are
-        related, in [0, 1].
+        Overlap coefficient ``|A & B| / min(|A|, |B|)`` of two chains' particle
+        sets from which chains of consecutive steps are related, in [0, 1]
+        (default 0.5).
 
     Returns
     -------
     ChainTracks
+        One row per chain per step (its track, age, arrival and departure
+        class), the events of each transition, the tracks' lifetimes and the
+        survival of the tracks of step 0.
 
     Raises
     ------
@@ -113,6 +117,29 @@ def track_chains(steps: Sequence[ChainStep | ForceChains], min_overlap: float = 
         0; a duplicate id; a chain member that is not an id of its step; a
         particle in two chains (or twice in one); `min_overlap` outside
         [0, 1].
+
+    See Also
+    --------
+    find_force_chains : the chains of one snapshot.
+    analysis.runs.tracks.track_run : a run folder's steps (``forcechains track RUN``).
+
+    Examples
+    --------
+    Eight particles at two depths: the chain 1-2-3-4 moves up by one
+    particle (overlap 3/4: it persists, same track) and a chain 6-7-8 begins.
+
+    >>> import numpy as np
+    >>> from analysis import ChainStep, track_chains
+    >>> ids = np.arange(1, 9)
+    >>> steps = [ChainStep(0.00, ids, [np.array([1, 2, 3, 4])]),
+    ...          ChainStep(0.01, ids, [np.array([2, 3, 4, 5]), np.array([6, 7, 8])])]
+    >>> tracks = track_chains(steps)
+    >>> tracks.rows["track"].tolist()
+    [0, 0, 1]
+    >>> tracks.rows["arrival"].tolist(), tracks.rows["departure"].tolist()
+    (['initial', 'persists', 'begins'], ['persists', 'final', 'final'])
+    >>> tracks.lifetimes["lifetime"].tolist(), tracks.survival.tolist()
+    ([2, 1], [1.0, 1.0])
     """
     steps = as_steps(steps)
     if not 0.0 <= min_overlap <= 1.0:
