@@ -139,6 +139,7 @@ def main(folder: Path, json_out: Path | None = None) -> None:
     rows = summarise({name: [with_chains_per_disk(r) for r in group] for name, group in groups.items()})
     per_disk = [("chains per 1000 disks, 0%", "chains_per_kdisk_bed_0", 2),
                 ("chains per 1000 disks, 10%", "chains_per_kdisk_bed_10", 2)]
+    print("# The full-scale Walton-Braun run, measured as the factor study measures its runs\n")
     for title, columns in (("Section VI, whole bed", [(t, k.format(r="bed"), d) for t, k, d in SECTION_VI] + per_disk),
                            ("Section VI, under the punch", [(t, k.format(r="punch"), d) for t, k, d in SECTION_VI]),
                            ("The bed and the cost", BED),
