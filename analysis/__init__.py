@@ -4,9 +4,10 @@ Phys. Rev. E 72, 041307 (2005), for snapshots of any DEM code.
 SI units throughout; stresses are tension positive, so sigma3 (the minor
 principal stress) is the most compressive.
 
-The names below are imported on first use, so that ``import analysis`` (and
-``forcechains --help``) load NumPy alone; `find_force_chains` brings the
-compiled kernels, the readers bring their parsers.
+The names below are imported on first use, so that ``import analysis`` imports
+nothing beyond the standard library (not even NumPy) and ``forcechains
+--help`` starts fast; `find_force_chains` brings NumPy and the compiled
+kernels, the readers bring their parsers.
 """
 
 from __future__ import annotations
