@@ -1,7 +1,7 @@
 """The force-chain finder: strong network (eq. 5), links (eqs. 6-7), walks (Section V).
 
-The exact rules, the project's reading of Section V, are in the README
-("How chains are found"); each function below cites the step it implements.
+The exact rules, the project's reading of Section V, are on the documentation's page
+"How chains are found" (docs/method/finding.md); each function below cites the step it implements.
 """
 
 from __future__ import annotations

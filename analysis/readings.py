@@ -2,7 +2,7 @@
 
 The default finder (`analysis.finder.find_force_chains` with ``step3="walk"``,
 ``start="stress"``, ``strong_bands=1``) is the project's reading of the paper
-(README, "How chains are found"). The functions here implement the
+("How chains are found", docs/method/finding.md). The functions here implement the
 alternatives that the text also allows, so that their effect on the chains
 can be measured:
 

@@ -85,7 +85,7 @@ WRITE_CHARS = 1 << 20
 """Characters per write of `write_atomically`."""
 SNAPSHOT_GLOB = f"{SNAPSHOT_DIR}/depth-*.npz"
 ANALYSIS_KEYS = ("stats", "chains", "particles")
-"""Keys every analysis document has (README, "Output (--json)")."""
+"""Keys every analysis document has (docs/guide/run-folders.md, "Output (--json)")."""
 
 _FIELDS = ARRAY_FIELDS
 

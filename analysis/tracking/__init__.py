@@ -1,6 +1,6 @@
 """Chain tracking: follow each force chain from one snapshot (step) to the next.
 
-The project's rules (for the README section "How chains are tracked"), in short:
+The project's rules (the documentation's page "How chains are tracked", docs/method/tracking.md), in short:
 
 * Chains a (step t) and b (step t+1) sharing s = |a ∩ b| particle ids are
   *related* when s >= 1 and the overlap coefficient s / min(|a|, |b|) is at

@@ -76,7 +76,7 @@ class ChainStep:
     @classmethod
     def from_document(cls, document: dict, label: float | None = None,
                       positions: np.ndarray | None = None) -> ChainStep:
-        """The step of an analysis JSON document (README, "Output (`--json`)").
+        """The step of an analysis JSON document (docs/guide/run-folders.md, "Output (``--json``)").
 
         Parameters
         ----------

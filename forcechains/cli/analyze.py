@@ -50,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--columns",
         metavar="SPEC",
         help="lammps: dump local column map, e.g. 'id1=c_pl[1],id2=c_pl[2],fx=c_pf[1]+c_pf[4],fy=c_pf[2]+c_pf[5]' "
-        "or a TOML file (README, 'Reading engine files')",
+        "or a TOML file (docs/guide/formats/lammps.md)",
     )
     parser.add_argument("--wall-columns", metavar="SPEC", action="append",
                         help="lammps, mdanalysis: column map of a wall source, once per wall fix; the k-th reads the "

@@ -3,7 +3,7 @@
 Follow every chain of an analysed run folder (RUN/analysis/, so `forcechains analyze RUN` first)
 through its depths, in the whole bed and under the punch, and write RUN/tracks/ (tracks.csv,
 events.csv, lifetimes.csv, survival.csv, particles.csv, age-map.png, events.png) and
-RUN/tracks/under-punch/ (the same for the chains under the punch). README, "How chains are tracked".
+RUN/tracks/under-punch/ (the same for the chains under the punch). The rules: docs/method/tracking.md.
 
     forcechains track RUN [RUN ...] [--min-overlap 0.5]
     forcechains track RUN --region 0.04,0.06,0.02,0.05 --follow-punch     # another window under the punch

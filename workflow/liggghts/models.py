@@ -29,7 +29,7 @@ round (its atoms' local order swapped by a spatial sort, or a rank change)
 restarts on the loading line. A Walton-Braun run therefore switches atom
 sorting off (`header_settings`, again after each ``clear``) and runs on one
 rank; ``delete_atoms`` (the levelling) still swaps a few pairs, which the
-settle after it reloads as new contacts (README, "Walton-Braun").
+settle after it reloads as new contacts (docs/engines/walton-braun.md).
 
 The properties are ``fix property/global ... peratomtypepair N`` matrices
 over the atom types of `workflow.liggghts.data` (type 1: disks, type 2:

@@ -8,7 +8,7 @@ seed's where they can start, resumable):
 * ``coarse``: a branch of it from its ``settle_level`` restart (the same bed), snapshots every
   ``--coarse-step`` (1%) of the bed height to ``--final-depth`` (10%);
 * ``fine``: the same branch with snapshots every ``--fine`` step (0.1%) between its two bounds
-  (4% and 6%) added: 18 more LAMMPS set-ups (each depth gets one, README "Simulating the punch").
+  (4% and 6%) added: 18 more LAMMPS set-ups (each depth gets one, docs/guide/scenes.md, "Finer snapshots").
 
 Both branches are analysed and tracked (``RUN/tracks/``); `forcechains.study.spacing.measure`
 says what the depths chosen here are for.
