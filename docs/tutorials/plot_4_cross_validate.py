@@ -275,8 +275,9 @@ print(sorted(p.name for p in folder.glob("compare.*")))
 # %%
 # ``compare.md`` holds the whole table, ``compare.png`` its figure:
 
-fig, ax = plt.subplots(figsize=(11, 6), constrained_layout=True)
-ax.imshow(plt.imread(folder / "compare.png"))
+image = plt.imread(folder / "compare.png")
+fig, ax = plt.subplots(figsize=(12, 12 * image.shape[0] / image.shape[1]), constrained_layout=True)
+ax.imshow(image)
 ax.set_axis_off()
 plt.show()
 
