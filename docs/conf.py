@@ -16,6 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 # This checkout first, before any installed (or editable) copy of the package.
 sys.path.insert(0, str(ROOT))
+sys.path.insert(1, str(ROOT / "docs" / "_ext"))  # cli_reference: the CLI page's parser
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 # -- Project -----------------------------------------------------------------
@@ -49,7 +50,7 @@ templates_path = ["_templates"]
 # What is not a page of the site (keep this list short and commented).
 exclude_patterns = [
     "_build",
-    "build",
+    "_ext",                        # conf.py's helpers (cli_reference)
     "Thumbs.db",
     ".DS_Store",
     "tutorials/README.txt",        # sphinx-gallery's source: the pages are auto_tutorials/
@@ -57,22 +58,14 @@ exclude_patterns = [
     "auto_tutorials/*.py",
     "auto_tutorials/*.zip",
     "**/*.py",                     # scripts kept beside the results (paper-factors, ...)
-    # Result folders: their README is the page (docs/results/index.md lists them); the tables and
-    # reports the commands write beside it are data, linked from the README, not pages of their own.
-    "default-seeds/report.md",
-    "paper-run/report.md",
-    "paper-run-walton-braun/report.md",
-    "paper-run-walton-braun/measured.md",
-    "paper-factors/factors.md",
-    "study/study.md",
-    "tracking-spacing/spacing.md",
-    "tracking-spacing/report/**",
-    "crosscheck-yade/crosscheck.md",
+    # The result folders' own tables (report.md, factors.md, study.md, ...) are pages: each
+    # folder's README lists them in its toctree.
 ]
 
 # -- MyST --------------------------------------------------------------------
 myst_enable_extensions = ["colon_fence", "dollarmath", "deflist"]
 myst_heading_anchors = 3
+myst_ref_domains = ["std", "py"]   # where a bare [text](target) link is looked up (not sphinx-argparse's domain)
 
 # -- autodoc, autosummary, numpydoc ------------------------------------------
 autosummary_generate = True
