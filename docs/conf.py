@@ -22,7 +22,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # -- Project -----------------------------------------------------------------
 project = "forcechains"
 author = "The forcechains developers"
-copyright = "2025-2026, the forcechains developers (MIT licence)"
+copyright = "2026, the forcechains developers (MIT licence)"
 try:
     import tomllib
 
@@ -94,6 +94,9 @@ sphinx_gallery_conf = {
 }
 
 # -- HTML --------------------------------------------------------------------
+# Quotes and ellipses only: "--option" stays two hyphens (the CLI page, every command line in the text).
+smartquotes_action = "qe"
+
 html_theme = "furo"
 html_title = f"forcechains {release}"
 html_static_path = ["_static"]

@@ -397,7 +397,29 @@ def matched_rolling_stiffness(kt: float, particles: Particles) -> float:
 
 
 def law_of(scene: Scene) -> ContactLaw:
-    """The contact law of a scene's ``[contact]`` (and ``[rolling]``, ``[walls]``) tables."""
+    """The contact law of a scene's ``[contact]`` (and ``[rolling]``, ``[walls]``) tables.
+
+    Parameters
+    ----------
+    scene : workflow.scene.Scene
+        As `workflow.scene_file.read_scene` gives it (validated).
+
+    Returns
+    -------
+    ContactLaw
+        `WaltonBraun`, `Matched` or `Viscoelastic` for ``[contact] model =
+        "walton-braun"``, ``"matched"`` or ``"viscoelastic"``, else
+        `HookeRestitution`; stiffnesses in N/m, damping in kg/s, friction
+        coefficients dimensionless. An engine's ``law`` takes it, or
+        refuses it (`workflow.engine.Engine.law`).
+
+    Examples
+    --------
+    >>> from workflow.contact import law_of
+    >>> from workflow.scene_file import read_scene
+    >>> type(law_of(read_scene("inputs/punch-tiny-three.toml"))).__name__
+    'Viscoelastic'
+    """
     c, rolling = scene.contact, scene.rolling
     springs_and_friction = dict(
         kn=c.kn,

@@ -35,7 +35,29 @@ ENGINES = {
 
 
 def engine_named(name: str) -> Engine:
-    """The engine called `name` (a key of `ENGINES`), its package imported now."""
+    """The engine called `name` (a key of `ENGINES`), its package imported now.
+
+    Parameters
+    ----------
+    name : {"lammps", "liggghts", "yade"}
+        As ``forcechains simulate --engine`` takes it.
+
+    Returns
+    -------
+    workflow.engine.Engine
+        The engine's ``ENGINE`` (`workflow.lammps.ENGINE`, ...).
+
+    Raises
+    ------
+    InputError
+        For a name that is not a key of `ENGINES`.
+
+    Examples
+    --------
+    >>> from workflow.engines import engine_named
+    >>> engine_named("liggghts").name
+    'liggghts'
+    """
     try:
         entry = ENGINES[name]
     except KeyError:
@@ -44,7 +66,25 @@ def engine_named(name: str) -> Engine:
 
 
 def engine_of_run(folder: Path, default: str = "lammps") -> Engine:
-    """The engine whose input script is in run `folder` (`default` when none is)."""
+    """The engine whose input script is in run `folder` (`default` when none is).
+
+    Parameters
+    ----------
+    folder : Path
+        A run folder (``forcechains simulate --out``): ``in.lammps``,
+        ``in.liggghts`` or ``script.yade.py`` marks its engine.
+    default : str
+        The engine of a folder with no input script yet.
+
+    Returns
+    -------
+    workflow.engine.Engine
+
+    Raises
+    ------
+    InputError
+        For an unknown `default`.
+    """
     for name, entry in ENGINES.items():
         if (folder / entry.input_file).exists():
             return engine_named(name)

@@ -67,6 +67,13 @@ def read_csv(
         How far beyond touching (relative to the sum of the radii) a pair may
         reach before it is refused: 0.01; a cohesive law (JKR) may need 0.1.
 
+    Returns
+    -------
+    Snapshot
+        Validated; 2D or 3D as the particle file's columns say, positions
+        and radii in m, forces in N, ``provenance`` counting the dropped
+        zero-force rows.
+
     Raises
     ------
     InputError

@@ -56,6 +56,18 @@ SIZE_COLUMNS = ("radius", "diameter")
 def universe_from_dump(path: str | Path) -> Any:
     """An MDAnalysis ``Universe`` of a LAMMPS per-atom dump, with its radius (or diameter) column.
 
+    Parameters
+    ----------
+    path : str or Path
+        A LAMMPS per-atom dump (``dump custom ... id x y z radius``) with
+        the same atom count in every frame.
+
+    Returns
+    -------
+    MDAnalysis.Universe
+        Over the dump (``format="LAMMPSDUMP"``), with the ``radius`` or
+        ``diameter`` column as an additional column.
+
     Raises
     ------
     ImportError
@@ -176,6 +188,18 @@ def iter_mdanalysis_frames(
         Only the frames of these timesteps (others are passed over unread).
     **readings
         `read_mdanalysis`'s other contact files, mappings, ``plane``, ``keep_zero_force`` and ``touching_tolerance``.
+
+    Yields
+    ------
+    Frame
+        ``(timestep, snapshot)``, the snapshot as `read_mdanalysis` gives it.
+
+    Raises
+    ------
+    ImportError
+        When MDAnalysis is not installed (a path given).
+    InputError
+        As `read_mdanalysis`, while iterating.
     """
     if isinstance(universe, (str, Path)):
         universe = universe_from_dump(universe)

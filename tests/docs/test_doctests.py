@@ -1,14 +1,16 @@
 """The Examples sections of the main entry points run as doctests (issue 24).
 
 Each docstring's examples run in a fresh temporary folder (they write the
-small files they read), with NumPy's printing fixed, so that the examples on
-the documentation site are checked by the default suite.
+small files they read; ``inputs/`` there is the checkout's scene files, as
+from the checkout's root), with NumPy's printing fixed, so that the examples
+on the documentation site are checked by the default suite.
 """
 
 from __future__ import annotations
 
 import doctest
 import importlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,8 +24,12 @@ MODULES = (
     "analysis.runs.compare",       # compare
     "analysis.tracking.tracks",    # track_chains
     "forcechains.run",             # Run
+    "workflow.engines",            # engine_named
+    "workflow.contact",            # law_of
 )
 """Modules whose docstring examples are doctests of the default suite."""
+
+ROOT = Path(__file__).resolve().parents[2]
 
 ENTRY_POINTS = (
     "analysis.io.csvfile.read_csv",
@@ -51,6 +57,7 @@ CASES = [(name, test.name) for name in MODULES for test in _doctests(name)]
 @pytest.mark.parametrize(("module_name", "test_name"), CASES, ids=[test for _, test in CASES])
 def test_docstring_examples(module_name, test_name, tmp_path, monkeypatch):
     test = next(test for test in _doctests(module_name) if test.name == test_name)
+    (tmp_path / "inputs").symlink_to(ROOT / "inputs")
     monkeypatch.chdir(tmp_path)
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     with np.printoptions(legacy=False, precision=8):
