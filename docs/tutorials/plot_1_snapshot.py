@@ -51,10 +51,11 @@ distance = np.linalg.norm(branch, axis=1)
 overlap = r[i] + r[j] - distance
 point = x[i] + ((r[i] - overlap / 2) / distance)[:, None] * branch
 
-np.savetxt(folder / "particles.csv", np.column_stack([bed.ids, x, r]),
-           fmt=["%d", "%.17g", "%.17g", "%.17g"], delimiter=",", header="id,x,y,radius", comments="")
+np.savetxt(folder / "particles.csv", np.column_stack([bed.ids, x, r]), delimiter=",",
+           fmt=["%d", "%.17g", "%.17g", "%.17g"], header="id,x,y,radius", comments="")
 pair_rows = np.column_stack([bed.ids[i], bed.ids[j], bed.forces, point])
-wall_rows = np.column_stack([bed.ids[bed.wall_particles], bed.wall_ids, bed.wall_forces, bed.wall_points])
+wall_rows = np.column_stack([bed.ids[bed.wall_particles], bed.wall_ids,
+                             bed.wall_forces, bed.wall_points])
 np.savetxt(folder / "contacts.csv", np.vstack([pair_rows, wall_rows]),
            fmt=["%d", "%d"] + ["%.17g"] * 4, delimiter=",", header="i,j,fx,fy,cx,cy", comments="")
 
@@ -106,14 +107,15 @@ rows = [
     ("number of chains", f"{stats['n_chains']}"),
     ("mean chain length (particles)", f"{stats['mean_length']:.2f}"),
     ("longest chain (particles)", f"{stats['max_length']}"),
-    ("decay length (particles)", f"{stats['decay_length']:.2f} +- {stats['decay_length_stderr']:.2f}"),
+    ("decay length (particles)",
+     f"{stats['decay_length']:.2f} +- {stats['decay_length_stderr']:.2f}"),
 ]
 for name, value in rows:
     print(f"{name:<46} {value}")
 print("chain lengths:", stats["length_histogram"])
 outside = stats["strong_network"]["outside_chains"]
-print(f"highly stressed disks in no chain: {outside['isolated']} isolated, {outside['pairs']} in pairs, "
-      f"{outside['larger']} in larger clusters")
+print(f"highly stressed disks in no chain: {outside['isolated']} isolated, "
+      f"{outside['pairs']} in pairs, {outside['larger']} in larger clusters")
 
 # %%
 # Each chain is a list of particle ids, ordered along the chain; ``chain_id``
@@ -122,7 +124,7 @@ print(f"highly stressed disks in no chain: {outside['isolated']} isolated, {outs
 longest = max(result.chains, key=len)
 print(f"the longest chain, {len(longest)} disks:", longest.tolist())
 order = np.argsort(snapshot.ids)
-rows_of_chain = order[np.searchsorted(snapshot.ids[order], longest)]  # particle rows, along the chain
+rows_of_chain = order[np.searchsorted(snapshot.ids[order], longest)]  # along the chain
 print("their sigma3 along the chain (Pa):", np.round(result.sigma3[rows_of_chain]).tolist())
 
 # %%
@@ -144,7 +146,7 @@ plt.show()
 
 for alpha in (30.0, 45.0, 60.0):
     s = analysis.find_force_chains(snapshot, alpha=alpha, thickness=0.0254).stats
-    print(f"alpha = {alpha:4.0f} deg: {s['n_chains']:3d} chains, {s['fraction_in_chains']:.3f} of the disks in chains, "
-          f"mean length {s['mean_length']:.2f}")
+    print(f"alpha = {alpha:4.0f} deg: {s['n_chains']:3d} chains, {s['fraction_in_chains']:.3f} "
+          f"of the disks in chains, mean length {s['mean_length']:.2f}")
 
 work.cleanup()

@@ -36,26 +36,28 @@ import analysis
 import forcechains
 from forcechains.figures import plot_chains, plot_evolution
 
-here = Path.cwd()  # the repository root, or docs/tutorials when the documentation build runs this
-ROOT = next((p for p in (here, *here.parents) if (p / "inputs" / "punch-tiny.toml").is_file()), None)
+here = Path.cwd()  # the repository, or docs/tutorials when the site's build runs this
+ROOT = next((p for p in (here, *here.parents) if (p / "inputs").is_dir()), None)
 if ROOT is None:
-    raise SystemExit(f"run this tutorial from inside the forcechains repository (the working directory is {here})")
+    raise SystemExit(f"run this from inside the forcechains repository, not {here}")
 
 
-def run_forcechains(*arguments: str) -> str:
-    """``forcechains ARGUMENTS``, with the forcechains this script imported; its output, or an error with it."""
+def run_forcechains(*arguments: str) -> subprocess.CompletedProcess:
+    """``forcechains ARGUMENTS`` with the forcechains imported here; an error if it fails."""
     environment = dict(os.environ, PYTHONPATH=str(Path(forcechains.__file__).resolve().parents[1]))
-    done = subprocess.run([sys.executable, "-m", "forcechains", *arguments], capture_output=True, text=True,
-                          env=environment)
+    done = subprocess.run([sys.executable, "-m", "forcechains", *arguments],
+                          capture_output=True, text=True, env=environment)
     if done.returncode != 0:
-        raise RuntimeError(f"forcechains {' '.join(arguments)} failed ({done.returncode}):\n{done.stdout}{done.stderr}")
-    return done.stdout + done.stderr
+        raise RuntimeError(f"forcechains {' '.join(arguments)}: exit status {done.returncode}\n"
+                           f"{done.stdout}{done.stderr}")
+    return done
 
 
 work = tempfile.TemporaryDirectory()  # everything this tutorial writes goes here
 folder = Path(work.name) / "tiny"
 start = time.perf_counter()
-print(run_forcechains("simulate", str(ROOT / "inputs" / "punch-tiny.toml"), "--out", str(folder)))
+done = run_forcechains("simulate", str(ROOT / "inputs" / "punch-tiny.toml"), "--out", str(folder))
+print(done.stdout + done.stderr)
 print(f"simulated in {time.perf_counter() - start:.0f} s of wall time")
 
 # %%
@@ -82,8 +84,8 @@ print(*sorted(p.name for p in (folder / "snapshots").iterdir())[:6], "...", sep=
 
 run = forcechains.Run(folder)
 print(run)
-print(f"thickness {run.thickness} m, bed height {run.bed_height} m, punch width {run.scene.punch.width} m, "
-      f"punch speed {run.scene.punch.velocity} m/s")
+print(f"thickness {run.thickness} m, bed height {run.bed_height} m, "
+      f"punch width {run.scene.punch.width} m, punch speed {run.scene.punch.velocity} m/s")
 print("depths:", run.depths)
 first = run.snapshots[0.0]
 print(f"depth 0: {first.n_particles} disks, {first.pairs.shape[0]} contacts, "
@@ -109,8 +111,9 @@ keys = ("fraction_high_stress", "fraction_in_chains", "n_chains", "mean_length")
 table = {key: np.array([r.stats[key] for r in results], dtype=float) for key in keys}
 print("depth   highly stressed   in chains   chains   mean length")
 for k, depth in enumerate(depths):
-    print(f"{100 * depth:4.0f}%   {table['fraction_high_stress'][k]:15.3f}   {table['fraction_in_chains'][k]:9.3f}"
-          f"   {table['n_chains'][k]:6.0f}   {table['mean_length'][k]:11.2f}")
+    print(f"{100 * depth:4.0f}%   {table['fraction_high_stress'][k]:15.3f}   "
+          f"{table['fraction_in_chains'][k]:9.3f}   {table['n_chains'][k]:6.0f}   "
+          f"{table['mean_length'][k]:11.2f}")
 assert all(r.stats["n_chains"] > 0 for r in results)
 
 plot_evolution(100 * np.array(depths), table)
@@ -145,7 +148,8 @@ plt.show()
 depth, force, seconds = run.forces
 density = run.scene.particles.density
 weight = density * np.pi * np.sum(first.radii**2) * run.thickness * 9.81
-print(f"bed weight {weight:.2f} N; punch force at 10%: {force[-1]:.2f} N = {force[-1] / weight:.3f} of it")
+print(f"bed weight {weight:.2f} N; punch force at 10%: {force[-1]:.2f} N, "
+      f"{force[-1] / weight:.3f} of the weight")
 
 fig, ax = plt.subplots(figsize=(6.5, 4), constrained_layout=True)
 ax.plot(1e3 * depth * run.bed_height, force, "-", linewidth=1)

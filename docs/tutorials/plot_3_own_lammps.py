@@ -69,7 +69,8 @@ variable        d atom 0.003+0.002*random(0,1,8123)
 set             group all diameter v_d
 set             group all density/disc 25.0
 
-variable        law string "hooke 1000.0 0.5 tangential linear_history 1000.0 1.0 0.5 damping coeff_restitution"
+variable        law string &
+                "hooke 1000.0 0.5 tangential linear_history 1000.0 1.0 0.5 damping coeff_restitution"
 pair_style      granular
 pair_coeff      * * ${law}
 fix             floor all wall/gran granular ${law} yplane 0.0 NULL contacts
@@ -93,7 +94,8 @@ dump            atoms all custom 5000 ${folder}/atoms.dump id x y z radius vx vy
                 f_floor[1] f_floor[2] f_floor[3] f_floor[4] f_floor[5] f_floor[6] f_floor[7] &
                 f_sides[1] f_sides[2] f_sides[3] f_sides[4] f_sides[5] f_sides[6] f_sides[7]
 dump_modify     atoms sort id format float %.16g
-dump            pairs all local 5000 ${folder}/pairs.dump index c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
+dump            pairs all local 5000 ${folder}/pairs.dump index c_pl[1] c_pl[2] &
+                c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
 dump_modify     pairs format float %.16g
 run             25000
 
@@ -102,8 +104,8 @@ write_dump      all custom ${folder}/settled.atoms.dump id x y z radius vx vy vz
                 f_floor[1] f_floor[2] f_floor[3] f_floor[4] f_floor[5] f_floor[6] f_floor[7] &
                 f_sides[1] f_sides[2] f_sides[3] f_sides[4] f_sides[5] f_sides[6] f_sides[7] &
                 modify sort id format float %.16g
-write_dump      all local ${folder}/settled.pairs.dump index c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6] &
-                modify format float %.16g
+write_dump      all local ${folder}/settled.pairs.dump index c_pl[1] c_pl[2] &
+                c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6] modify format float %.16g
 """
 
 # %%
@@ -119,13 +121,14 @@ work = tempfile.TemporaryDirectory()  # everything this tutorial writes goes her
 folder = Path(work.name)
 (folder / "in.settle").write_text(INPUT)
 
-lmp = forcechains.lammps(cmdargs=["-log", str(folder / "log.lammps"), "-screen", "none", "-var", "folder", str(folder)])
+lmp = forcechains.lammps(cmdargs=["-log", str(folder / "log.lammps"), "-screen", "none",
+                                  "-var", "folder", str(folder)])
 lmp.file(str(folder / "in.settle"))
 lmp.close()
 
 log = (folder / "log.lammps").read_text().splitlines()
 thermo = log[next(k for k, line in enumerate(log) if line.split()[:1] == ["Step"]):]
-print("\n".join(thermo[: thermo.index(next(line for line in thermo if line.startswith("Loop time")))]))
+print("\n".join(thermo[: next(k for k, line in enumerate(thermo) if line.startswith("Loop time"))]))
 print(sorted(p.name for p in folder.iterdir()))
 
 # %%
@@ -165,8 +168,8 @@ for timestep, frame in frames:
     n_contacts.append(frame.pairs.shape[0] + frame.wall_particles.size)
     n_chains.append(result.stats["n_chains"])
     in_chains.append(result.stats["fraction_in_chains"])
-    print(f"t = {timestep * DT:.2f} s: {frame.pairs.shape[0]:3d} pair and {frame.wall_particles.size:2d} wall contacts, "
-          f"{result.stats['n_chains']:2d} chains")
+    print(f"t = {timestep * DT:.2f} s: {frame.pairs.shape[0]:3d} pair and "
+          f"{frame.wall_particles.size:2d} wall contacts, {result.stats['n_chains']:2d} chains")
 print(*frame.provenance.notes, sep="\n")
 assert np.allclose(times, 0.1 * np.arange(6))
 
@@ -193,22 +196,25 @@ plt.show()
 # quite (``compute pair/local`` recomputes the dashpot with the end-of-step
 # velocities).
 
-settled = forcechains.read_lammps(folder / "settled.atoms.dump", folder / "settled.pairs.dump", pairs,
-                                  walls=[folder / "settled.atoms.dump"], wall_columns=[floor, sides])
+atoms_dump = folder / "settled.atoms.dump"
+settled = forcechains.read_lammps(atoms_dump, folder / "settled.pairs.dump", pairs,
+                                  walls=[atoms_dump], wall_columns=[floor, sides])
 balance = analysis.force_balance(settled)
-print(f"timestep {settled.provenance.timestep}: {settled.n_particles} disks, {settled.pairs.shape[0]} pair contacts, "
-      f"{settled.wall_particles.size} wall contacts (walls {sorted(set(settled.wall_ids.tolist()))})")
-print(f"force balance: median residual {balance.median:.1e}, 95th percentile {balance.p95:.1e} of each disk's "
-      f"contact forces; gravity {balance.gravity} m/s^2 ({balance.gravity_source})")
+print(f"timestep {settled.provenance.timestep}: {settled.n_particles} disks, "
+      f"{settled.pairs.shape[0]} pair contacts, {settled.wall_particles.size} wall contacts "
+      f"(walls {sorted(set(settled.wall_ids.tolist()))})")
+print(f"force balance: median residual {balance.median:.1e}, 95th percentile {balance.p95:.1e} "
+      f"of each disk's contact forces; gravity {balance.gravity} m/s^2 ({balance.gravity_source})")
 assert balance.checked and balance.n_flagged == 0 and balance.p95 < 1e-12
 during = analysis.force_balance(frame)
-print(f"the last frame dumped during the run: median {during.median:.1e}, 95th percentile {during.p95:.1e}")
+print(f"the last frame dumped during the run: median {during.median:.1e}, "
+      f"95th percentile {during.p95:.1e}")
 
 weight = settled.masses.sum() * 9.81
 floor_force = settled.wall_forces[settled.wall_ids == -1, 1].sum()
 side_force = settled.wall_forces[settled.wall_ids == -2, 1].sum()
-print(f"bed weight {weight:.4f} N; upward force of the floor {floor_force:.4f} N, of the side walls (friction) "
-      f"{side_force:.4f} N")
+print(f"bed weight {weight:.4f} N; upward force of the floor {floor_force:.4f} N, "
+      f"of the side walls (friction) {side_force:.4f} N")
 
 # %%
 # Its chains
@@ -216,10 +222,11 @@ print(f"bed weight {weight:.4f} N; upward force of the floor {floor_force:.4f} N
 
 result = analysis.find_force_chains(settled, alpha=45.0, thickness=THICKNESS)
 stats = result.stats
-print(f"highly stressed (eq. 5): {stats['fraction_high_stress']:.3f} of the disks; in chains: "
-      f"{stats['fraction_in_chains']:.3f}, i.e. {stats['chain_fraction_of_high_stress']:.3f} of the strong network")
-print(f"{stats['n_chains']} chains, mean length {stats['mean_length']:.2f} disks, longest {stats['max_length']}; "
-      f"mean |sigma3| {stats['mean_abs_sigma3']:.0f} Pa")
+print(f"highly stressed (eq. 5): {stats['fraction_high_stress']:.3f} of the disks; "
+      f"in chains: {stats['fraction_in_chains']:.3f}, "
+      f"i.e. {stats['chain_fraction_of_high_stress']:.3f} of the strong network")
+print(f"{stats['n_chains']} chains, mean length {stats['mean_length']:.2f} disks, "
+      f"longest {stats['max_length']}; mean |sigma3| {stats['mean_abs_sigma3']:.0f} Pa")
 assert stats["n_chains"] > 0
 
 figure, (left, right) = plt.subplots(1, 2, figsize=(12, 3.4), constrained_layout=True)
@@ -228,7 +235,8 @@ plot_sigma3(settled, result, ax=right, title="|sigma3| (Pa), t = 0.01 m")
 plt.show()
 
 # %%
-# The command line reads the same files the same way::
+# The command line reads the same files the same way, and prints the same
+# numbers (with the force balance and what the reading dropped)::
 #
 #     forcechains analyze --format lammps --particles settled.atoms.dump --contacts settled.pairs.dump \
 #       --columns 'id1=c_pl[1],id2=c_pl[2],fx=c_pf[1]+c_pf[4],fy=c_pf[2]+c_pf[5]' --walls settled.atoms.dump \

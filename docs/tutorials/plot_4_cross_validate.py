@@ -47,19 +47,20 @@ from analysis.io.csvfile import write_csv
 from forcechains.figures import plot_chains
 from forcechains.same_state import pair_differences, wall_differences
 
-here = Path.cwd()  # the repository root, or docs/tutorials when the documentation build runs this
-ROOT = next((p for p in (here, *here.parents) if (p / "inputs" / "punch-tiny-three.toml").is_file()), None)
+here = Path.cwd()  # the repository, or docs/tutorials when the site's build runs this
+ROOT = next((p for p in (here, *here.parents) if (p / "inputs").is_dir()), None)
 if ROOT is None:
-    raise SystemExit(f"run this tutorial from inside the forcechains repository (the working directory is {here})")
+    raise SystemExit(f"run this from inside the forcechains repository, not {here}")
 
 
 def run_forcechains(*arguments: str) -> subprocess.CompletedProcess:
-    """``forcechains ARGUMENTS``, with the forcechains this script imported; an error with its output if it fails."""
+    """``forcechains ARGUMENTS`` with the forcechains imported here; an error if it fails."""
     environment = dict(os.environ, PYTHONPATH=str(Path(forcechains.__file__).resolve().parents[1]))
-    done = subprocess.run([sys.executable, "-m", "forcechains", *arguments], capture_output=True, text=True,
-                          env=environment)
+    done = subprocess.run([sys.executable, "-m", "forcechains", *arguments],
+                          capture_output=True, text=True, env=environment)
     if done.returncode != 0:
-        raise RuntimeError(f"forcechains {' '.join(arguments)} failed ({done.returncode}):\n{done.stdout}{done.stderr}")
+        raise RuntimeError(f"forcechains {' '.join(arguments)}: exit status {done.returncode}\n"
+                           f"{done.stdout}{done.stderr}")
     return done
 
 
@@ -86,7 +87,8 @@ print(run_forcechains("analyze", str(ours)).stdout)
 # walls, the punch, gravity, the law's numbers).
 
 for depth in DEPTHS:
-    run_forcechains("export", str(ours), "--depth", str(depth), "--out", str(folder / f"bed-{depth:.4f}"))
+    run_forcechains("export", str(ours), "--depth", str(depth),
+                    "--out", str(folder / f"bed-{depth:.4f}"))
 bed = json.loads((folder / "bed-0.0200" / "bed.json").read_text())
 print(json.dumps({key: bed[key] for key in ("walls", "punch", "contact")}, indent=1))
 
@@ -112,7 +114,7 @@ print(json.dumps({key: bed[key] for key in ("walls", "punch", "contact")}, inden
 
 
 def in_house_forces(bed_folder: Path) -> analysis.Snapshot:
-    """Contact forces of the exported bed in `bed_folder` under the viscoelastic normal law, as a Snapshot."""
+    """The exported bed in `bed_folder` with its viscoelastic normal forces, as a Snapshot."""
     bed = json.loads((bed_folder / "bed.json").read_text())
     table = np.genfromtxt(bed_folder / "particles.csv", delimiter=",", names=True)
     ids = table["id"].astype(np.int64)
@@ -122,7 +124,7 @@ def in_house_forces(bed_folder: Path) -> analysis.Snapshot:
     kn, cn = bed["contact"]["kn"], bed["contact"]["damping"]
 
     def normal_force(overlap, unit, relative_velocity):
-        """max(0, kn delta + c_n v) along `unit` (from the disk towards what it touches), on the disk."""
+        """max(0, kn delta + c_n v) on the disk, `unit` pointing from it to what it touches."""
         approach = np.einsum("kd,kd->k", relative_velocity, unit)
         return -np.maximum(0.0, kn * overlap + cn * approach)[:, None] * unit
 
@@ -138,9 +140,10 @@ def in_house_forces(bed_folder: Path) -> analysis.Snapshot:
 
     width, punch = bed["box"]["width"], bed["punch"]
     H, dt, depth = bed["box"]["bed_height"], bed["timestep"], bed["source"]["depth"]
-    steps = round(depth * H / (punch["velocity"] * dt))  # the step of the snapshot, from the punch's start
+    steps = round(depth * H / (punch["velocity"] * dt))  # the snapshot's step, from the punch's start
     face = punch["face_y"] + depth * H - punch["velocity"] * dt * steps
-    lower, upper = np.array([punch["x"][0], face]), np.array([punch["x"][1], face + punch["height"]])
+    lower = np.array([punch["x"][0], face])
+    upper = np.array([punch["x"][1], face + punch["height"]])
     walls = [  # (wall id, the wall's closest point to each centre, the wall's velocity)
         (-1, np.column_stack([x[:, 0], np.zeros(len(r))]), (0.0, 0.0)),
         (-2, np.column_stack([np.zeros(len(r)), x[:, 1]]), (0.0, 0.0)),
@@ -158,7 +161,8 @@ def in_house_forces(bed_folder: Path) -> analysis.Snapshot:
         wall_forces.append(normal_force(r[k] - distance[k], unit, v[k] - np.asarray(velocity)))
         wall_points.append(closest[k])
     return analysis.Snapshot(
-        ids=ids, positions=x, radii=r, pairs=np.column_stack([i, j]), forces=pair_forces, contact_points=pair_points,
+        ids=ids, positions=x, radii=r, pairs=np.column_stack([i, j]), forces=pair_forces,
+        contact_points=pair_points,
         wall_particles=np.concatenate(rows), wall_ids=np.concatenate(wall_ids),
         wall_forces=np.concatenate(wall_forces), wall_points=np.concatenate(wall_points),
     ).validate()
@@ -180,10 +184,12 @@ theirs.mkdir()
 (theirs / "run.toml").write_text(
     f'thickness = {bed["particles"]["thickness"]}\nbed_height = {bed["box"]["bed_height"]}\n'
     f'box = [0.0, {bed["box"]["width"]}, 0.0, {bed["box"]["fill_height"]}]\n'
-    f'punch_width = {bed["punch"]["x"][1] - bed["punch"]["x"][0]:.6g}\nengine = "in-house NumPy"\nname = "in-house"\n')
+    f'punch_width = {bed["punch"]["x"][1] - bed["punch"]["x"][0]:.6g}\n'
+    'engine = "in-house NumPy"\nname = "in-house"\n')
 for depth in DEPTHS:
     snapshot = in_house_forces(folder / f"bed-{depth:.4f}")
-    write_csv(snapshot, theirs / f"depth-{depth:.4f}.particles.csv", theirs / f"depth-{depth:.4f}.contacts.csv")
+    name = f"depth-{depth:.4f}"
+    write_csv(snapshot, theirs / f"{name}.particles.csv", theirs / f"{name}.contacts.csv")
 print((theirs / "run.toml").read_text())
 print(*(theirs / "depth-0.0200.contacts.csv").read_text().splitlines()[:3], sep="\n")
 
@@ -198,16 +204,18 @@ print(*(theirs / "depth-0.0200.contacts.csv").read_text().splitlines()[:3], sep=
 
 lammps_run, inhouse_run = forcechains.Run(ours), forcechains.Run(theirs)
 assert lammps_run.depths == inhouse_run.depths == list(DEPTHS)
-print("depth   pairs (LAMMPS, ours)   only in one   normal     tangential   walls (LAMMPS, ours)   wall")
+print("depth  pairs (LAMMPS, ours)  only in one  normal   tangential  walls (LAMMPS, ours)  wall")
 for depth in DEPTHS:
     reference, other = lammps_run.snapshots[depth], inhouse_run.snapshots[depth]
     pairs, walls = pair_differences(reference, other), wall_differences(reference, other)
     only = len(pairs["only_in_first"]) + len(pairs["only_in_other"])
     only += len(walls["walls_only_in_first"]) + len(walls["walls_only_in_other"])
-    print(f"{100 * depth:4.0f}%   {str(pairs['n_pairs']):>20}   {only:11d}   {pairs['max_rel_normal']:.1e}"
-          f"    {pairs['max_rel_tangential']:.4f}       {str(walls['n_walls']):>18}   {walls['max_rel_wall']:.4f}")
+    print(f"{100 * depth:4.0f}%  {str(pairs['n_pairs']):>20}  {only:11d}  "
+          f"{pairs['max_rel_normal']:.1e}  {pairs['max_rel_tangential']:.4f}      "
+          f"{str(walls['n_walls']):>18}  {walls['max_rel_wall']:.4f}")
     assert only == 0 and pairs["max_rel_normal"] < 1e-8
-    assert max(pairs["max_rel_tangential"], walls["max_rel_wall"]) < 0.1 / np.sqrt(1 + 0.1**2) + 1e-9
+    cap = 0.1 / np.sqrt(1 + 0.1**2)  # the largest share of |F| a tangential part F_t <= 0.1 F_n has
+    assert max(pairs["max_rel_tangential"], walls["max_rel_wall"]) < cap + 1e-9
 
 # %%
 # Every contact is found by both codes, and the normal forces agree to
@@ -227,23 +235,26 @@ rows = np.array([key[tuple(sorted(pair))] for pair in other.ids[other.pairs].tol
 unit = reference.positions[reference.pairs[rows, 1]] - reference.positions[reference.pairs[rows, 0]]
 unit /= np.linalg.norm(unit, axis=1)[:, None]
 sign = np.where(reference.ids[reference.pairs[rows, 0]] == other.ids[other.pairs[:, 0]], 1.0, -1.0)
-lammps_normal = -np.einsum("kd,kd->k", reference.forces[rows], unit)  # compressive normal force on i, N
-lammps_tangential = np.abs(reference.forces[rows, 0] * unit[:, 1] - reference.forces[rows, 1] * unit[:, 0])
+force = reference.forces[rows]
+lammps_normal = -np.einsum("kd,kd->k", force, unit)  # the compressive normal force, N
+lammps_tangential = np.abs(force[:, 0] * unit[:, 1] - force[:, 1] * unit[:, 0])
 ours_normal = -sign * np.einsum("kd,kd->k", other.forces, unit)
 difference = np.abs(ours_normal - lammps_normal)
 print(f"normal forces: largest |difference| {difference.max():.1e} N, median relative difference "
-      f"{np.median(difference / lammps_normal):.1e} (mean normal force {lammps_normal.mean():.3f} N)")
+      f"{np.median(difference / lammps_normal):.1e} (mean {lammps_normal.mean():.3f} N)")
 assert difference.max() < 1e-10
-print(f"LAMMPS' tangential / normal force: median {np.median(lammps_tangential / lammps_normal):.3f}, "
-      f"at the cap mu = 0.1: {np.mean(lammps_tangential / lammps_normal > 0.0999):.2f} of the contacts")
+ratio = lammps_tangential / lammps_normal
+print(f"LAMMPS' tangential / normal force: median {np.median(ratio):.3f}; "
+      f"at the cap mu = 0.1: {np.mean(ratio > 0.0999):.2f} of the contacts")
 
 fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
 left.loglog(lammps_normal, ours_normal, ".", markersize=3)
-left.plot([lammps_normal.min(), lammps_normal.max()], [lammps_normal.min(), lammps_normal.max()], "k-", linewidth=0.5)
+span = [lammps_normal.min(), lammps_normal.max()]
+left.plot(span, span, "k-", linewidth=0.5)
 left.set_xlabel("LAMMPS normal force (N)")
 left.set_ylabel("in-house normal force (N)")
 left.set_title("Normal forces at 2% depth, contact by contact")
-right.hist(lammps_tangential / lammps_normal, bins=40)
+right.hist(ratio, bins=40)
 right.axvline(0.1, color="k", linewidth=0.8, linestyle="--")
 right.set_xlabel("LAMMPS tangential / normal force (dashed: friction 0.1)")
 right.set_ylabel("contacts")
@@ -264,12 +275,12 @@ print(run_forcechains("analyze", str(theirs)).stdout)
 run_forcechains("compare", str(ours), str(theirs), "--out", str(folder / "compare.md"),
                 "--json", str(folder / "compare.json"))
 comparison = json.loads((folder / "compare.json").read_text())
-print("depth    in chains (LAMMPS, ours)   mean length (LAMMPS, ours)   Jaccard: strong network   in chains")
+print("depth   in chains (LAMMPS, ours)  mean length (LAMMPS, ours)  Jaccard: strong, chains")
 for label, pair in comparison["pairs"].items():
     a, b = pair["a"], pair["b"]
-    print(f"{label:>6}   {a['fraction_in_chains']:.3f}, {b['fraction_in_chains']:.3f}"
-          f"               {a['mean_length']:.2f}, {b['mean_length']:.2f}"
-          f"                   {pair['jaccard_high_stress']:.3f}                     {pair['jaccard_in_chains']:.3f}")
+    print(f"{label:>6}  {a['fraction_in_chains']:.3f}, {b['fraction_in_chains']:.3f}"
+          f"              {a['mean_length']:.2f}, {b['mean_length']:.2f}"
+          f"                  {pair['jaccard_high_stress']:.3f}, {pair['jaccard_in_chains']:.3f}")
 print(sorted(p.name for p in folder.glob("compare.*")))
 
 # %%
@@ -288,10 +299,11 @@ plt.show()
 # is made or broken. The chains of both at 2% depth:
 
 fig, axes = plt.subplots(2, 1, figsize=(9, 8), constrained_layout=True)
-for ax, (name, run) in zip(axes, (("LAMMPS", lammps_run), ("in-house, normal forces only", inhouse_run))):
+for ax, (name, run) in zip(axes, (("LAMMPS", lammps_run), ("in-house (normal forces)", inhouse_run))):
     snapshot = run.snapshots[0.02]
     result = analysis.find_force_chains(snapshot)
-    plot_chains(snapshot, result, ax=ax, title=f"{name}: {result.stats['n_chains']} chains at 2% depth")
+    plot_chains(snapshot, result, ax=ax,
+                title=f"{name}: {result.stats['n_chains']} chains at 2% depth")
 plt.show()
 
 work.cleanup()

@@ -19,11 +19,11 @@ SI units, tension positive; depths are fractions of the bed height.
 # A tiny run with finer snapshots
 # -------------------------------
 # How well chains can be followed depends on the spacing of the snapshots:
-# on the default scene the project measured that 0.5% steps continue 77% of
-# the chains from one snapshot to the next and 1% steps 70%
-# (``docs/tracking-spacing/``). So we run a copy of ``inputs/punch-tiny.toml``
-# whose snapshots are every 0.5% of the bed height to 5% (11 snapshots),
-# about 25 s on one core.
+# on the default scene, between 4% and 6% depth, the project measured that
+# snapshots 0.5% of the bed height apart continue 77% of the chains from one
+# snapshot to the next, and 1% apart 70% (``docs/tracking-spacing/``). So we
+# run a copy of ``inputs/punch-tiny.toml`` whose snapshots are every 0.5% of
+# the bed height to 5% (11 snapshots), about 25 s on one core.
 
 import os
 import subprocess
@@ -41,19 +41,20 @@ import forcechains
 from analysis import ChainStep, track_chains
 from forcechains.figures import plot_chains
 
-here = Path.cwd()  # the repository root, or docs/tutorials when the documentation build runs this
-ROOT = next((p for p in (here, *here.parents) if (p / "inputs" / "punch-tiny.toml").is_file()), None)
+here = Path.cwd()  # the repository, or docs/tutorials when the site's build runs this
+ROOT = next((p for p in (here, *here.parents) if (p / "inputs").is_dir()), None)
 if ROOT is None:
-    raise SystemExit(f"run this tutorial from inside the forcechains repository (the working directory is {here})")
+    raise SystemExit(f"run this from inside the forcechains repository, not {here}")
 
 
 def run_forcechains(*arguments: str) -> subprocess.CompletedProcess:
-    """``forcechains ARGUMENTS``, with the forcechains this script imported; an error with its output if it fails."""
+    """``forcechains ARGUMENTS`` with the forcechains imported here; an error if it fails."""
     environment = dict(os.environ, PYTHONPATH=str(Path(forcechains.__file__).resolve().parents[1]))
-    done = subprocess.run([sys.executable, "-m", "forcechains", *arguments], capture_output=True, text=True,
-                          env=environment)
+    done = subprocess.run([sys.executable, "-m", "forcechains", *arguments],
+                          capture_output=True, text=True, env=environment)
     if done.returncode != 0:
-        raise RuntimeError(f"forcechains {' '.join(arguments)} failed ({done.returncode}):\n{done.stdout}{done.stderr}")
+        raise RuntimeError(f"forcechains {' '.join(arguments)}: exit status {done.returncode}\n"
+                           f"{done.stdout}{done.stderr}")
     return done
 
 
@@ -87,13 +88,14 @@ tracks = track_chains(steps, min_overlap=0.5)
 assert [step.label for step in steps] == DEPTHS
 
 events = tracks.events
-print("transition      chains   continue   ends   begins   splits   merges   rearr.   change   matching rate")
+columns = ("ends", "begins", "splits", "merges", "rearranges")
+print("transition      chains   continue   ends begins splits merges rearr.  change  matched")
 for k in range(len(events["change"])):
     continued = events["persists"][k] + events["grows"][k] + events["shrinks"][k]
+    counts = " ".join(f"{events[name][k]:6d}" for name in columns)
     print(f"{100 * events['label_from'][k]:4.1f}% -> {100 * events['label_to'][k]:3.1f}%   "
-          f"{events['n_chains_from'][k]:2d} -> {events['n_chains_to'][k]:2d}   {continued:8d}   {events['ends'][k]:4d}"
-          f"   {events['begins'][k]:6d}   {events['splits'][k]:6d}   {events['merges'][k]:6d}   {events['rearranges'][k]:6d}"
-          f"   {events['change'][k]:+6d}   {events['matching_rate'][k]:13.2f}")
+          f"{events['n_chains_from'][k]:2d} -> {events['n_chains_to'][k]:2d}   {continued:8d} {counts}"
+          f"  {events['change'][k]:+6d}  {events['matching_rate'][k]:7.2f}")
 assert np.array_equal(events["change"], events["n_chains_to"] - events["n_chains_from"])
 
 # %%
@@ -103,7 +105,7 @@ assert np.array_equal(events["change"], events["n_chains_to"] - events["n_chains
 # breakdown of existing chains the paper conjectures, the second and fourth
 # ("beginning or merging") the formation of new ones.
 
-parts = {name: int(events[f"from_{name}"].sum()) for name in ("ends", "begins", "splits", "merges", "rearranges")}
+parts = {name: int(events[f"from_{name}"].sum()) for name in columns}
 print(parts)
 print(f"ending or splitting: {parts['ends'] + parts['splits']:+d}, beginning or merging: "
       f"{parts['begins'] + parts['merges']:+d}, rearranging: {parts['rearranges']:+d}; "
@@ -118,12 +120,12 @@ assert sum(parts.values()) == int(events["change"].sum())
 # depth is the share of the first snapshot's tracks still present.
 
 lifetimes = tracks.lifetimes
-print(f"{lifetimes['track'].size} tracks; lifetimes (snapshots) {np.bincount(lifetimes['lifetime']).tolist()[1:]} "
-      f"for 1, 2, ...; {int(lifetimes['censored'].sum())} reach 5%")
+print(f"{lifetimes['track'].size} tracks; how many last 1, 2, ... snapshots: "
+      f"{np.bincount(lifetimes['lifetime']).tolist()[1:]}; {int(lifetimes['censored'].sum())} reach 5%")
 print("survival of the depth-0 tracks:", np.round(tracks.survival, 2).tolist())
 share = tracks.particle_steps_in_chain / len(steps)
-print(f"disks that are in a chain in every snapshot: {int(np.sum(share == 1))} of {share.size}; in none: "
-      f"{int(np.sum(share == 0))}")
+print(f"disks that are in a chain in every snapshot: {int(np.sum(share == 1))} of {share.size}; "
+      f"in none: {int(np.sum(share == 0))}")
 
 # %%
 # The tracks on the bed
@@ -139,11 +141,12 @@ last = len(steps) - 1
 snapshot = forcechains.Run(run).snapshots[DEPTHS[-1]]
 result = analysis.find_force_chains(snapshot)
 fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
-plot_chains(snapshot, result, ax=ax, title="Chains at 5% and their tracks' centres (colour: depth where each began)")
+plot_chains(snapshot, result, ax=ax,
+            title="Chains at 5% and their tracks' centres (colour: depth where each began)")
 segments, starts = [], []
 for track in np.unique(rows["track"]):
     mine = rows["track"] == track
-    path = 1e3 * np.column_stack([rows["centre_x"][mine], rows["centre_y"][mine]])  # mm, as the map's axes
+    path = 1e3 * np.column_stack([rows["centre_x"][mine], rows["centre_y"][mine]])  # mm, as the map
     segments.append(path if len(path) > 1 else np.vstack([path, path]))
     starts.append(100 * rows["label"][mine][0])
 lines = LineCollection(segments, array=np.array(starts), cmap="viridis", linewidths=2.0)
@@ -174,11 +177,11 @@ out = draw_run_tracks(run_tracks)
 print(sorted(str(p.relative_to(run)) for p in out.rglob("*") if p.is_file()))
 assert np.array_equal(run_tracks.whole.events["change"], events["change"])
 under, crossing = run_tracks.under.events, run_tracks.crossings()
-print(f"under the punch: {under['n_chains_from'][0]} chains at 0%, {under['n_chains_to'][-1]} at 5%; ending or "
-      f"splitting {int(under['from_ends'].sum() + under['from_splits'].sum()):+d}, beginning or merging "
-      f"{int(under['from_begins'].sum() + under['from_merges'].sum()):+d}, of which "
-      f"{int(crossing['ends_leaving'].sum())} ends and {int(crossing['begins_entering'].sum())} begins are chains "
-      "crossing the window's edge")
+print(f"under the punch: {under['n_chains_from'][0]} chains at 0%, {under['n_chains_to'][-1]} at 5%; "
+      f"ending or splitting {int(under['from_ends'].sum() + under['from_splits'].sum()):+d}, "
+      f"beginning or merging {int(under['from_begins'].sum() + under['from_merges'].sum()):+d}; "
+      f"{int(crossing['ends_leaving'].sum())} of the ends and {int(crossing['begins_entering'].sum())} "
+      "of the begins are chains crossing the window's edge")
 
 # %%
 # The figures ``draw_run_tracks`` wrote: the age map (the chains at the
@@ -188,7 +191,8 @@ print(f"under the punch: {under['n_chains_from'][0]} chains at 0%, {under['n_cha
 
 for name in ("age-map.png", "events.png"):
     image = plt.imread(out / name)
-    fig, ax = plt.subplots(figsize=(image.shape[1] / 110, image.shape[0] / 110), constrained_layout=True)
+    size = (image.shape[1] / 110, image.shape[0] / 110)  # inches, as drawn
+    fig, ax = plt.subplots(figsize=size, constrained_layout=True)
     ax.imshow(image)
     ax.set_axis_off()
     plt.show()
