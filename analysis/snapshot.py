@@ -208,15 +208,27 @@ class Snapshot:
 
     @property
     def dimension(self) -> int:
-        """2 or 3."""
+        """d, the number of axes of `positions`: 2 or 3."""
         return self.positions.shape[1]
 
     @property
     def n_particles(self) -> int:
+        """N, the number of particles."""
         return self.ids.shape[0]
 
     def validate(self, where: Where | None = None) -> "Snapshot":
         """Check shapes, finiteness and consistency; return self.
+
+        Parameters
+        ----------
+        where : Where, optional
+            How to name a row in a message (a file and its line numbers, as
+            the readers give it); None: by array index.
+
+        Returns
+        -------
+        Snapshot
+            This snapshot, unchanged.
 
         Raises
         ------

@@ -70,7 +70,6 @@ myst_ref_domains = ["std", "py"]   # where a bare [text](target) link is looked 
 # -- autodoc, autosummary, numpydoc ------------------------------------------
 autosummary_generate = True
 autosummary_imported_members = True
-autodoc_default_options = {"members": False}
 autodoc_typehints = "none"          # the numpydoc sections give types, shapes and units
 autodoc_member_order = "bysource"
 numpydoc_show_class_members = False
