@@ -34,12 +34,35 @@ def normal_contacts(positions, radii, pairs, magnitudes, ids=None, spectators=0,
 
     Parameters
     ----------
-    positions : (n, d) centres; radii : (n,); pairs : (M, 2) index pairs
-    magnitudes : (M,) compressive normal force magnitudes, N
-    ids : particle ids (default 1..)
-    spectators : number of unloaded particles added far away, so that the
-        loaded ones lie above the eq. (5) mean
-    walls : optional list of (particle index, wall id, force vector, point)
+    positions : (n, d) array-like
+        Particle centres.
+    radii : (n,) array-like
+        Particle radii.
+    pairs : (M, 2) array-like of int
+        Contacts as index pairs into `positions`.
+    magnitudes : (M,) array-like
+        Compressive normal force magnitudes, N: the force on ``pairs[k, 0]``
+        points away from ``pairs[k, 1]``.
+    ids : (n + spectators,) array-like of int, optional
+        Particle ids (default 1, 2, ...).
+    spectators : int
+        Unloaded particles added far away, so that the loaded ones lie above
+        the eq. (5) mean.
+    walls : list of (particle index, wall id, force vector, point), optional
+        Wall contacts.
+
+    Returns
+    -------
+    Snapshot
+        Validated.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from analysis.testing import chain_pairs, line, normal_contacts
+    >>> snapshot = normal_contacts(line([0, 0], [2, 0], 3), np.ones(3), chain_pairs(range(3)), [1.0, 1.0])
+    >>> snapshot.forces[:, 0].tolist()
+    [-1.0, -1.0]
     """
     positions = np.asarray(positions, dtype=float)
     radii = np.asarray(radii, dtype=float)
@@ -69,12 +92,32 @@ def normal_contacts(positions, radii, pairs, magnitudes, ids=None, spectators=0,
 
 
 def line(start, step, count):
-    """`count` points from `start` by `step`."""
+    """`count` points from `start` by `step`: a (count, d) float array.
+
+    Parameters
+    ----------
+    start, step : (d,) array-like
+    count : int
+
+    Returns
+    -------
+    (count, d) float64
+    """
     return np.asarray(start, float) + np.arange(count)[:, None] * np.asarray(step, float)
 
 
 def chain_pairs(indices):
-    """Consecutive contacts along a list of particle indices."""
+    """Consecutive contacts along a list of particle indices.
+
+    Parameters
+    ----------
+    indices : sequence of int
+
+    Returns
+    -------
+    list of [int, int]
+        ``[[i0, i1], [i1, i2], ...]``.
+    """
     return [[a, b] for a, b in zip(indices[:-1], indices[1:])]
 
 
@@ -91,10 +134,39 @@ def random_packing(rng: np.random.Generator, nx: int, ny: int, d: int = 2, walls
     do not depend on which side of a start particle is walked first.
     With `lattice`, an exact square lattice of unit disks with axis contacts
     and small integer normal forces: every product is exact, so ties in
-    |sigma3|, in cos and with the eq. (5) mean are everywhere.
+    ``|sigma3|``, in cos and with the eq. (5) mean are everywhere.
     With `touching`, each radius is grown to half the distance to its
     farthest contact partner (at least), so that every contact touches, as
     the file readers require (`analysis.io.checks.check_touching`).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The jitter, radii and forces.
+    nx, ny : int
+        Grid columns and rows (``nx * ny`` particles; ``nx * ny * 2`` in 3D,
+        two layers).
+    d : {2, 3}
+        Dimension.
+    walls, points, tree, lattice, touching : bool
+        As above; `points`: each pair contact gets an explicit contact point
+        on the line of centres, splitting it in the ratio of the two radii.
+    tangential : float
+        Largest tangential force as a fraction of the normal force.
+
+    Returns
+    -------
+    Snapshot
+        Validated; lengths in units of the grid (spacing 2, radii 0.85 to 1,
+        or larger with `touching`), forces in N.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from analysis.testing import random_packing
+    >>> snapshot = random_packing(np.random.default_rng(0), 8, 8, touching=True)
+    >>> snapshot.n_particles, snapshot.dimension
+    (64, 2)
     """
     shape = (nx, ny) if d == 2 else (nx, ny, 2)
     grid = np.stack(np.meshgrid(*[np.arange(s) for s in shape], indexing="ij"), axis=-1).reshape(-1, d).astype(float)
@@ -155,7 +227,28 @@ R_MIN, R_MAX = 1.27e-3, 2.54e-3
 
 
 def synthetic_packing(n_particles: int, seed: int = 0) -> Snapshot:
-    """A 2D packing of about `n_particles` disks (exactly nx * ny), validated."""
+    """A 2D packing of `n_particles` disks with Table I's radii, validated (module docstring).
+
+    Parameters
+    ----------
+    n_particles : int
+        Number of disks, on a jittered triangular lattice of about square
+        shape.
+    seed : int
+        Seed of ``numpy.random.default_rng``: the same seed, the same packing.
+
+    Returns
+    -------
+    Snapshot
+        Radii uniform in [1.27, 2.54] mm, lengths in m, forces in N, the
+        bottom row on wall -1.
+
+    Examples
+    --------
+    >>> from analysis.testing import synthetic_packing
+    >>> synthetic_packing(1000, seed=1).n_particles
+    1000
+    """
     rng = np.random.default_rng(seed)
     nx = int(round(np.sqrt(n_particles * 2 / np.sqrt(3))))
     ny = int(np.ceil(n_particles / nx))

@@ -50,6 +50,7 @@ templates_path = ["_templates"]
 # What is not a page of the site (keep this list short and commented).
 exclude_patterns = [
     "_build",
+    "build",
     "_ext",                        # conf.py's helpers (cli_reference)
     "Thumbs.db",
     ".DS_Store",

@@ -31,7 +31,23 @@ DPI = 130
 
 @dataclass(frozen=True)
 class Window:
-    """A rectangle of the bed to draw, in m: [x0, x1] x [y0, y1]."""
+    """A rectangle of the bed to draw, in m: [x0, x1] x [y0, y1].
+
+    Attributes
+    ----------
+    x0, x1, y0, y1 : float, m
+        Its left, right, bottom and top edges.
+    name : str
+        What it is, for titles (default ``"whole bed"``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from forcechains.figures import Window
+    >>> under_punch = Window(0.040, 0.060, 0.020, 0.050, name="under the punch")
+    >>> under_punch.contains(np.array([[0.05, 0.03], [0.07, 0.03]])).tolist()
+    [True, False]
+    """
 
     x0: float
     x1: float
@@ -47,6 +63,7 @@ class Window:
         return cls(low[0], high[0], low[1], high[1])
 
     def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """(N,) bool: which of `points` ((N, >= 2), m) lie in the window grown by `margin` (m) on every side."""
         return (
             (points[:, 0] >= self.x0 - margin) & (points[:, 0] <= self.x1 + margin)
             & (points[:, 1] >= self.y0 - margin) & (points[:, 1] <= self.y1 + margin)

@@ -26,6 +26,8 @@ MODULES = (
     "forcechains.run",             # Run
     "workflow.engines",            # engine_named
     "workflow.contact",            # law_of
+    "analysis.testing",            # the packings the examples use
+    "forcechains.figures.paper",   # Window
 )
 """Modules whose docstring examples are doctests of the default suite."""
 
