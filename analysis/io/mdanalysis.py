@@ -135,6 +135,45 @@ def read_mdanalysis(
     InputError
         When the Universe is not over a LAMMPS dump or has no radius column,
         its atom count changes, or as `analysis.io.lammps.iter_lammps_frames`.
+    ImportError
+        When MDAnalysis is not installed (``pip install 'forcechains[mdanalysis]'``).
+
+    See Also
+    --------
+    analysis.io.lammps.read_lammps : the same files without MDAnalysis, in full float64.
+
+    Examples
+    --------
+    Three disks in a row (MDAnalysis wants a ``type`` column) and their
+    contacts; the dump's path stands for its Universe (`universe_from_dump`):
+
+    >>> from pathlib import Path
+    >>> import forcechains
+    >>> box = '''ITEM: BOX BOUNDS ff ff pp
+    ... 0 0.006
+    ... 0 0.002
+    ... -0.0005 0.0005
+    ... '''
+    >>> _ = Path("atoms.dump").write_text('''ITEM: TIMESTEP
+    ... 1000
+    ... ITEM: NUMBER OF ATOMS
+    ... 3
+    ... ''' + box + '''ITEM: ATOMS id type x y z radius
+    ... 1 1 0.001 0.001 0 0.001
+    ... 2 1 0.003 0.001 0 0.001
+    ... 3 1 0.005 0.001 0 0.001
+    ... ''')
+    >>> _ = Path("pairs.dump").write_text('''ITEM: TIMESTEP
+    ... 1000
+    ... ITEM: NUMBER OF ENTRIES
+    ... 2
+    ... ''' + box + '''ITEM: ENTRIES id1 id2 fx fy
+    ... 1 2 -10 0
+    ... 2 3 -10 0
+    ... ''')
+    >>> snapshot = forcechains.read_mdanalysis("atoms.dump", "pairs.dump")
+    >>> snapshot.dimension, snapshot.pairs.tolist(), snapshot.provenance.timestep
+    (2, [[0, 1], [1, 2]], 1000)
     """
     if isinstance(universe, (str, Path)):
         universe = universe_from_dump(universe)

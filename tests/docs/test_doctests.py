@@ -20,6 +20,7 @@ MODULES = (
     "analysis.io.csvfile",         # read_csv, write_csv
     "analysis.io.lammps",          # read_lammps, iter_lammps_frames
     "analysis.io.liggghts",        # read_liggghts
+    "analysis.io.mdanalysis",      # read_mdanalysis (skipped without MDAnalysis)
     "analysis.runs.folder",        # read_run, read_run_scene
     "analysis.runs.compare",       # compare
     "analysis.tracking.tracks",    # track_chains
@@ -41,6 +42,7 @@ ENTRY_POINTS = (
     "analysis.io.lammps.read_lammps",
     "analysis.io.lammps.iter_lammps_frames",
     "analysis.io.liggghts.read_liggghts",
+    "analysis.io.mdanalysis.read_mdanalysis",
     "analysis.runs.compare.compare",
     "forcechains.run.Run",
 )
@@ -56,8 +58,11 @@ def _doctests(module_name: str) -> list[doctest.DocTest]:
 CASES = [(name, test.name) for name in MODULES for test in _doctests(name)]
 
 
+@pytest.mark.filterwarnings("ignore:Reader has no dt information")  # MDAnalysis on a dump without times
 @pytest.mark.parametrize(("module_name", "test_name"), CASES, ids=[test for _, test in CASES])
 def test_docstring_examples(module_name, test_name, tmp_path, monkeypatch):
+    if module_name == "analysis.io.mdanalysis":
+        pytest.importorskip("MDAnalysis", reason="the mdanalysis extra is not installed")
     test = next(test for test in _doctests(module_name) if test.name == test_name)
     (tmp_path / "inputs").symlink_to(ROOT / "inputs")
     monkeypatch.chdir(tmp_path)
