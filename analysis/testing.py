@@ -227,7 +227,7 @@ R_MIN, R_MAX = 1.27e-3, 2.54e-3
 
 
 def synthetic_packing(n_particles: int, seed: int = 0) -> Snapshot:
-    """A 2D packing of `n_particles` disks with Table I's radii, validated (module docstring).
+    """A 2D packing of `n_particles` disks with Table I's radii, validated (`analysis.testing`).
 
     Parameters
     ----------

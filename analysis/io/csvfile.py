@@ -53,7 +53,7 @@ def read_csv(
     Parameters
     ----------
     particles, contacts : path
-        The two CSV files (module docstring); the old keywords
+        The two CSV files (the format: `analysis.io.csvfile`); the old keywords
         ``particles_path``, ``contacts_path`` still work.
     box : (d, 2) array-like, m, optional
         Lower and upper bound per axis; needed for `periodic`.

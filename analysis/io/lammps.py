@@ -178,8 +178,8 @@ def read_lammps(
     Parameters
     ----------
     particles : str or Path
-        Per-atom dump (``dump custom ... id x y [z] radius ...``, module
-        docstring), one or more frames; frames with no atoms are skipped.
+        Per-atom dump (``dump custom ... id x y [z] radius ...``, the columns:
+        `analysis.io.lammps`), one or more frames; frames with no atoms are skipped.
     contacts : str or Path, optional
         Particle-particle contacts (``dump local``). None: no pair contacts.
     columns : mapping string, TOML path, dict or ColumnSource, optional

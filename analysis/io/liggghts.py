@@ -6,25 +6,25 @@ given by its position alone. LIGGGHTS 3.8 (``src/compute_pair_gran_local.cpp``)
 writes the requested keywords in a fixed order, whatever order they were
 asked in, with these sizes:
 
-==================  ====  ==============================  ==============================
-keyword             size  pair columns                    wall columns
-==================  ====  ==============================  ==============================
-pos                 6     p1x p1y p1z p2x p2y p2z         cx cy cz px py pz (contact point, particle)
-vel                 6     v1x v1y v1z v2x v2y v2z         wvx wvy wvz vx vy vz
-id                  3     id1 id2 periodic                mesh tri id1 (mesh id, triangle, particle)
-force               3     fx fy fz                        fx fy fz
-force_normal        3     fnx fny fnz                     fnx fny fnz
-force_tangential    3     ftx fty ftz                     ftx fty ftz
-torque              3     tx ty tz                        tx ty tz
-torque_normal       3     tnx tny tnz                     tnx tny tnz
-torque_tangential   3     ttx tty ttz                     ttx tty ttz
-history             n     h1 ... hn (n: the pair style's) h1 ... hn
-contactArea         1     area                            area
-delta               1     overlap                         overlap
-contactPoint        3     cx cy cz                        (not written for walls)
-ms_id               2     ms1 ms2                         ms1 ms2
-heatFlux            1     heat (always the last column)   heat
-==================  ====  ==============================  ==============================
+==================  ====  ================================  ==============================
+keyword             size  pair columns                      wall columns
+==================  ====  ================================  ==============================
+pos                 6     p1x p1y p1z p2x p2y p2z           cx cy cz px py pz (contact point, particle)
+vel                 6     v1x v1y v1z v2x v2y v2z           wvx wvy wvz vx vy vz
+id                  3     id1 id2 periodic                  mesh tri id1 (mesh id, triangle, particle)
+force               3     fx fy fz                          fx fy fz
+force_normal        3     fnx fny fnz                       fnx fny fnz
+force_tangential    3     ftx fty ftz                       ftx fty ftz
+torque              3     tx ty tz                          tx ty tz
+torque_normal       3     tnx tny tnz                       tnx tny tnz
+torque_tangential   3     ttx tty ttz                       ttx tty ttz
+history             n     h1 ... hn (n: the pair style's)   h1 ... hn
+contactArea         1     area                              area
+delta               1     overlap                           overlap
+contactPoint        3     cx cy cz                          (not written for walls)
+ms_id               2     ms1 ms2                           ms1 ms2
+heatFlux            1     heat (always the last column)     heat
+==================  ====  ================================  ==============================
 
 The LIGGGHTS documentation lists ``heatFlux`` before ``contactPoint``, but
 the source writes the heat flux into the last column; this module follows
@@ -255,7 +255,7 @@ def read_liggghts(
         `wall_keywords`; every wall contact of every file is kept.
     keywords : sequence of str
         Keywords ``compute pair/gran/local`` was defined with, any order
-        (LIGGGHTS writes them in a fixed order, module docstring); default
+        (LIGGGHTS writes them in a fixed order: the table of `analysis.io.liggghts`); default
         ``("id", "pos", "delta", "force")``; empty: LIGGGHTS' default set.
     wall_keywords : sequence of str
         The same for ``compute wall/gran/local`` (default as `keywords`).

@@ -127,7 +127,7 @@ def read_mdanalysis(
     -------
     Snapshot
         Positions in m with the box origin restored (float32 precision, see
-        the module docstring), ``box`` and ``periodic`` from the dump header;
+        `analysis.io.mdanalysis`), ``box`` and ``periodic`` from the dump header;
         3D, or 2D by the plane rule.
 
     Raises
