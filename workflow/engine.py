@@ -104,7 +104,22 @@ class Engine(ABC):
 
     @abstractmethod
     def law(self, scene: Scene) -> ContactLaw:
-        """The contact law it runs `scene` with; `analysis.errors.InputError` if it cannot express it."""
+        """The contact law it runs `scene` with; `analysis.errors.InputError` if it cannot express it.
+
+        Parameters
+        ----------
+        scene : Scene
+
+        Returns
+        -------
+        ContactLaw
+            `workflow.contact.law_of` of `scene`, where this engine can express it.
+
+        Raises
+        ------
+        analysis.errors.InputError
+            For a law (or an ingredient of the scene) this engine cannot run, in one line.
+        """
 
     def _derived(self, scene: Scene) -> _Derived:
         """`law` of `scene`, derived once: kept, with its stability reports, for the last scene asked about."""
@@ -119,6 +134,19 @@ class Engine(ABC):
         made once per bound: a run after ``forcechains simulate``'s check of
         its scene takes that check's law and report.
 
+        Parameters
+        ----------
+        scene : Scene
+        max_dt_ratio : float, optional
+            The largest dt / t_c accepted (``--max-dt-ratio``); None: the
+            scene's ``[numerics] max_dt_ratio``.
+
+        Returns
+        -------
+        law : ContactLaw
+        report : Stability
+            The time-step bounds under that law, one line each (``lines()``).
+
         Raises
         ------
         analysis.errors.InputError
@@ -130,11 +158,44 @@ class Engine(ABC):
         return derived.law, derived.reports[max_dt_ratio]
 
     def check(self, scene: Scene, max_dt_ratio: float | None = None) -> Stability:
-        """The stability report of `scene` under its law here; `analysis.errors.InputError` when unsafe."""
+        """The stability report of `scene` under its law here; `analysis.errors.InputError` when unsafe.
+
+        Parameters
+        ----------
+        scene : Scene
+        max_dt_ratio : float, optional
+            As `checked`.
+
+        Returns
+        -------
+        Stability
+            What ``forcechains simulate --dry-run`` prints after the input script.
+
+        Raises
+        ------
+        analysis.errors.InputError
+            As `checked`.
+        """
         return self.checked(scene, max_dt_ratio)[1]
 
     def input_script(self, scene: Scene) -> str:
-        """The input script of a whole run of `scene`: its law derived here, once, and handed to `input_writer`."""
+        """The input script of a whole run of `scene`: its law derived here, once, and handed to `input_writer`.
+
+        Parameters
+        ----------
+        scene : Scene
+
+        Returns
+        -------
+        str
+            The script (``in.lammps``, ``in.liggghts`` or ``script.yade.py``)
+            that ``forcechains simulate --dry-run`` prints.
+
+        Raises
+        ------
+        analysis.errors.InputError
+            As `law`.
+        """
         return self.input_writer(scene, self._derived(scene).law)
 
     @abstractmethod
@@ -147,6 +208,27 @@ class Engine(ABC):
         For the same-state cross-check (`forcechains.same_state`): `scene`'s
         law, walls and gravity, the punch face at `punch_y` (m; None: no
         punch), the engine's files in `folder`.
+
+        Parameters
+        ----------
+        scene : Scene
+        folder : Path
+            Where the engine writes its files.
+        centres : (N, 2) array-like, m
+        radii : (N,) array-like, m
+        punch_y : float or None, m
+        steps : int
+            Time steps before the snapshot is taken (0: the first force evaluation).
+
+        Returns
+        -------
+        Snapshot
+            The pair and wall contact forces the engine computed, N.
+
+        Raises
+        ------
+        NotImplementedError
+            For an engine that cannot load a given state.
         """
         raise NotImplementedError(f"{self.name} cannot evaluate a given state")
 
