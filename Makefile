@@ -8,7 +8,7 @@ RUNS   ?= runs
 SCENE  ?= inputs/punch-default.toml
 RUN_DIR ?= $(RUNS)/$(basename $(notdir $(SCENE)))
 
-.PHONY: setup test test-slow bench run paper paper-wb study factors seeds crosscheck docs docs-linkcheck clean
+.PHONY: setup test test-slow bench run paper paper-wb paper-fast study factors seeds crosscheck docs docs-linkcheck clean
 
 setup: $(STAMP)
 
@@ -43,6 +43,10 @@ run: setup
 
 paper: setup
 	$(BIN)/forcechains run inputs/punch-paper.toml --out $(RUNS)/punch-paper --ranks $(RANKS)
+
+# The full-scale scene by the fast protocol (dt / 2, punch x8: docs/paper-run-fast/): under 30 minutes on 2 cores.
+paper-fast: setup
+	$(BIN)/forcechains run inputs/punch-paper-fast.toml --out $(RUNS)/punch-paper-fast --ranks $(RANKS)
 
 # The full-scale scene on the paper's own Walton-Braun law: LIGGGHTS on one rank (its hysteresis needs it).
 paper-wb: setup

@@ -318,7 +318,7 @@ def _outside_chains_lines(runs, options: AnalysisOptions, window_counts: dict, w
     where = "analysed region" if options.region is not None else "whole bed"
     lines = ["**Highly stressed particles outside the chains.** The paper (Section VI): \"" + PAPER_OUTSIDE_CHAINS
              + "\". Here the highly stressed particles in no chain are classed by their cluster in the strong "
-             "network (highly stressed particles joined by their contacts; README, 'How chains are found'):", ""]
+             "network (highly stressed particles joined by their contacts; docs/method/finding.md):", ""]
     if any(network is None for network in networks):
         lines.append(f"* {where}: the analyses predate these statistics; re-analyse (`forcechains analyze RUN`).")
     else:
@@ -386,7 +386,7 @@ def _markdown(folders, scene, runs, depths, figures, notes, options, report_seco
               "not the 10% of Section II; this project indents to the depths of the scene file "
               "(10% by default) at the Table I speed.",
               "* The paper leaves the walk order and branch choice open; this project's exact rules are in the "
-              "README ('How chains are found').", ""]
+              "docs/method/finding.md.", ""]
     lines += list(sections)
     lines += ["## Figures", ""]
     lines += [f"![{figure.stem}]({figure.name})" for figure in figures]
@@ -408,7 +408,7 @@ def _contact_model_note(scene: dict) -> str:
     if scene.get("contact", {}).get("model") == WALTON_BRAUN:
         return ("* Contact model: the paper's Walton-Braun hysteresis (LIGGGHTS edinburgh/stiffness, no dashpot), "
                 "except that a contact unloaded into its force-free gap reloads from the lowest overlap it reached "
-                "(README, 'Walton-Braun', also for the disk thickness its time step needs).")
+                "(docs/engines/walton-braun.md, also for the disk thickness its time step needs).")
     return ("* Contact model: LAMMPS `pair granular` with a restitution coefficient stands in for the paper's "
             "Walton-Braun loading/unloading hysteresis (ratio 0.1 taken as restitution e = sqrt(0.1)): energy is "
             "lost as in the paper, but no permanent plastic overlap builds up.")

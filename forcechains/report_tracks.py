@@ -142,8 +142,8 @@ def tracks_section(folders: list[Path], out: Path) -> tuple[list[str], list[Path
     settings = read_tracking(tracked[0])
     window = settings["window"]
     lines = ["## Chains through time", "",
-             f"Tracks of {len(tracked)} run folder{'s' if len(tracked) > 1 else ''} (`forcechains track`; README, "
-             f"'How chains are tracked'): chains of consecutive depths are related when they share at least "
+             f"Tracks of {len(tracked)} run folder{'s' if len(tracked) > 1 else ''} (`forcechains track`; "
+             f"docs/method/tracking.md): chains of consecutive depths are related when they share at least "
              f"{settings['min_overlap']:g} of the shorter one's particles; {window['rule']} ("
              + ("the report's window" if window["default"] else "a window given with --region")
              + (", moving down with the punch" if window["follow_punch"] else ", fixed") + ")."
@@ -178,7 +178,7 @@ def tracks_section(folders: list[Path], out: Path) -> tuple[list[str], list[Path
     lines += ["Survival: the share of the first depth's tracks still present at the last depth. Lifetime: the "
               "snapshots a track spans (tracks reaching the last depth are cut there, so the mean is a lower "
               "bound). Matching rate: the share of chains continued at the next depth; it depends on the snapshot "
-              "spacing (README, 'How chains are tracked').", ""]
+              "spacing (docs/method/tracking.md).", ""]
     lines += ["**The paper's conjecture** (the number of chains falls 'due to existing chains breaking down as the "
               "punch compresses'):", ""] + [f"* {answer}" for answer in answers] + [""]
     figures = []
