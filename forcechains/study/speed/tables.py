@@ -59,11 +59,25 @@ _SWEEP_TITLES = {
 
 
 def publish(out: Path, rows: list[dict], scene: Path, command: str, elapsed: float, workers: int) -> list[Path]:
-    """Write ``study.csv``, ``pareto.png`` and ``study.md`` into `out`; return their paths."""
+    """Write ``study.csv``, ``pareto.png`` and ``study.md`` into `out`; return their paths.
+
+    Rows of sweeps that `rows` does not hold are kept from a ``study.csv``
+    already in `out` (a study of some sweeps adds to an earlier one: ``--sweeps
+    prep,punch`` into ``docs/study``), and `study.md` says which.
+    """
     out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / CSV_FILE, rows)
-    plot_pareto(out / PARETO_FILE, rows)
-    (out / MARKDOWN_FILE).write_text(markdown(rows, scene, command, elapsed, workers))
+    ran = {row["sweep"] for row in rows} | ({"format"} if "snapshots" in {row["sweep"] for row in rows} else set())
+    kept = [row for row in read_rows(out / CSV_FILE) if row["sweep"] not in ran] if (out / CSV_FILE).exists() else []
+    order = {sweep: k for k, sweep in enumerate((*SWEEPS[:4], "format", *SWEEPS[4:]))}
+    every = sorted(kept + rows, key=lambda row: order[row["sweep"]])  # stable: each sweep's rows keep their order
+    write_csv(out / CSV_FILE, every)
+    plot_pareto(out / PARETO_FILE, every)
+    text = markdown(every, scene, command, elapsed, workers)
+    if kept:
+        sweeps = ", ".join(sorted({row["sweep"] for row in kept}, key=order.get))
+        text = text.replace("\n\nErrors are", f"\n\nThe rows of {sweeps} are kept from the earlier `study.csv` of this "
+                            "folder (their runs, dates and machine load are that study's).\n\nErrors are", 1)
+    (out / MARKDOWN_FILE).write_text(text)
     return [out / CSV_FILE, out / MARKDOWN_FILE, out / PARETO_FILE]
 
 
@@ -151,9 +165,15 @@ def pareto_front(points: list[tuple[float, float]]) -> list[tuple[float, float]]
 def read_rows(path: Path) -> list[dict]:
     """The rows of a ``study.csv`` (`write_csv`) as `forcechains.study.speed.measure` made them: numbers, None when empty."""
     texts = {"sweep", "setting", "status", "message"}
+
+    def number(text: str) -> int | float | None:
+        if text == "":
+            return None
+        return int(text) if text.lstrip("-").isdigit() else float(text)
+
     with open(path, newline="") as stream:
-        return [{key: value if key in texts else (float(value) if value != "" else None)
-                 for key, value in row.items()} for row in csv.DictReader(stream)]
+        return [{key: value if key in texts else number(value) for key, value in row.items()}
+                for row in csv.DictReader(stream)]
 
 
 def redraw_pareto(folder: Path = Path("docs/study")) -> Path:

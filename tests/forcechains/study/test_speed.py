@@ -16,7 +16,8 @@ from workflow.scene_file import parse_scene
 from workflow.stability import stability
 from forcechains.study.scenes import read_scene_data
 from forcechains.study.speed.plan import SpeedOptions, inertial_number, plan, scaled, skin, softened, with_dt_ratio
-from forcechains.study.speed.tables import pareto_front
+from forcechains.study.speed.measure import COLUMNS
+from forcechains.study.speed.tables import pareto_front, publish, read_rows
 
 from tests.support import INPUTS
 from tests.support.workflow import scene_data
@@ -166,6 +167,22 @@ def test_lever_sweeps_change_one_thing_each():
     height = scene.box.bed_height
     expected = scene.punch.velocity / height * diameter * math.sqrt(2.0 / (scene.gravity * height))
     assert inertial_number(base) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_study_of_some_sweeps_adds_to_the_folders_earlier_one(tmp_path):
+    """Rows of sweeps not run are kept from OUT/study.csv, number for number; the sweeps run replace theirs."""
+    def row(sweep: str, setting: str, value: float, seconds: float) -> dict:
+        return dict.fromkeys(COLUMNS) | {"sweep": sweep, "setting": setting, "value": value, "status": "done",
+                                         "disks": 4044, "indent_seconds": seconds, "wall_seconds": seconds,
+                                         "punch_force_error": 0.1, "message": ""}
+
+    earlier = [row("dt", "dt/t_c = 0.01", 0.01, 498.0050176699988), row("punch", "speed x2", 2.0, 1.0)]
+    publish(tmp_path, earlier, INPUTS / "punch-default.toml", "first", 1.0, 1)
+    publish(tmp_path, [row("punch", "speed x4", 4.0, 2.0)], INPUTS / "punch-default.toml", "second", 1.0, 1)
+    rows = read_rows(tmp_path / "study.csv")
+    assert [(r["sweep"], r["setting"]) for r in rows] == [("dt", "dt/t_c = 0.01"), ("punch", "speed x4")]
+    assert rows[0]["indent_seconds"] == 498.0050176699988 and rows[0]["disks"] == 4044
+    assert "The rows of dt are kept from the earlier `study.csv`" in (tmp_path / "study.md").read_text()
 
 
 @pytest.mark.engine("lammps")
