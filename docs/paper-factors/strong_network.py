@@ -1,6 +1,6 @@
 """The strong network's structure on every bed we have, and what fragments it (issue 22).
 
-    .venv/bin/python docs/paper-factors/strong_network.py runs/factors runs/compress \
+    .venv/bin/python docs/paper-factors/strong_network.py runs/factors runs/compress runs/punch-paper-fast \
         > docs/paper-factors/strong_network.md
 
 Section VI of the paper: "most of these highly stressed particles which are currently not part of any force
@@ -122,9 +122,11 @@ COLUMNS = ("high", "largest", "single_pair", "punch_largest", "punch_single_pair
 
 
 def run_folders(works: list[Path]) -> list[tuple[str, Path]]:
-    """(name within its work folder, path) of every run folder with snapshots at 0 and 10%, sorted."""
-    found = [(str(p.parent.relative_to(work)), p.parent) for work in works for p in work.glob("**/snapshots")
-             if any(p.glob("depth-*.npz"))]
+    """(name within its work folder, path) of every run folder with snapshots at 0 and 10%, sorted; a work folder
+    that is itself a run folder is taken by its name."""
+    found = [(str(p.parent.relative_to(work)) if p.parent != work else work.name, p.parent)
+             for work in works for p in [work / "snapshots", *work.glob("*/**/snapshots")]
+             if p.is_dir() and any(p.glob("depth-*.npz"))]
     return sorted((name, p) for name, p in found if all(round(d, 6) in Run(p).depths for d in DEPTHS))
 
 
