@@ -1,6 +1,6 @@
 """The strong network's structure on every bed we have, and what fragments it (issue 22).
 
-    .venv/bin/python docs/paper-factors/strong_network.py runs/factors runs/compress runs/punch-paper-fast \
+    .venv/bin/python docs/paper-factors/strong_network.py runs/factors runs/faithful runs/compress runs/punch-paper-fast \
         > docs/paper-factors/strong_network.md
 
 Section VI of the paper: "most of these highly stressed particles which are currently not part of any force
