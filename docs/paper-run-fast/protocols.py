@@ -1,9 +1,9 @@
 """The fast protocol against the faithful one: Section VI's numbers at 0% and 10%, and what each costs.
 
     .venv/bin/python docs/paper-run-fast/protocols.py \
-        --faithful runs/factors/base-seed-1 runs/factors/base-seed-2 runs/factors/base-seed-3 \
+        --faithful runs/factors/base-seed-1 runs/faithful/default/seed-2 runs/faithful/default/seed-3 \
         --fast runs/fast/default/seed-1 runs/fast/default/seed-2 runs/fast/default/seed-3 \
-        --full-faithful docs/paper-run/summary.csv --full-fast runs/punch-paper-fast/report/summary.csv \
+        --full-faithful docs/paper-run/summary.csv --full-fast runs/punch-paper-fast/analysis/summary.csv \
         > docs/paper-run-fast/protocols.md
 
 At 1/3 scale (`inputs/punch-default.toml`, Table I's protocol, against `inputs/punch-default-fast.toml`),
@@ -84,6 +84,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--full-fast", type=Path)
     args = parser.parse_args(argv)
     faithful, fast = [numbers(f) for f in args.faithful], [numbers(f) for f in args.fast]
+    print("# The fast protocol against the faithful one\n")
+    print("Made by `.venv/bin/python docs/paper-run-fast/protocols.py` (its docstring has the command and the "
+          "definitions). Wall times were measured on a loaded machine; steps and simulated times are not "
+          "affected by the load. A run that indents deeper than 10% counts those steps too.\n")
     print(f"## 1/3 scale: {len(faithful)} seeds of each protocol\n")
     print("| quantity | faithful (Table I) | fast | difference / faithful spread |")
     print("|---|---:|---:|---:|")
