@@ -44,7 +44,7 @@ run: setup
 paper: setup
 	$(BIN)/forcechains run inputs/punch-paper.toml --out $(RUNS)/punch-paper --ranks $(RANKS)
 
-# The full-scale scene by the fast protocol (dt / 2, punch x8: docs/paper-run-fast/): under 30 minutes on 2 cores.
+# The full-scale scene by the fast protocol (settled to 5e-9 J per disk, the punch at 4x: docs/paper-run-fast/).
 paper-fast: setup
 	$(BIN)/forcechains run inputs/punch-paper-fast.toml --out $(RUNS)/punch-paper-fast --ranks $(RANKS)
 
