@@ -16,7 +16,7 @@
     tangential springs relaxed.
 ``DIR/bed.json``
     Units and sign conventions; the box and walls (bottom y = 0, sides x = 0
-    and x = width), the punch (its face's x range and height at this depth,
+    and x = width), the punch (its x range and its face's height at the snapshot's step,
     its velocity, m/s downward), gravity (m/s^2, along -y), the disks'
     density and thickness, the time step, and the contact law's numbers
     (`workflow.contact`, as the run's scene gives them); where it came from

@@ -103,14 +103,12 @@ print(json.dumps({key: bed[key] for key in ("walls", "punch", "contact")}, inden
 # on a corner. A contact's point is on the line of centres at ``r_i - delta/2``
 # from the centre of ``i`` (on the wall's surface for a wall).
 #
-# Two things it cannot do from these files, as no engine dumps them: the
+# One thing it cannot do from these files, as no engine dumps it: the
 # tangential springs (their accumulated displacement), so its tangential
-# forces are zero; and the punch's exact position. ``bed.json``'s
-# ``face_y`` is the face at the nominal depth (depth x bed height below the
-# punch's start), while the snapshot is taken at the nearest whole time step,
-# where the face is up to ``v dt / 2`` (1.2e-7 m here, as much as a punch
-# contact's overlap) away, so the code puts the face where the punch is at
-# that step.
+# forces are zero. ``bed.json``'s ``face_y`` is the punch's face at the
+# snapshot's time step (a depth is reached at the nearest whole step, up to
+# ``v dt / 2`` from the depth's exact height: as much as a punch contact's
+# overlap), so the code takes it as it is.
 
 
 def in_house_forces(bed_folder: Path) -> analysis.Snapshot:
@@ -139,9 +137,7 @@ def in_house_forces(bed_folder: Path) -> analysis.Snapshot:
     pair_points = x[i] + (r[i] - overlap / 2)[:, None] * unit
 
     width, punch = bed["box"]["width"], bed["punch"]
-    H, dt, depth = bed["box"]["bed_height"], bed["timestep"], bed["source"]["depth"]
-    steps = round(depth * H / (punch["velocity"] * dt))  # the snapshot's step, from the punch's start
-    face = punch["face_y"] + depth * H - punch["velocity"] * dt * steps
+    face = punch["face_y"]
     lower = np.array([punch["x"][0], face])
     upper = np.array([punch["x"][1], face + punch["height"]])
     walls = [  # (wall id, the wall's closest point to each centre, the wall's velocity)
