@@ -58,6 +58,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         'one thread; needs [contact] model = "viscoelastic"); --resume takes it from the run folder',
     )
     parser.add_argument(
+        "--scheduler", metavar="ADDRESS", default=None,
+        help="with --seeds (or --resume of seed folders): run each seed as a task of the running dask.distributed "
+        "scheduler at ADDRESS (tcp://host:port; forcechains.cluster), its output in RUN/seed-N.log; RUN on a file "
+        "system the workers share; with --ranks K each task runs LAMMPS under mpiexec -n K",
+    )
+    parser.add_argument(
         "--no-snapshots",
         action="store_true",
         help="LAMMPS only: write no snapshots (the trajectory is the same; to time what snapshots cost)",
@@ -77,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
         if args.scene is not None or args.out is not None:
             raise InputError("--resume RUN takes its scene from RUN; give no SCENE or --out")
         folders = sorted(args.resume.glob("seed-*/")) or [args.resume]
+        if args.scheduler is not None:
+            return _on_cluster(args, [(folder, None) for folder in folders])
         return max(_simulate(read_scene(folder / SCENE_FILE), folder, True, args) for folder in folders)
     if args.scene is None:
         raise InputError("give a SCENE file, or --resume RUN")
@@ -86,11 +94,30 @@ def run(args: argparse.Namespace) -> int:
         return _simulate(scene, folder, False, args)
     if scene.fill.positions is not None:
         raise InputError(f"{args.scene}: --seeds varies the grid fill; [fill] positions gives one packing")
+    if args.scheduler is not None:
+        for seed in range(scene.seed, scene.seed + args.seeds):
+            if (folder / f"seed-{seed}" / STATE_FILE).exists():
+                raise InputError(f"{folder / f'seed-{seed}'} already holds a run: resume it with --resume {folder}")
+        runs = [(folder / f"seed-{seed}", seed_variant(args.scene, seed, folder / f"seed-{seed}.toml"))
+                for seed in range(scene.seed, scene.seed + args.seeds)]
+        return _on_cluster(args, runs)
     status = 0
     for seed in range(scene.seed, scene.seed + args.seeds):
         variant = seed_variant(args.scene, seed, folder / f"seed-{seed}.toml")
         status = max(status, _simulate(read_scene(variant), folder / f"seed-{seed}", False, args))
     return status
+
+
+def _on_cluster(args: argparse.Namespace, runs: list[tuple[Path, Path | None]]) -> int:
+    """Each (folder, scene) of `runs` as a task of the cluster at ``--scheduler``; 0 if all finished, else 1."""
+    from forcechains import cluster
+
+    extra = (("--max-dt-ratio", repr(args.max_dt_ratio)) if args.max_dt_ratio is not None else ())
+    extra += ("--no-snapshots",) if args.no_snapshots else ()
+    outcomes = cluster.simulate_all(cluster.connect(args.scheduler), runs, args.engine, args.ranks, extra)
+    for folder, outcome in outcomes.items():
+        print(f"{folder}: {outcome.status}" + (f": {outcome.message}" if outcome.message else ""))
+    return 0 if all(outcome.status == "done" for outcome in outcomes.values()) else 1
 
 
 def _simulate(scene, folder: Path, resume: bool, args: argparse.Namespace) -> int:

@@ -67,7 +67,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="tables and figure (default " + ", ".join(f"{o} with --plan {p}" for p, (_, o, *_) in
                                                                      PLANS.items()) + ")")
     parser.add_argument("--workers", type=int, default=None,
-                        help="runs at a time, one core each (default 2; 1 with --plan spacing)")
+                        help="runs at a time, one core each (default 2; 1 with --plan spacing; with --scheduler the "
+                        "cluster's worker threads)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="run each simulation as a task of the running dask.distributed scheduler at ADDRESS "
+                        "(tcp://host:port; forcechains.cluster): the run folders (WORK, on a file system the "
+                        "workers share) and tables are a local study's")
     parser.add_argument("--seeds", type=int, default=speed.seeds,
                         help="seeds per scale, per factor with --plan factors, fill seeds with --plan spacing (default 3)")
     parser.add_argument("--final-depth", type=float, default=None,
@@ -110,6 +115,12 @@ def run(args: argparse.Namespace) -> int:
 
     work, out, workers, final_depth = PLANS[args.plan]
     work, out = args.work or Path(work), args.out or Path(out)
+    call = None
+    if args.scheduler is not None and not args.measure_only:
+        from forcechains import cluster
+
+        client = cluster.connect(args.scheduler)
+        call, workers = cluster.task_runner(client), cluster.slots(client)
     workers = workers if args.workers is None else args.workers
     final_depth = final_depth if args.final_depth is None else args.final_depth
     if workers < 1 or args.seeds < 1:
@@ -127,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
         from forcechains.study.spacing import measure, plan, tables
     study = plan.plan(data, _options(args, final_depth))
     started = time.monotonic()
-    outcomes = recorded(study.runs(), work) if args.measure_only else run_all(study.runs(), work, workers)
+    outcomes = recorded(study.runs(), work) if args.measure_only else run_all(study.runs(), work, workers, call=call)
     for folder, outcome in outcomes.items():
         if outcome.status != "done":
             print(f"study: {folder}: {outcome.status}: {outcome.message}", file=sys.stderr)

@@ -21,6 +21,7 @@ import json
 import os
 import shutil
 import threading
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
@@ -121,17 +122,26 @@ def _record(work: Path, run: PlannedRun, outcome: Outcome) -> Outcome:
     return outcome
 
 
-def run_all(runs: list[PlannedRun], work: Path, workers: int = 2, progress: bool | None = None) -> dict[str, Outcome]:
+def run_all(runs: list[PlannedRun], work: Path, workers: int = 2, progress: bool | None = None,
+            call: Callable[..., Outcome] | None = None) -> dict[str, Outcome]:
     """Run every run of ``runs``, ``workers`` at a time: of the ready runs, the lowest rank, then the costliest.
 
     Branched runs wait for the run they start from (their ``parent``, which
     ``runs`` must hold); if it does not finish, they fail with its message.
+    ``call(execute, run, work)`` runs each one: here by default, or as a task
+    of a Dask cluster (`forcechains.cluster.task_runner`; ``work`` is then
+    sent as an absolute path).
 
     Returns
     -------
     dict
         The outcome of each run, by folder name.
     """
+    if call is None:
+        def call(function: Callable[..., Outcome], *arguments) -> Outcome:
+            return function(*arguments)
+    else:
+        work = work.resolve()  # for the cluster's workers, wherever they run
     folders = {run.folder for run in runs}
     if any(run.branch and run.parent not in folders for run in runs):
         raise ValueError("branched runs need the run they start from among the runs")
@@ -161,7 +171,7 @@ def run_all(runs: list[PlannedRun], work: Path, workers: int = 2, progress: bool
                 outcome = Outcome("failed", f"{run.parent} did not finish: {parent.message}")
             else:
                 try:
-                    outcome = execute(run, work)
+                    outcome = call(execute, run, work)
                 except InputError as error:
                     outcome = _record(work, run, Outcome("failed", str(error)))
                 except Exception as error:  # a defect of ours: reported in the table, not recorded
