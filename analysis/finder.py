@@ -82,6 +82,10 @@ class ForceChains:
         Volume rule of eq. (1) (`analysis.readings.volume_reading`):
         ``"auto"`` where it is the dimension's own (disk in 2D, sphere in
         3D), else the rule used; ``"array"`` for volumes given per particle.
+    per_unit_thickness : bool
+        True when the 2D disk volumes of eq. (1) took 1 m of thickness for
+        want of one (no ``thickness`` given, none in the snapshot): the
+        stresses are then N/m, per unit thickness; otherwise Pa.
     """
 
     alpha: float
@@ -104,6 +108,7 @@ class ForceChains:
     strong_bands: int = 1
     mean_filter: bool = True
     volume: str = "auto"
+    per_unit_thickness: bool = False
 
     def __post_init__(self) -> None:
         for name in ARRAY_FIELDS:
@@ -387,4 +392,6 @@ def find_force_chains(
         strong_bands=int(strong_bands),
         mean_filter=bool(mean_filter),
         volume=volume_reading(volume, snapshot.dimension),
+        per_unit_thickness=bool(snapshot.dimension == 2 and volume_reading(volume, 2) in ("auto", "disk")
+                                and thickness is None and snapshot.thickness is None),
     )

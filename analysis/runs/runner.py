@@ -239,11 +239,13 @@ class ChainAnalysis:
         self.rows: list[dict] = []
 
     def run(self, frames: Iterable[Frame], workers: int = 1, scheduler: str | None = None,
-            batch: int | None = None) -> list[dict]:
+            batch: int | None = None, progress: bool | None = None) -> list[dict]:
         """Analyse every frame; return the summary rows (also in ``summary.csv``).
 
         One progress bar counts the frames of the whole run, whatever the
-        batches; its total is known when `frames` has a length (a list).
+        batches; its total is known when `frames` has a length (a list). It
+        is drawn where `progress` says: None (default) on a terminal only,
+        as ``forcechains simulate`` draws its own.
 
         Parameters
         ----------
@@ -256,16 +258,18 @@ class ChainAnalysis:
             Address of a running ``dask.distributed`` scheduler (overrides `workers`).
         batch : int, optional
             Frames read and analysed at a time (None: all).
+        progress : bool, optional
+            Draw the progress bar (None: where stderr is a terminal).
         """
         from tqdm import tqdm
 
         self._prepare()
         total = len(frames) if isinstance(frames, Sized) else None
-        with tqdm(total=total, desc="analyze", unit="frame") as progress:
+        with tqdm(total=total, desc="analyze", unit="frame", disable=None if progress is None else not progress) as bar:
             frames = iter(frames)
             while chunk := list(itertools.islice(frames, batch)):
                 jobs = [(frame, self.options, self.thickness, self.out) for frame in chunk]
-                self.rows += map_frames(analyze_frame, jobs, workers, scheduler, progress)
+                self.rows += map_frames(analyze_frame, jobs, workers, scheduler, bar)
         self._conclude()
         return self.rows
 

@@ -21,7 +21,7 @@ from analysis.finder import ForceChains
 from analysis.snapshot import Snapshot
 
 from .labels import place_labels
-from .paper import EVOLUTION_SIZE, Window, draw_chains, draw_evolution, draw_sigma3, frame, map_size
+from .paper import EVOLUTION_SIZE, Window, draw_chains, draw_evolution, draw_sigma3, frame, map_size, sigma3_label
 
 __all__ = ["Window", "place_labels", "plot_chains", "plot_evolution", "plot_sigma3"]
 
@@ -89,7 +89,7 @@ def plot_sigma3(snapshot: Snapshot, result: ForceChains, ax=None, window: Window
     ax, window = _map_axes(snapshot, ax, window, title)
     disks = draw_sigma3(ax, snapshot, result, window)
     if colorbar:
-        ax.figure.colorbar(disks, ax=ax, label="|sigma3| (Pa, per unit thickness in 2D)", shrink=0.8)
+        ax.figure.colorbar(disks, ax=ax, label=sigma3_label(result), shrink=0.8)
     return ax
 
 

@@ -128,11 +128,17 @@ def contact_network(path: Path, snapshot: Snapshot, window: Window, title: str) 
     _save_with_colorbar(figure, axis, lines, "contact force |f| (N)", path)
 
 
+def sigma3_label(result: ForceChains) -> str:
+    """The colour-bar label of ``|sigma3|``: Pa, or N/m when eq. (1) took 1 m of disk thickness for want of one
+    (`analysis.finder.ForceChains.per_unit_thickness`)."""
+    return "|sigma3| (N/m, per unit thickness)" if result.per_unit_thickness else "|sigma3| (Pa)"
+
+
 def sigma3_field(path: Path, snapshot: Snapshot, result: ForceChains, window: Window, title: str) -> None:
     """Fig. 4: every particle coloured by |sigma3|."""
     figure, axis = _axes(window, title)
     disks = draw_sigma3(axis, snapshot, result, window)
-    _save_with_colorbar(figure, axis, disks, "|sigma3| (Pa, per unit thickness in 2D)", path)
+    _save_with_colorbar(figure, axis, disks, sigma3_label(result), path)
 
 
 def draw_sigma3(axis, snapshot: Snapshot, result: ForceChains, window: Window) -> EllipseCollection:
