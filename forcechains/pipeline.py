@@ -43,6 +43,12 @@ def forcechains_command(*arguments: str, ranks: int = 1) -> list[str]:
     return command
 
 
+def simulate_options(max_dt_ratio: float | None, snapshots: bool) -> tuple[str, ...]:
+    """The ``forcechains simulate`` flags of a run's guard bound and snapshots (``--max-dt-ratio``, ``--no-snapshots``)."""
+    return (("--max-dt-ratio", repr(max_dt_ratio)) if max_dt_ratio is not None else ()) \
+        + (() if snapshots else ("--no-snapshots",))
+
+
 def simulate_arguments(folder: Path, scene: Path | None, engine: str, ranks: int,
                        extra: tuple[str, ...] = ()) -> list[str] | None:
     """The ``forcechains simulate`` arguments that bring `folder` to its end; None if it is done.

@@ -37,6 +37,7 @@ from scipy.spatial import cKDTree
 
 from analysis import find_force_chains
 from analysis.runs.folder import read_run_scene
+from analysis.stats import isolated_or_pairs
 from analysis.snapshot import Snapshot
 from forcechains import Run
 from forcechains.study.factors.measure import under_punch_column
@@ -51,10 +52,9 @@ BIN = 0.25
 
 
 def isolated_or_paired(stats: dict) -> float:
-    """Share of the highly stressed particles outside chains that are isolated singles or pairs (nan: none)."""
-    outside = stats["strong_network"]["outside_chains"]
-    total = outside["isolated"] + outside["pairs"] + outside["larger"]
-    return (outside["isolated"] + outside["pairs"]) / total if total else math.nan
+    """`analysis.stats.isolated_or_pairs` of an analysis' highly stressed particles outside chains (nan: none)."""
+    share = isolated_or_pairs(stats["strong_network"]["outside_chains"])
+    return math.nan if share is None else share
 
 
 def band_means(values: np.ndarray, heights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -111,9 +111,9 @@ def run(args: argparse.Namespace) -> int:
 def _on_cluster(args: argparse.Namespace, runs: list[tuple[Path, Path | None]]) -> int:
     """Each (folder, scene) of `runs` as a task of the cluster at ``--scheduler``; 0 if all finished, else 1."""
     from forcechains import cluster
+    from forcechains.pipeline import simulate_options
 
-    extra = (("--max-dt-ratio", repr(args.max_dt_ratio)) if args.max_dt_ratio is not None else ())
-    extra += ("--no-snapshots",) if args.no_snapshots else ()
+    extra = simulate_options(args.max_dt_ratio, not args.no_snapshots)
     outcomes = cluster.simulate_all(cluster.connect(args.scheduler), runs, args.engine, args.ranks, extra)
     for folder, outcome in outcomes.items():
         print(f"{folder}: {outcome.status}" + (f": {outcome.message}" if outcome.message else ""))

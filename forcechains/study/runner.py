@@ -33,7 +33,7 @@ from analysis.runs.folder import RESTART_DIR, SCENE_FILE, SNAPSHOT_DIR, STATE_FI
 from workflow.runstate import RunState, following_phase
 from workflow.scene_file import read_scene
 
-from ..pipeline import Outcome, run_pipeline
+from ..pipeline import Outcome, run_pipeline, simulate_options
 from .scenes import PlannedRun
 
 OUTCOME_SUFFIX = ".outcome.json"
@@ -108,8 +108,7 @@ def execute(run: PlannedRun, work: Path) -> Outcome:
             branch(work / run.parent, run.branch, run.data, folder)
         else:
             scene = write_scene(folder.parent / "scenes" / f"{folder.name}.toml", run.data, f"study run {folder.name}")
-    extra = (("--max-dt-ratio", repr(run.max_dt_ratio)) if run.max_dt_ratio is not None else ())
-    extra += () if run.snapshots else ("--no-snapshots",)
+    extra = simulate_options(run.max_dt_ratio, run.snapshots)
     environment = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
     with open(work / f"{run.folder}.log", "a") as log:
         outcome = run_pipeline(folder, scene, engine=run.engine, simulate_extra=extra, analyse=run.snapshots,

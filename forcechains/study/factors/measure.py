@@ -87,6 +87,12 @@ def disk_area(snapshot: Snapshot) -> float:
     return float(np.sum(np.pi * snapshot.radii**2))
 
 
+def bed_weight(snapshot: Snapshot, scene: dict) -> float:
+    """The disks' weight, N: their area x density x thickness x g (0 without gravity)."""
+    particles = scene["particles"]
+    return disk_area(snapshot) * particles["density"] * particles["thickness"] * scene.get("gravity", {}).get("g", 0.0)
+
+
 def bed(snapshot: Snapshot, scene: dict) -> dict:
     """Packing fraction in the levelling box (width x bed height) and mean coordination number."""
     box = scene["box"]
@@ -234,9 +240,7 @@ def measure_factor_run(folder: Path, depths: tuple[float, ...]) -> dict:
         if depth > 0.0:
             force = punch_force(folder, depth)
             row[f"punch_force_{tag}"] = force
-            particles = scene["particles"]
-            weight = disk_area(snapshot) * particles["density"] * particles["thickness"] \
-                * scene.get("gravity", {}).get("g", 0.0)
+            weight = bed_weight(snapshot, scene)
             row[f"punch_force_per_weight_{tag}"] = force / weight if force is not None and weight > 0 else None
     return row
 

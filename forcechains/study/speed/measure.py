@@ -34,7 +34,7 @@ from workflow.runstate import RunState
 
 from ...pipeline import Outcome
 from ...run import Run
-from ..factors.measure import disk_area, preparation
+from ..factors.measure import bed_weight, preparation
 from ..scenes import PlannedRun
 from .plan import Setting, SpeedPlan
 
@@ -86,7 +86,7 @@ def settled_state(folder: Path) -> dict:
     row = {}
     if snapshot.velocities is not None:
         row["settled_mean_ke"] = float(0.5 * np.sum(masses * np.sum(snapshot.velocities**2, axis=1)) / masses.size)
-    weight = disk_area(snapshot) * particles["density"] * particles["thickness"] * run.table.get("gravity", {}).get("g", 0.0)
+    weight = bed_weight(snapshot, run.table)
     if weight > 0.0 and snapshot.wall_forces is not None:
         row["wall_force_per_weight"] = float(snapshot.wall_forces[:, 1].sum() / weight)
     return row
