@@ -265,13 +265,33 @@ class Compress:
 class Numerics:
     """How the equations are integrated: the ``timestep`` (s), the neighbour-list ``skin`` (m), the bound
     ``max_dt_ratio`` on dt / t_c (`workflow.stability`), the wall time between restart files
-    ``restart_every`` (s) and the LAMMPS ``processors`` grid."""
+    ``restart_every`` (s) and the ``processors`` grid (LAMMPS and LIGGGHTS).
+
+    The neighbour list (LAMMPS and LIGGGHTS): rebuilt when a disk has moved half the skin, checked every
+    ``neigh_every`` steps, not before ``neigh_delay`` steps since the last build (``neigh_modify``), on bins
+    of ``binsize`` m (0: the engine's own, half the neighbour cutoff 2 r_max + skin). ``balance`` (LAMMPS
+    only): steps between ``fix balance`` shifts of the processor cuts (0: none).
+    """
 
     timestep: float
     skin: float
     max_dt_ratio: float
     restart_every: float
     processors: str
+    neigh_every: int = 1
+    neigh_delay: int = 0
+    binsize: float = 0.0
+    balance: int = 0
+
+    def neigh_modify(self) -> str:
+        """The ``neigh_modify`` command of these settings (LAMMPS and LIGGGHTS share its syntax)."""
+        binsize = f" binsize {self.binsize!r}" if self.binsize > 0 else ""
+        return f"neigh_modify delay {self.neigh_delay} every {self.neigh_every} check yes{binsize}"
+
+    def balance_axes(self) -> str:
+        """The axes ``fix balance`` shifts: those the ``processors`` grid divides (not given as 1)."""
+        counts = self.processors.split()
+        return "".join(axis for axis, count in zip("xy", counts) if count != "1") or "xy"
 
 
 @dataclass(frozen=True)

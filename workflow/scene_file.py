@@ -233,6 +233,10 @@ def parse_scene(data: dict[str, Any], where: str = "scene", source: Path | None 
         max_dt_ratio=numerics_t.number("max_dt_ratio", 0.2),
         restart_every=numerics_t.number("restart_every", 300.0),
         processors=numerics_t.text("processors", "* 1 1"),
+        neigh_every=numerics_t.integer("neigh_every", 1),
+        neigh_delay=numerics_t.integer("neigh_delay", 0, minimum=0),
+        binsize=numerics_t.number("binsize", 0.0, positive=False),
+        balance=numerics_t.integer("balance", 0, minimum=0),
     )
     numerics_t.done()
 

@@ -95,3 +95,16 @@ def seeds(data: dict[str, Any], count: int) -> range:
     """The fill seeds of a study: the scene's (1 if it names none), then the next ``count - 1``."""
     first = int(data.get("scene", {}).get("seed", 1))
     return range(first, first + count)
+
+
+def matched(data: dict[str, Any]) -> dict[str, Any]:
+    """The scene on the engine-matched elastic law (``[contact] model = "matched"``, which LAMMPS and LIGGGHTS
+    both run, `workflow.contact`): Table I's kn, kt, restitution and frictions, rolling friction only."""
+    variant = copy.deepcopy(data)
+    contact = variant["contact"]
+    variant["contact"] = {
+        "model": "matched", "kn": contact["kn"], "kt": contact["kt"], "restitution": contact["restitution"],
+        "friction": contact["friction"], "wall_friction": contact["wall_friction"],
+    }
+    variant["rolling"] = {"friction": data["rolling"]["friction"]}
+    return variant

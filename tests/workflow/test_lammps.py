@@ -279,6 +279,25 @@ def test_two_ranks_complete_with_valid_snapshots_that_change_nothing(tmp_path):
     assert error < 1e-4 * weight.max() + 1e-5 * np.abs(lammps_force).max()
 
 
+def test_neighbour_and_balance_settings_run_on_two_ranks(tmp_path):
+    """[numerics] neigh_every, neigh_delay, binsize and balance reach LAMMPS as written, and a bed split
+    across its height (processors 1 * 1, the split `fix balance` has to move as the fill settles) completes
+    with the bed carried by the walls."""
+    numerics = {"neigh_every": 5, "neigh_delay": 10, "binsize": 0.004, "balance": 500, "processors": "1 * 1"}
+    scene_file = variant(tmp_path / "s.toml", numerics=numerics)
+    run = forcechains("simulate", str(scene_file), "--out", str(tmp_path / "run"), ranks=2)
+    _, err = run.communicate(timeout=300)
+    assert run.returncode == 0, err
+    script = (tmp_path / "run" / "in.lammps").read_text()
+    assert "neigh_modify delay 10 every 5 check yes binsize 0.004" in script
+    assert "fix balance all balance 500 1.05 shift y 10 1.05" in script
+    scene = read_scene(scene_file)
+    snapshots = list(read_run(tmp_path / "run"))
+    assert [d for d, _ in snapshots] == list(scene.punch.depths)
+    _, bed = snapshots[0]
+    assert bed.wall_forces[:, 1].sum() == pytest.approx((masses(scene, bed.radii) * scene.gravity).sum(), rel=0.05)
+
+
 def test_resume_after_kill_completes_the_same_depths(tmp_path):
     scene_file = variant(tmp_path / "tiny.toml", numerics={"restart_every": 0.5})
     folder = tmp_path / "run"

@@ -129,6 +129,26 @@ def test_input_emits_only_what_the_scene_switches_on(tmp_path):
     assert "boundary p f p" in bare
 
 
+def test_numerics_defaults_write_the_engines_own_neighbour_settings(tmp_path):
+    """By default LAMMPS and LIGGGHTS check the list every step, on their own bins, with no fix balance;
+    LIGGGHTS refuses ``balance`` and YADE every neighbour setting but the skin, each in one line."""
+    lammps = engine_named("lammps").input_script(read_scene(INPUTS / "punch-tiny.toml"))
+    assert "neigh_modify delay 0 every 1 check yes\n" in lammps and "fix balance" not in lammps
+    liggghts = engine_named("liggghts").input_script(read_scene(INPUTS / "punch-default-matched.toml"))
+    assert "neigh_modify delay 0 every 1 check yes\n" in liggghts
+    changed = variant(tmp_path / "m.toml", "punch-default-matched", numerics={"neigh_every": 10, "binsize": 0.003})
+    assert "neigh_modify delay 0 every 10 check yes binsize 0.003\n" in engine_named("liggghts").input_script(
+        read_scene(changed))
+    with pytest.raises(InputError, match=r"\[numerics\] balance run in LAMMPS only"):
+        engine_named("liggghts").law(read_scene(variant(tmp_path / "b.toml", "punch-default-matched",
+                                                        numerics={"balance": 100})))
+    with pytest.raises(InputError, match=r"YADE does not run \[numerics\] neigh_every"):
+        engine_named("yade").law(read_scene(variant(tmp_path / "y.toml", "punch-tiny-three",
+                                                    numerics={"neigh_every": 5})))
+    with pytest.raises(InputError, match="neigh_delay must be >= 0"):
+        read_scene(variant(tmp_path / "d.toml", numerics={"neigh_delay": -1}))
+
+
 def test_rolling_stiffness_maps_to_k_roll():
     scene = read_scene(INPUTS / "punch-tiny.toml")
     reff = 0.5 * scene.particles.radius_mean

@@ -315,10 +315,12 @@ def interactions(scene: Scene, law: LammpsLaw, walls: Mapping[str, list[float]] 
         "pair_style granular",
         f"pair_coeff * * {on(n.friction)}",
         f"neighbor {float_text(scene.numerics.skin)} bin",
-        "neigh_modify delay 0 every 1 check yes",
+        scene.numerics.neigh_modify(),
         f"timestep {float_text(scene.numerics.timestep)}",
         "fix integrate all nve/sphere" + (" disc" if law.inertia == DISK_INERTIA else ""),
     ]
+    if scene.numerics.balance:
+        cmds.append(f"fix balance all balance {scene.numerics.balance} 1.05 shift {scene.numerics.balance_axes()} 10 1.05")
     if scene.gravity is not None and (walls is None or scene.compress.gravity):
         cmds.append(f"fix gravity all gravity {float_text(scene.gravity)} vector 0 -1 0")
     if scene.walls.bottom:

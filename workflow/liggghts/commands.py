@@ -93,7 +93,7 @@ def interactions(scene: Scene, law: LiggghtsLaw) -> list[str]:
     """Pair style, properties, integrator, walls, gravity, computes and thermo."""
     cmds = [
         f"neighbor {float_text(scene.numerics.skin)} bin",
-        "neigh_modify delay 0",
+        scene.numerics.neigh_modify(),
         f"pair_style gran {model(law)} {settings(law)}",
         "pair_coeff * *",
         *properties(scene, law),

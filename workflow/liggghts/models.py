@@ -56,8 +56,9 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
     ------
     InputError
         For the LAMMPS route's model, for a Walton-Braun kt other than kn, and
-        for the LAMMPS-only settings ``[fill] friction``, ``[settle] damping`` and ``[compress]`` (LIGGGHTS'
-        servo wall, ``mesh/surface/stress/servo``, runs a controller of its own, not this servo).
+        for the LAMMPS-only settings ``[fill] friction``, ``[settle] damping``, ``[compress]`` (LIGGGHTS'
+        servo wall, ``mesh/surface/stress/servo``, runs a controller of its own, not this servo) and
+        ``[numerics] balance``.
     """
     where, law = scene.source or "scene", law_of(scene)
     if isinstance(law, HookeRestitution):
@@ -69,7 +70,8 @@ def liggghts_law(scene: Scene) -> LiggghtsLaw:
         )
     lammps_only = [name for name, given in (("[fill] friction", scene.fill.friction is not None),
                                             ("[settle] damping", scene.settle.damping > 0),
-                                            ("[compress]", scene.compress is not None)) if given]
+                                            ("[compress]", scene.compress is not None),
+                                            ("[numerics] balance", scene.numerics.balance > 0)) if given]
     if lammps_only:
         raise InputError(f"{where}: {' and '.join(lammps_only)} run in LAMMPS only; use --engine lammps or drop them")
     if isinstance(law, WaltonBraun) and law.kt != law.kn:

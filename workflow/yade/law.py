@@ -37,8 +37,9 @@ def yade_law(scene: Scene) -> Viscoelastic:
     ------
     InputError
         In one line naming the ingredient, for any other ``[contact] model``,
-        for ``[fill] friction``, ``[settle] damping`` and ``[compress]`` (LAMMPS only) and for
-        ``[walls] sides = false`` (a periodic x axis, which this route does not write).
+        for ``[fill] friction``, ``[settle] damping`` and ``[compress]`` (LAMMPS only), for
+        ``[walls] sides = false`` (a periodic x axis, which this route does not write) and for
+        ``[numerics]`` neighbour-list settings other than the skin.
     """
     where, law = scene.source or "scene", law_of(scene)
     if not isinstance(law, Viscoelastic):
@@ -51,6 +52,10 @@ def yade_law(scene: Scene) -> Viscoelastic:
         ("[settle] damping (LAMMPS only)", scene.settle.damping > 0),
         ("[compress] (LAMMPS only)", scene.compress is not None),
         ("[walls] sides = false (a periodic x axis)", not scene.walls.sides),
+        ("[numerics] neigh_every, neigh_delay, binsize or balance (LAMMPS and LIGGGHTS neighbour lists; YADE's "
+         "collider takes the skin alone)",
+         (scene.numerics.neigh_every, scene.numerics.neigh_delay, scene.numerics.binsize, scene.numerics.balance)
+         != (1, 0, 0.0, 0)),
     ) if given]
     if refused:
         raise InputError(f"{where}: YADE does not run {' and '.join(refused)}; use --engine lammps or drop it")

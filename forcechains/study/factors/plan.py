@@ -44,7 +44,7 @@ from typing import Any
 
 from analysis.errors import InputError
 
-from ..scenes import BASE, PlannedRun, seeds, with_depths
+from ..scenes import BASE, PlannedRun, matched, seeds, with_depths
 
 WB_DT_DIVISOR = 3.5
 """Walton-Braun runs' dt divisor: Table I's dt is dt/t_c = 0.57 on k2 = 10 kn at 0.0254 m; /3.5 gives 0.16."""
@@ -100,17 +100,6 @@ def _walton_braun(data: dict[str, Any]) -> dict[str, Any]:
     return variant
 
 
-def _matched(data: dict[str, Any]) -> dict[str, Any]:
-    variant = copy.deepcopy(data)
-    contact = variant["contact"]
-    variant["contact"] = {
-        "model": "matched", "kn": contact["kn"], "kt": contact["kt"], "restitution": contact["restitution"],
-        "friction": contact["friction"], "wall_friction": contact["wall_friction"],
-    }
-    variant["rolling"] = {"friction": data["rolling"]["friction"]}
-    return variant
-
-
 def _set(table: str, key: str, value: Any, dt_factor: float = 1.0):
     def change(data: dict[str, Any]) -> dict[str, Any]:
         variant = copy.deepcopy(data)
@@ -139,7 +128,7 @@ class _Change:
 def _changes(options: FactorOptions) -> dict[str, _Change]:
     """The factors besides the base, by name (see the module table)."""
     return {
-        "liggghts-matched": _Change("LIGGGHTS, matched elastic law", _matched, engine="liggghts", cost=0.7),
+        "liggghts-matched": _Change("LIGGGHTS, matched elastic law", matched, engine="liggghts", cost=0.7),
         "walton-braun": _Change("LIGGGHTS, Walton-Braun law", _walton_braun, engine="liggghts",
                                 cost=0.7 * WB_DT_DIVISOR),
         "thickness-1m": _Change("thickness 1 m", _set("particles", "thickness", 1.0), cost=1.5),

@@ -7,8 +7,8 @@ core) and its errors at the deepest depth both it and its reference reached
 of the seed means against the reference scale's, and ``*_spread`` columns
 give the seed-to-seed standard deviation over the reference mean. Alpha
 rows are analyses of the base run's deepest snapshot. Format rows give
-what one snapshot costs on disk and to read, per file format. Prep rows add
-what the preparation cost (`forcechains.study.factors.measure.preparation`)
+what one snapshot costs on disk and to read, per file format. Prep and engine rows
+(fresh beds) add what the preparation cost (`forcechains.study.factors.measure.preparation`)
 and what it left in the bed at depth 0 (`settled_state`).
 """
 
@@ -228,7 +228,7 @@ def measure(plan: SpeedPlan, work: Path, outcomes: dict[str, Outcome]) -> list[d
             rows.append(_row(setting, Outcome("done"), measure_seeds(setting.runs, setting.reference, work)))
         else:
             row = measure_run(setting.runs[0], setting.reference[0], work)
-            if setting.sweep == "prep":
+            if setting.sweep in ("prep", "engine"):
                 folder = work / setting.runs[0].folder
                 row.update(preparation(folder, Run(folder).table), **settled_state(folder))
             rows.append(_row(setting, Outcome("done"), row))

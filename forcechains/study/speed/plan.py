@@ -24,6 +24,14 @@ prep       the preparation: a frictionless pour,  fresh         the base run
            dt / 2 throughout
 punch      punch speed x2, x4, x8                 settle_level  Table I's speed
 neighbor   neighbour-list skin x0.5, x2.5, x5     settle_level  0.2 r_min (the default)
+checks     neighbour list checked every 5, 20     settle_level  every step (the default)
+           steps (``neigh_modify every``)
+bins       neighbour bins x0.5, x2 of LAMMPS'     settle_level  LAMMPS' own (the default)
+           (half the cutoff 2 r_max + skin)
+cadence    thermo every 20 and 2,000 steps        settle_level  every 200 steps, a
+           (Table I: 200); a restart file every                 restart every 300 s
+           5 s of wall time
+engine     LIGGGHTS on the engine-matched law     fresh         LAMMPS, matched law
 ========== ====================================== ============= ======================
 
 Settings that are the same simulation share one run folder: the dt sweep's
@@ -43,10 +51,12 @@ from analysis.errors import InputError
 from workflow.scene_file import parse_scene
 from workflow.stability import stability
 
-from ..scenes import BASE, PlannedRun, seeds, with_depths
+from ..scenes import BASE, PlannedRun, matched, seeds, with_depths
 
-SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha", "prep", "punch", "neighbor")
-PARETO_SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "punch", "neighbor")
+SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "alpha", "prep", "punch", "neighbor", "checks",
+          "bins", "cadence", "engine")
+PARETO_SWEEPS = ("dt", "stiffness", "ingredients", "snapshots", "count", "punch", "neighbor", "checks", "bins",
+                 "cadence")
 """The sweeps of the Pareto figure: simulated, and costed by their indentation."""
 
 
@@ -65,6 +75,10 @@ class SpeedOptions:
     settle_loosening: tuple[float, ...] = (10.0, 100.0)
     punch_speedups: tuple[float, ...] = (2.0, 4.0, 8.0)
     skin_factors: tuple[float, ...] = (0.5, 2.5, 5.0)
+    neigh_every: tuple[int, ...] = (5, 20)
+    bin_factors: tuple[float, ...] = (0.5, 2.0)
+    log_every: tuple[int, ...] = (20, 2000)
+    restart_every: float = 5.0
     sweeps: tuple[str, ...] = SWEEPS
 
 
@@ -155,6 +169,12 @@ def changed(data: dict[str, Any], table: str, key: str, value: Any) -> dict[str,
 def skin(data: dict[str, Any]) -> float:
     """The scene's neighbour-list skin, m (`workflow.scene.Numerics`: 0.2 r_min unless set)."""
     return parse_scene(copy.deepcopy(data)).numerics.skin
+
+
+def lammps_binsize(data: dict[str, Any]) -> float:
+    """LAMMPS' own bin size for this scene, m: half the neighbour cutoff, the largest diameter plus the skin."""
+    scene = parse_scene(copy.deepcopy(data))
+    return 0.5 * (2.0 * scene.particles.radius_max + scene.numerics.skin)
 
 
 def inertial_number(data: dict[str, Any]) -> float:
@@ -300,4 +320,34 @@ def plan(data: dict[str, Any], options: SpeedOptions = SpeedOptions()) -> SpeedP
         for f in options.skin_factors:
             run = PlannedRun(f"skin-x{f:g}", changed(short, "numerics", "skin", default * f), "settle_level")
             settings.append(Setting("neighbor", f"skin {default * f:.3g} m (x{f:g})", f, (run,), (indent,)))
+
+    if "checks" in options.sweeps:
+        settings.append(Setting("checks", "checked every step (default)", 1.0, (indent,), (indent,)))
+        for every in options.neigh_every:
+            run = PlannedRun(f"neigh-every-{every}", changed(short, "numerics", "neigh_every", every), "settle_level")
+            settings.append(Setting("checks", f"checked every {every} steps", float(every), (run,), (indent,)))
+
+    if "bins" in options.sweeps:
+        bins = lammps_binsize(short)
+        settings.append(Setting("bins", f"bins {bins:.3g} m (LAMMPS' own)", 1.0, (indent,), (indent,)))
+        for f in options.bin_factors:
+            run = PlannedRun(f"bins-x{f:g}", changed(short, "numerics", "binsize", bins * f), "settle_level")
+            settings.append(Setting("bins", f"bins {bins * f:.3g} m (x{f:g})", f, (run,), (indent,)))
+
+    if "cadence" in options.sweeps:
+        table = parse_scene(copy.deepcopy(short)).punch.log_every
+        settings.append(Setting("cadence", f"thermo every {table} steps, restarts every 300 s (default)", 0.0,
+                                (indent,), (indent,)))
+        for every in options.log_every:
+            run = PlannedRun(f"thermo-{every}", changed(short, "punch", "log_every", every), "settle_level")
+            settings.append(Setting("cadence", f"thermo every {every} steps", float(every), (run,), (indent,)))
+        seconds = options.restart_every
+        run = PlannedRun(f"restart-{seconds:g}s", changed(short, "numerics", "restart_every", seconds), "settle_level")
+        settings.append(Setting("cadence", f"a restart file every {seconds:g} s", seconds, (run,), (indent,)))
+
+    if "engine" in options.sweeps:
+        reference = PlannedRun("lammps-matched", matched(short), cost=8.0)
+        settings.append(Setting("engine", "LAMMPS, matched law", 0.0, (reference,), (reference,)))
+        run = PlannedRun("liggghts-matched", matched(short), engine="liggghts", cost=5.0)
+        settings.append(Setting("engine", "LIGGGHTS, matched law", 1.0, (run,), (reference,)))
     return SpeedPlan(base, settings)

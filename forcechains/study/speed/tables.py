@@ -34,6 +34,7 @@ _SHOWN = {
     "prep": ("preparation_wall_seconds", "preparation_steps", "preparation_time", "settled_mean_ke",
              "wall_force_per_weight"),
 }
+_SHOWN["engine"] = _SHOWN["prep"]
 _HEADINGS = {
     "disks": "disks", "wall_seconds": "wall s", "indent_seconds": "indent s", "atom_steps_per_second": "atom-steps/s",
     "punch_force_error": "punch force err", "contact_force_ks": "force KS", "fraction_in_chains_error": "in-chain err",
@@ -55,6 +56,11 @@ _SWEEP_TITLES = {
     "prep": "Preparation (fresh beds; reference: the base run, Table I's protocol)",
     "punch": "Punch speed (indentation from the same settled bed; reference: Table I's 0.5 in/s)",
     "neighbor": "Neighbour-list skin (indentation from the same settled bed; reference: 0.2 r_min)",
+    "checks": "Neighbour-list checks (neigh_modify every; the same settled bed; reference: every step)",
+    "bins": "Neighbour bins (neigh_modify binsize; the same settled bed; reference: LAMMPS' half the cutoff)",
+    "cadence": "Thermo and restart cadence (the same settled bed; reference: thermo every 200 steps, a restart "
+               "every 300 s)",
+    "engine": "Engine (fresh beds on the engine-matched law; reference: LAMMPS)",
 }
 
 
@@ -201,7 +207,7 @@ def pareto_figure(rows: list[dict]):
 
     measures = (("punch force curve error", lambda r: r["punch_force_error"]),
                 ("chain statistics error (largest |relative|)", chain_error))
-    markers = dict(zip(PARETO_SWEEPS, "osD^vPX"))
+    markers = dict(zip(PARETO_SWEEPS, "osD^vPX<>h"))
     figure, axes = plt.subplots(1, 2, figsize=(13, 6), dpi=_DPI, constrained_layout=True)
     labelled = []
     for axis, (title, error_of) in zip(axes, measures):

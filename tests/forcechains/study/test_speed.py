@@ -169,6 +169,35 @@ def test_lever_sweeps_change_one_thing_each():
     assert inertial_number(base) == pytest.approx(expected, rel=1e-12)
 
 
+def test_neighbour_cadence_and_engine_sweeps_change_one_thing_each():
+    """checks, bins and cadence branch the base run's settled bed and change one [numerics] or [punch] key;
+    engine runs LIGGGHTS and LAMMPS on the same matched scene from the fill, LAMMPS the reference."""
+    data = scene_data("punch-default")
+    study = plan(data, SpeedOptions(sweeps=("checks", "bins", "cadence", "engine")))
+    base = study.base.data
+
+    def changes(variant: dict) -> dict:
+        keys = {(t, k) for t in (*variant, *base) for k in (*variant.get(t, {}), *base.get(t, {}))}
+        return {(t, k): variant.get(t, {}).get(k) for t, k in keys if base.get(t, {}).get(k) != variant.get(t, {}).get(k)}
+
+    found = {(s.sweep, s.value): (s.runs[0], s.reference[0]) for s in study.settings}
+    assert changes(found["checks", 5.0][0].data) == {("numerics", "neigh_every"): 5}
+    assert changes(found["cadence", 20.0][0].data) == {("punch", "log_every"): 20}
+    assert changes(found["cadence", 5.0][0].data) == {("numerics", "restart_every"): 5.0}
+    scene = parse_scene(base)
+    lammps_bins = 0.5 * (2 * scene.particles.radius_max + scene.numerics.skin)  # LAMMPS: half the cutoff
+    assert changes(found["bins", 2.0][0].data) == {("numerics", "binsize"): pytest.approx(2 * lammps_bins)}
+    for (sweep, _), (run, ref) in found.items():
+        if sweep != "engine":
+            assert run.branch in ("settle_level", None) and ref.folder == "table-i-indent"
+            assert run.branch == "settle_level" or run is ref
+    liggghts, lammps = found["engine", 1.0]
+    assert (liggghts.engine, lammps.engine, liggghts.branch, lammps.branch) == ("liggghts", "lammps", None, None)
+    assert liggghts.data == lammps.data and liggghts.data["contact"]["model"] == "matched"
+    assert changes(lammps.data).keys() <= {("contact", k) for k in ("model", "tangential_damping", "restitution")} | {
+        ("rolling", "stiffness"), ("rolling", "damping")}
+
+
 def test_a_study_of_some_sweeps_adds_to_the_folders_earlier_one(tmp_path):
     """Rows of sweeps not run are kept from OUT/study.csv, number for number; the sweeps run replace theirs."""
     def row(sweep: str, setting: str, value: float, seconds: float) -> dict:
