@@ -260,23 +260,25 @@ TRACE_EVERY = 500
 def traced_script(original):
     """`workflow.liggghts.commands.input_script` with a pair dump every `TRACE_EVERY` steps in each simulation.
 
-    Around the levelling's ``delete_atoms`` it also writes the atom ids in
-    storage order (a dump without ``sort``), ``order-before.dump`` and
-    ``order-after.dump``: a pair whose two atoms swap order there is
-    stored the other way round from then on (`levelling_reversals`).
+    It also writes the atom ids in storage order (a dump without ``sort``)
+    before the levelling, ``order-before.dump``, and at the start of the
+    simulation after it, ``order-after.dump``: a pair whose two atoms swap
+    order in between (as ``delete_atoms`` would, moving the last atom into
+    each hole) is stored the other way round from then on
+    (`levelling_reversals`).
     """
 
     def script(scene, law, *, done=frozenset()):
         lines, simulations = [], 0
         for line in original(scene, law, done=done).splitlines():
-            if line.startswith("delete_atoms"):
+            if line.startswith("variable above atom"):  # the levelling's first line
                 lines.append("write_dump all custom order-before.dump id")
             lines.append(line)
-            if line.startswith("delete_atoms"):
-                lines.append("write_dump all custom order-after.dump id")
-            if line.startswith("compute pairs all pair/gran/local"):
+            if line.startswith("compute pairs "):
                 simulations += 1
                 lines += pairs_dump(TRACE_EVERY, f"trace-{simulations}.dump")
+                if simulations == 2:  # the settle after the levelling, from its restart file
+                    lines.append("write_dump all custom order-after.dump id")
         return "\n".join(lines) + "\n"
 
     return script
@@ -301,9 +303,10 @@ def traced_bed(root: Path) -> tuple[Path, object, WaltonBraun, dict[str, list]]:
 
     `workflow.liggghts.run.simulate` runs the script of `traced_script`.
     Returns the run folder, the scene, its law and the frames (step,
-    `pair_table`) of the pair dumps by phase: ``settle_fill`` and
-    ``settle_level`` (the first simulation, split at the levelling) and
-    ``indent`` (the second, from the restart file).
+    `pair_table`) of the pair dumps by phase: ``settle_fill`` (the first
+    simulation, to the levelling), ``settle_level`` (the simulation after
+    the levelling, from its restart file) and ``indent`` (the last, from the
+    restart file of the settle).
     """
     scene, law = wb_scene(root / "scene.toml")
     with pytest.MonkeyPatch.context() as patch:
@@ -312,11 +315,12 @@ def traced_bed(root: Path) -> tuple[Path, object, WaltonBraun, dict[str, list]]:
     folder = root / "run"
     ends = dict(re.findall(r"INFO (\w+) done at step (\d+)", (folder / "simulate.log").read_text()))
     level = int(ends["settle_fill"])
-    first = [(step, pair_table(rows)) for step, rows in local_frames(folder / "trace-1.dump")]
+    traces = sorted(folder.glob("trace-*.dump"), key=lambda path: int(path.stem.split("-")[1]))
+    *settles, indent = [[(step, pair_table(rows)) for step, rows in local_frames(trace)] for trace in traces]
     phases = {
-        "settle_fill": [frame for frame in first if frame[0] <= level],
-        "settle_level": [frame for frame in first if frame[0] > level],
-        "indent": [(step, pair_table(rows)) for step, rows in local_frames(folder / "trace-2.dump")],
+        "settle_fill": [frame for frame in settles[0] if frame[0] <= level],
+        "settle_level": [frame for frame in settles[0] if frame[0] > level] + [f for t in settles[1:] for f in t],
+        "indent": indent,
     }
     return folder, scene, law, phases
 

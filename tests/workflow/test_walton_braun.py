@@ -142,43 +142,38 @@ bed_run = run_once_per_module(traced_bed, "bed_run")
 
 
 @needs_liggghts
-def test_bed_reverses_contacts_only_at_the_levelling(bed_run):
-    """Sorting off and one rank: no pair is stored the other way round in any phase but the levelling.
+def test_bed_reverses_no_contact_in_any_phase(bed_run):
+    """Sorting off, one rank, and a levelling that parks disks instead of deleting them: no pair is ever stored
+    the other way round, so every contact keeps its plastic overlap through every phase.
 
-    ``delete_atoms`` fills each hole with the last atom, so pairs of moved
-    atoms can change order: those restart on the loading line (their plastic
-    overlap is lost) and the settle after the levelling carries them on as
-    new contacts, in a Walton-Braun state again.
+    ``delete_atoms`` filled each hole with the last atom and swapped the
+    storage order of 5 of the 716 contacts whose disks remained (0.7%, on
+    this bed before the levelling parked them), each restarting on the
+    loading line. Parking moves no atom in storage; the settle after it
+    starts from the restart file with the parked disks out of the neighbour
+    lists, every remaining contact as it was, bit for bit.
     """
     folder, scene, law, phases = bed_run
     flips = {
         name: sum(len(reversed_pairs(a, b)) for (_, a), (_, b) in zip(frames, frames[1:]))
         for name, frames in phases.items()
     }
-    (_, before), (_, after) = phases["settle_fill"][-1], phases["settle_level"][0]
-    levelled, surviving = levelling_reversals(folder, before)
-    seen = reversed_pairs(before, after)  # those still in contact TRACE_EVERY steps later
-    assert set(seen) <= set(levelled)
+    (level, before), (start, after) = phases["settle_fill"][-1], phases["settle_level"][0]
+    levelled, _ = levelling_reversals(folder, before)
     (step, settled), (restart_step, restarted) = phases["settle_level"][-1], phases["indent"][0]
-    print(f"reversed contacts: {flips} within phases; levelling {len(levelled)} of {surviving} "
-          f"({len(seen)} of them still touching {TRACE_EVERY} steps later); "
-          f"write_restart/clear/read_restart {len(reversed_pairs(settled, restarted))}")
-    jumps = [f"{before[key][1]:.3g} -> {law.kn * before[key][2]:.3g} N" for key in levelled]
-    print(f"  at the reset (positions unchanged, back on the loading line k1 delta): {', '.join(jumps)}")
-    for key in seen:
-        end = settled.get(key)
-        print(f"  {key}: delta_p {plastic_overlap(before[key], law):.4g} m before the levelling, "
-              f"{plastic_overlap(after[key], law):.4g} m {TRACE_EVERY} steps after, "
-              + (f"{plastic_overlap(end, law):.4g} m after the settle" if end else "separated by the end of the settle"))
-    assert flips == {"settle_fill": 0, "settle_level": 0, "indent": 0}
+    filled, snapshot = scene.particles.count, next(iter(read_run(folder)))[1]
+    parked = set(range(1, filled + 1)) - {int(i) for i in snapshot.ids}
+    kept = {key: entry for key, entry in before.items() if not set(key) & parked}
+    print(f"reversed contacts: {flips} within phases; levelling {len(levelled)} of {len(kept)}; "
+          f"write_restart/clear/read_restart {len(reversed_pairs(settled, restarted))}; "
+          f"{len(parked)} of {filled} disks parked, {len(before) - len(kept)} contacts with them")
+    assert len(parked) > 0.1 * filled and len(before) > len(kept)  # the levelling parked disks that touched the bed
+    assert np.array_equal(*(np.loadtxt(folder / f"order-{name}.dump", skiprows=9) for name in ("before", "after")))
+    assert flips == {"settle_fill": 0, "settle_level": 0, "indent": 0} and levelled == []
+    assert start == level and after == kept  # the bed's contacts go on as they were, the parked disks' are gone
     assert restart_step == step and reversed_pairs(settled, restarted) == []
     assert all(settled[key][1] == restarted[key][1] for key in settled)  # the restart keeps every contact exactly
-    assert len(levelled) <= 0.02 * surviving
-    for key in seen:  # their memory is lost: delta_p fell from the old delta_max to the loading line's
-        assert plastic_overlap(after[key], law) < plastic_overlap(before[key], law)
-    for key in set(levelled) & set(settled):  # stored the new way round, in a Walton-Braun state again
-        assert settled[key][0] != before[key][0]
-        assert 0 <= settled[key][1] <= law.kn * settled[key][2] * (1 + TOLERANCE)
+    assert not any(set(key) & parked for _, frame in phases["settle_level"] + phases["indent"] for key in frame)
 
 
 @needs_liggghts
@@ -191,7 +186,7 @@ def test_settled_bed_rests_on_the_walls_and_on_unloading_branches(bed_run):
     """
     folder, scene, law, phases = bed_run
     rows = thermo_rows(folder, scene)
-    first, last = phases["settle_level"][0][0] - TRACE_EVERY, phases["settle_level"][-1][0]
+    first, last = phases["settle_fill"][-1][0], phases["settle_level"][-1][0]  # after the levelling's step
     carried = [sum(row[f"c_{wall}_force[2]"] for wall in ("bottom", "left", "right")) for step, row in rows.items()
                if first < step <= last]
     _, snapshot = next(read_run(folder))
@@ -309,10 +304,15 @@ def test_liggghts_input_of_the_walton_braun_scene():
     model = "model edinburgh/stiffness tangential history rolling_friction epsd2"
     settings = "fixKc on tangential_damping off limitForce on"
     assert f"pair_style gran {model} {settings}" in script
-    assert script.count(f"store_force yes {settings}") == 2 * 3  # bottom and sides, in both simulations
+    simulations = script.count("atom_modify map array sort 0 0")  # the fill's, the settle's and the indent's
+    assert simulations == 3 == script.count("clear\n") + 1
+    assert script.count(f"store_force yes {settings}") == 3 * simulations  # bottom and sides
     assert f"meshes punchmesh {settings}" in script
-    assert script.count("atom_modify map array sort 0 0") == 2  # the fill's simulation, and the indent's after clear
     assert script.index("clear") < script.rindex("atom_modify map array sort 0 0")
+    level = script.index("group parked variable above")  # parked, not deleted; then out of the neighbour lists
+    assert "delete_atoms" not in script and script.count("neigh_modify exclude group parked all") == 2
+    assert script.index("fix integrate all") < level < script.index("fix integrate bed") < script.index("fix punch bed")
+    assert "write_dump all" not in script
     for line in ("coefficientRestitution peratomtypepair 2 1.0 1.0 1.0 1.0", "UnloadingStiffness peratomtypepair 2 10.0",
                  "LoadingStiffness peratomtypepair 2 525000.0", "overlapExponent scalar 1.0"):
         assert line in script

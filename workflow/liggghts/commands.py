@@ -54,6 +54,7 @@ from __future__ import annotations
 from analysis.runs.folder import RESTART_DIR, snapshot_stem
 
 from .. import script
+from ..contact import WaltonBraun, law_of
 from ..engine import depth_steps
 from ..scene import Scene
 from ..script import float_text, thermo_style
@@ -74,6 +75,16 @@ from .data import (
 from .models import LiggghtsLaw, header_comments, header_settings, model, properties, settings
 
 
+PARKED = "parked"
+"""The group of the disks a Walton-Braun levelling parks (`level`)."""
+
+
+def bed_group(scene: Scene) -> str:
+    """The group of the bed's disks after the levelling: ``bed`` on the Walton-Braun law, whose levelling
+    parks the disks above the bed height instead of deleting them (`level`), ``all`` otherwise."""
+    return "bed" if isinstance(law_of(scene), WaltonBraun) else "all"
+
+
 def header(scene: Scene, law: LiggghtsLaw) -> list[str]:
     """Settings before the box exists."""
     x_boundary = "f" if scene.walls.sides else "p"
@@ -89,8 +100,8 @@ def header(scene: Scene, law: LiggghtsLaw) -> list[str]:
     ]
 
 
-def interactions(scene: Scene, law: LiggghtsLaw) -> list[str]:
-    """Pair style, properties, integrator, walls, gravity, computes and thermo."""
+def interactions(scene: Scene, law: LiggghtsLaw, bed: str = "all") -> list[str]:
+    """Pair style, properties, integrator, walls, gravity, computes and thermo, of the disks of group `bed`."""
     cmds = [
         f"neighbor {float_text(scene.numerics.skin)} bin",
         scene.numerics.neigh_modify(),
@@ -98,10 +109,10 @@ def interactions(scene: Scene, law: LiggghtsLaw) -> list[str]:
         "pair_coeff * *",
         *properties(scene, law),
         f"timestep {float_text(scene.numerics.timestep)}",
-        "fix integrate all nve/sphere  # disk inertia m r^2 / 2: LIGGGHTS 3.8 takes it in dimension 2",
+        f"fix integrate {bed} nve/sphere  # disk inertia m r^2 / 2: LIGGGHTS 3.8 takes it in dimension 2",
     ]
     if scene.gravity is not None:
-        cmds.append(f"fix gravity all gravity {float_text(scene.gravity)} vector 0 -1 0")
+        cmds.append(f"fix gravity {bed} gravity {float_text(scene.gravity)} vector 0 -1 0")
     cmds += [
         "compute radius all property/atom radius  # atom variables of LIGGGHTS 3.8 know no 'radius'",
         "compute radius_max all reduce max c_radius  # in thermo: keeps c_radius current between runs",
@@ -109,31 +120,34 @@ def interactions(scene: Scene, law: LiggghtsLaw) -> list[str]:
     for name, position in primitive_walls(scene).items():
         style = PRIMITIVE_WALLS[name][0]
         cmds += [
-            f"fix {name} all wall/gran {model(law)} primitive type {wall_type(scene, name)} {style} {float_text(position)} "
-            f"store_force yes {settings(law)}",
-            f"compute {name}_force all reduce sum f_force_{name}[1] f_force_{name}[2]",
+            f"fix {name} {bed} wall/gran {model(law)} primitive type {wall_type(scene, name)} {style} "
+            f"{float_text(position)} store_force yes {settings(law)}",
+            f"compute {name}_force {bed} reduce sum f_force_{name}[1] f_force_{name}[2]",
             f"variable touch_{name} atom (c_radius-abs({'x' if style == 'xplane' else 'y'}-{float_text(position)}))>0",
         ]
     cmds += [
         "fix planar all enforce2d",
-        "compute ke all ke",
-        "compute rot all erotate/sphere",
-        "variable ke_mean equal (c_ke+c_rot)/count(all)",
-        f"compute pairs all pair/gran/local {' '.join(PAIR_KEYWORDS)}",
+        f"compute ke {bed} ke",
+        f"compute rot {bed} erotate/sphere",
+        f"variable ke_mean equal (c_ke+c_rot)/count({bed})",
+        f"compute pairs {bed} pair/gran/local {' '.join(PAIR_KEYWORDS)}",
     ]
+    if bed != "all":
+        cmds.append(f"variable disks equal count({bed})")
     if scene.punch is not None:
         half, centre = 0.5 * scene.punch.width, 0.5 * scene.box.width
         cmds += [
             f"variable top atom (abs(x-{float_text(centre)})<({float_text(half)}+c_radius))*(y+c_radius)",
-            "compute top all reduce max v_top",
+            f"compute top {bed} reduce max v_top",
         ]
-    return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo_columns(scene, indent=False))]
+    return cmds + [f"thermo {scene.settle.chunk}", *thermo_style(thermo_columns(scene, indent=False, bed=bed))]
 
 
-def thermo_columns(scene: Scene, indent: bool) -> list[str]:
-    """Thermo columns of the settle phases, or of the indent phase."""
+def thermo_columns(scene: Scene, indent: bool, bed: str = "all") -> list[str]:
+    """Thermo columns of the settle phases, or of the indent phase, of the disks of group `bed` (their count:
+    ``atoms``, or ``v_disks`` when some disks are parked)."""
     walls = [f"c_{name}_force[{k}]" for name in primitive_walls(scene) for k in (1, 2)]
-    common = ["step", "atoms", "c_ke", "c_rot", "v_ke_mean", "c_radius_max"]
+    common = ["step", "atoms" if bed == "all" else "v_disks", "c_ke", "c_rot", "v_ke_mean", "c_radius_max"]
     if indent:
         return [*common, "f_punchmesh[1]", "f_punchmesh[2]", *walls]
     return [*common, *walls] + (["c_top"] if scene.punch else [])
@@ -159,13 +173,43 @@ def end_phase(phase: str) -> list[str]:
 
 
 def level(scene: Scene) -> list[str]:
-    """Delete the disks reaching above the bed height (LIGGGHTS' atom variables know the radius as ``c_radius``)."""
-    return script.level(scene, "c_radius")
+    """Delete the disks reaching above the bed height (LIGGGHTS' atom variables know the radius as ``c_radius``);
+    on the Walton-Braun law, park them.
+
+    ``delete_atoms`` fills each hole with the last atom, and a pair whose
+    atoms swap storage order there is stored the other way round from then
+    on: LIGGGHTS negates its deltaMax and it restarts on the loading line
+    (`workflow.liggghts.models`). A parked disk stays in storage and in
+    place, in group `PARKED`; the next simulation (`restarted`) leaves it out
+    of every neighbour list and of group ``bed``, which every fix, compute
+    and dump takes: not integrated, no gravity, no walls, not in the
+    snapshots. So no atom moves in storage and no contact is reversed.
+    """
+    if bed_group(scene) == "all":
+        return script.level(scene, "c_radius")
+    return [
+        f"variable above atom (y+c_radius)>{float_text(scene.box.bed_height)}",
+        f"group {PARKED} variable above",
+        "variable above delete",
+    ]
 
 
 def resume(restart: str) -> list[str]:
     """Read a restart file (box, atoms, velocities, contact histories)."""
     return [f"read_restart {restart}"]
+
+
+def restarted(scene: Scene, law: LiggghtsLaw, restart: str) -> list[str]:
+    """A new simulation from a restart file of this run, on the bed's disks (`bed_group`).
+
+    On the Walton-Braun law the parked disks (`level`) leave the neighbour
+    lists and group ``bed`` is the others (a restart keeps the groups, not
+    the neighbour settings; ``group`` adds to a group that exists, so this
+    is the same group again after the next restart).
+    """
+    bed = bed_group(scene)
+    parked = [] if bed == "all" else [f"group {bed} subtract all {PARKED}", f"neigh_modify exclude group {PARKED} all"]
+    return [*header(scene, law), *resume(restart), *parked, *interactions(scene, law, bed)]
 
 
 def punch_start() -> list[str]:
@@ -189,29 +233,29 @@ def punch(scene: Scene, law: LiggghtsLaw, y0: str) -> list[str]:
     assert p is not None
     return [
         f"fix punchmesh all mesh/surface/stress file {PUNCH_STL} type {WALL_TYPE} move 0.0 {y0} 0.0",
-        f"fix punch all wall/gran {model(law)} mesh n_meshes 1 meshes punchmesh {settings(law)}",
+        f"fix punch {bed_group(scene)} wall/gran {model(law)} mesh n_meshes 1 meshes punchmesh {settings(law)}",
         f"fix punchmove all move/mesh mesh punchmesh linear 0.0 -{float_text(p.velocity)} 0.0",
-        f"compute walls all wall/gran/local {' '.join(WALL_KEYWORDS)}",
+        f"compute walls {bed_group(scene)} wall/gran/local {' '.join(WALL_KEYWORDS)}",
         "unfix planar",
         "fix planar all enforce2d",
         f"thermo {p.log_every}",
-        *thermo_style(thermo_columns(scene, indent=True)),
+        *thermo_style(thermo_columns(scene, indent=True, bed=bed_group(scene))),
     ]
 
 
-def dumps(scene: Scene, stem: str) -> list[str]:
-    """The three dumps of a snapshot at the current step, full precision."""
+def dumps(scene: Scene, stem: str, bed: str = "all") -> list[str]:
+    """The three dumps of a snapshot of the disks of group `bed` at the current step, full precision."""
     walls = "".join(f" v_touch_{name} f_force_{name}[1] f_force_{name}[2] f_force_{name}[3]" for name in primitive_walls(scene))
     atom_columns = f"id type radius mass x y vx vy omegaz{walls}"
     atom_format = "%d %d" + " %.17g" * (len(atom_columns.split()) - 2)
     cmds = [
-        f"write_dump all custom {stem}.atoms.dump {atom_columns} modify sort id format \"{atom_format}\"",
-        f"write_dump all local {stem}.pairs.dump {_local_columns('pairs', len(PAIR_COLUMNS))} "
+        f"write_dump {bed} custom {stem}.atoms.dump {atom_columns} modify sort id format \"{atom_format}\"",
+        f"write_dump {bed} local {stem}.pairs.dump {_local_columns('pairs', len(PAIR_COLUMNS))} "
         f"modify format \"{' '.join(['%.17g'] * len(PAIR_COLUMNS))}\"",
     ]
     if scene.punch is not None:
         cmds.append(
-            f"write_dump all local {stem}.walls.dump {_local_columns('walls', len(WALL_COLUMNS))} "
+            f"write_dump {bed} local {stem}.walls.dump {_local_columns('walls', len(WALL_COLUMNS))} "
             f"modify format \"{' '.join(['%.17g'] * len(WALL_COLUMNS))}\""
         )
     return cmds
@@ -228,14 +272,16 @@ def indent(scene: Scene, done: set[float] = frozenset()) -> list[str]:
     for depth, step in zip(scene.punch.depths, depth_steps(scene)):
         lines.append(f"run {step - previous}")
         if depth not in done:
-            lines += [*dumps(scene, snapshot_stem(depth)), marker(f"snapshot {depth!r}", "now")]
+            lines += [*dumps(scene, snapshot_stem(depth), bed_group(scene)), marker(f"snapshot {depth!r}", "now")]
         previous = step
     return lines
 
 
 def fresh(scene: Scene, law: LiggghtsLaw) -> list[str]:
-    """The start of a fresh run: header, fill, interactions."""
-    return [*header(scene, law), f"read_data {DATA_FILE}", *interactions(scene, law)]
+    """The start of a fresh run: header, fill, interactions (on the Walton-Braun law, with an empty group of
+    parked disks, `level`)."""
+    parked = [] if bed_group(scene) == "all" else [f"group {PARKED} id 0  # none yet: the levelling parks disks"]
+    return [*header(scene, law), f"read_data {DATA_FILE}", *parked, *interactions(scene, law)]
 
 
 def phases(scene: Scene, law: LiggghtsLaw, start: str, done: set[float] = frozenset()) -> list[str]:
@@ -248,6 +294,9 @@ def phases(scene: Scene, law: LiggghtsLaw, start: str, done: set[float] = frozen
     if start == "settle_fill":
         lines += ["", "# fill and settle", *settle_loop(scene, "settle_fill"), *level(scene)]
         lines += [*end_phase("settle_fill")]
+        if bed_group(scene) != "all":
+            lines += ["", "# without the parked disks, from the restart file", "clear",
+                      *restarted(scene, law, f"{RESTART_DIR}/settle_fill.restart")]
     lines += ["", "# settle again after levelling", *settle_loop(scene, "settle_level")]
     if scene.punch is not None:
         lines += ["# the punch will start on the highest disk under its face", *punch_start()]
@@ -268,13 +317,11 @@ def indent_block(scene: Scene, law: LiggghtsLaw, done: set[float] = frozenset())
     return [
         "# indent: the punch starts on the highest disk under its face (new simulation from the restart file:",
         "# compute wall/gran/local must be defined, after the punch mesh wall, before the first run)",
-        *header(scene, law),
-        *resume(f"{RESTART_DIR}/settle_level.restart"),
-        *interactions(scene, law),
+        *restarted(scene, law, f"{RESTART_DIR}/settle_level.restart"),
         *punch(scene, law, "${punch_y0}"),
         "variable now equal step-v_punch_step0",
         *indent(scene, done),
-        f'write_dump all custom {FINAL_DUMP} id radius x y vx vy modify sort id format "%d %.17g %.17g %.17g %.17g %.17g"',
+        f'write_dump {bed_group(scene)} custom {FINAL_DUMP} id radius x y vx vy modify sort id format "%d %.17g %.17g %.17g %.17g %.17g"',
         *end_phase("indent"),
     ]
 
@@ -334,7 +381,7 @@ def resume_script(
     """
     lines = ["# forcechains: resumed run", ""]
     if state_phase == "settle_level":
-        lines += [*header(scene, law), *resume(f"{RESTART_DIR}/settle_fill.restart"), *interactions(scene, law)]
+        lines += restarted(scene, law, f"{RESTART_DIR}/settle_fill.restart")
         lines += phases(scene, law, "settle_level", done)
     else:
         assert punch_start is not None

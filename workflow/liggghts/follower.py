@@ -79,7 +79,7 @@ class Follower:
         if not words:
             return
         if words[0] == "Step":  # LIGGGHTS truncates the names: take them from the script
-            self.columns = thermo_columns(self.scene, indent="punchmes" in words)
+            self.columns = thermo_columns(self.scene, indent="punchmes" in words, bed="all" if "Atoms" in words else "bed")
             if len(self.columns) != len(words):
                 self.columns = []
         elif words[0] == MARKER:
@@ -117,7 +117,7 @@ class Follower:
     def _thermo(self, row: dict[str, float], indent: bool) -> None:
         step, s = int(row["step"]), self.state
         check_energy(row["c_ke"] + row["c_rot"], s, step, self.report)
-        s.particles = int(row["atoms"])
+        s.particles = int(row["atoms"] if "atoms" in row else row["v_disks"])  # v_disks: the bed, parked disks aside
         phase = "indent" if indent else s.phase
         if self.bar is None or self.bar.phase != phase:
             self._open_bar(phase, step)

@@ -27,9 +27,11 @@ the partner (``src/fix_contact_history.cpp``); edinburgh/stiffness
 registers its ``deltaMax`` as such a value, so a pair stored the other way
 round (its atoms' local order swapped by a spatial sort, or a rank change)
 restarts on the loading line. A Walton-Braun run therefore switches atom
-sorting off (`header_settings`, again after each ``clear``) and runs on one
-rank; ``delete_atoms`` (the levelling) still swaps a few pairs, which the
-settle after it reloads as new contacts (docs/engines/walton-braun.md).
+sorting off (`header_settings`, again after each ``clear``), runs on one
+rank and levels the bed by parking the disks above it instead of deleting
+them (``delete_atoms`` fills each hole with the last atom and swapped 5 of
+716 contacts on the tiny bed; `workflow.liggghts.commands.level`): no
+contact is reversed in any phase (docs/engines/walton-braun.md).
 
 The properties are ``fix property/global ... peratomtypepair N`` matrices
 over the atom types of `workflow.liggghts.data` (type 1: disks, type 2:
