@@ -95,6 +95,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     factors_only = parser.add_argument_group("--plan factors")
     factors_only.add_argument("--factors", default="", metavar="F,F,...",
                               help=f"a subset of {','.join(FACTORS[1:])} (default all; the base always runs)")
+    factors_only.add_argument("--wb-dt-divisor", type=float, default=FactorOptions.wb_dt_divisor, metavar="D",
+                              help="the walton-braun factor runs at the base scene's dt / D (default 3.5; 7 for "
+                                   "two-disk rebounds within 1%% at 1 in)")
     factors_only.add_argument("--measure-only", action="store_true",
                               help="measure and publish the runs that have finished, start none")
     spacing_only = parser.add_argument_group("--plan spacing")
@@ -159,7 +162,8 @@ def _options(args: argparse.Namespace, final_depth: float | None) -> SpeedOption
             seeds=args.seeds, alphas=args.alphas, sweeps=sweeps,
         )
     if args.plan == "factors":
-        return FactorOptions(seeds=args.seeds, factors=tuple(f.strip() for f in args.factors.split(",") if f.strip()))
+        return FactorOptions(seeds=args.seeds, factors=tuple(f.strip() for f in args.factors.split(",") if f.strip()),
+                             wb_dt_divisor=args.wb_dt_divisor)
     if len(args.fine) != 3:
         raise InputError("--fine takes FROM,TO,STEP")
     return SpacingOptions(seeds=args.seeds, final_depth=final_depth, coarse_step=args.coarse_step,

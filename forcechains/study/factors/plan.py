@@ -70,6 +70,9 @@ class FactorOptions:
         about 0.1 s for a mean disk of 2 g).
     factors : tuple of str
         The factors to run (the base always runs).
+    wb_dt_divisor : float
+        The Walton-Braun factor's dt is the base scene's over this (3.5: dt/t_c = 0.18 on its unloading branch
+        at 1 in; 7: 0.09, two-disk rebounds within 1%, docs/engines/walton-braun.md).
     """
 
     depth: float = 0.10
@@ -77,6 +80,7 @@ class FactorOptions:
     seeds: int = 3
     settle_damping: float = 0.02
     factors: tuple[str, ...] = ()
+    wb_dt_divisor: float = WB_DT_DIVISOR
 
 
 @dataclass(frozen=True)
@@ -88,16 +92,18 @@ class Factor:
     runs: tuple[PlannedRun, ...]
 
 
-def _walton_braun(data: dict[str, Any]) -> dict[str, Any]:
-    variant = copy.deepcopy(data)
-    contact = variant["contact"]
-    variant["contact"] = {
-        "model": "walton-braun", "kn": contact["kn"], "unloading_ratio": 0.1, "kt": contact["kn"],
-        "friction": contact["friction"], "wall_friction": contact["wall_friction"],
-    }
-    variant["rolling"] = {"friction": data["rolling"]["friction"]}
-    variant["numerics"]["timestep"] = data["numerics"]["timestep"] / WB_DT_DIVISOR
-    return variant
+def _walton_braun(divisor: float):
+    def change(data: dict[str, Any]) -> dict[str, Any]:
+        variant = copy.deepcopy(data)
+        contact = variant["contact"]
+        variant["contact"] = {
+            "model": "walton-braun", "kn": contact["kn"], "unloading_ratio": 0.1, "kt": contact["kn"],
+            "friction": contact["friction"], "wall_friction": contact["wall_friction"],
+        }
+        variant["rolling"] = {"friction": data["rolling"]["friction"]}
+        variant["numerics"]["timestep"] = data["numerics"]["timestep"] / divisor
+        return variant
+    return change
 
 
 def _set(table: str, key: str, value: Any, dt_factor: float = 1.0):
@@ -129,8 +135,10 @@ def _changes(options: FactorOptions) -> dict[str, _Change]:
     """The factors besides the base, by name (see the module table)."""
     return {
         "liggghts-matched": _Change("LIGGGHTS, matched elastic law", matched, engine="liggghts", cost=0.7),
-        "walton-braun": _Change("LIGGGHTS, Walton-Braun law", _walton_braun, engine="liggghts",
-                                cost=0.7 * WB_DT_DIVISOR),
+        "walton-braun": _Change("LIGGGHTS, Walton-Braun law" + (
+                                    "" if options.wb_dt_divisor == WB_DT_DIVISOR else f" (dt / {options.wb_dt_divisor:g})"),
+                                _walton_braun(options.wb_dt_divisor), engine="liggghts",
+                                cost=0.7 * options.wb_dt_divisor),
         "thickness-1m": _Change("thickness 1 m", _set("particles", "thickness", 1.0), cost=1.5),
         "rotational-222": _Change("rotational stiffness 222 N m/rad (dt / 6.5)",
                                   _set("rolling", "stiffness", 222.0, 1.0 / ROLLING_DT_DIVISOR), "settle_fill",

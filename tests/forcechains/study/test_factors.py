@@ -18,6 +18,7 @@ from forcechains.study.factors.plan import ROLLING_DT_DIVISOR, WB_DT_DIVISOR, Fa
 from forcechains.study.factors.tables import differs, summarise
 from workflow.engines import engine_named
 from workflow.scene_file import parse_scene
+from workflow.stability import stability
 
 from tests.support.workflow import scene_data, variant
 
@@ -54,6 +55,16 @@ def test_every_factor_changes_one_thing_and_passes_its_engines_guards():
     for factor in factors.values():
         for run in factor.runs:
             engine_named(run.engine).check(parse_scene(copy.deepcopy(run.data)))  # no guard refuses
+
+
+def test_walton_braun_factor_takes_its_time_step_divisor():
+    """``--wb-dt-divisor 7``: dt / 7 on the unloading branch's guard (dt/t_c 0.09 at 1 in), named in the label."""
+    data = scene_data("punch-default")
+    (wb,) = [f for f in plan(data, FactorOptions(factors=("walton-braun",), wb_dt_divisor=7.0)).factors
+             if f.name == "walton-braun"]
+    assert all(run.data["numerics"]["timestep"] == pytest.approx(data["numerics"]["timestep"] / 7) for run in wb.runs)
+    assert wb.label.endswith("(dt / 7)")
+    assert stability(parse_scene(copy.deepcopy(wb.runs[0].data))).worst == pytest.approx(0.0914, abs=5e-4)
 
 
 def test_branches_start_from_their_seeds_base_and_first_seeds_run_first():
