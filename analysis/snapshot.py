@@ -291,10 +291,14 @@ class Snapshot:
         if bad.size:
             raise InputError(f"{where.pair(bad[0])}: self-contact of particle id {self.ids[self.pairs[bad[0], 0]]}")
 
-        low, high = np.minimum(first, second), np.maximum(first, second)
-        _refuse_duplicates(low * n + high, lambda first, second: (
-            f"{where.pair(second)}: particles {self.ids[low[second]]} and {self.ids[high[second]]} "
-            f"are in contact twice (first at {where.pair(first)}); each contact must appear once"))
+        keys = np.minimum(first, second)  # the key of the unordered pair: low n + high, built in place
+        keys *= n
+        keys += np.maximum(first, second)
+        _refuse_duplicates(keys, lambda first, second: (
+            f"{where.pair(second)}: particles {self.ids[self.pairs[second].min()]} and "
+            f"{self.ids[self.pairs[second].max()]} are in contact twice (first at {where.pair(first)}); "
+            "each contact must appear once"))
+        del keys
 
         _finite("wall force", self.wall_forces, where.wall)
         _finite("wall contact point", self.wall_points, where.wall)
@@ -308,11 +312,17 @@ class Snapshot:
 
 
 def _refuse_duplicates(keys: np.ndarray, message: Callable[[int, int], str]) -> None:
-    """Raise InputError(message(first, second)) for the first pair of equal `keys` (in sorted order), if any."""
+    """Raise InputError(message(first, second)) for the first pair of equal `keys` (in sorted order), if any.
+
+    The check holds one sorted copy of `keys`; the positions are sought only when there is a duplicate.
+    """
+    ordered = np.sort(keys)
+    if not np.any(ordered[1:] == ordered[:-1]):
+        return
+    del ordered
     order = np.argsort(keys, kind="stable")
     equal = np.flatnonzero(np.diff(keys[order]) == 0)
-    if equal.size:
-        raise InputError(message(int(order[equal[0]]), int(order[equal[0] + 1])))
+    raise InputError(message(int(order[equal[0]]), int(order[equal[0] + 1])))
 
 
 def _shape(name: str, array: np.ndarray, expected: tuple[int, ...]) -> None:

@@ -529,7 +529,8 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], file
             indices[:, column] = contact_indices(ids, pairs.fields[name], pairs.label)
         if not files.keep_zero_force:
             drop = untouched_pairs(pairs.column(force), positions, radii, indices, lengths)
-            pairs, indices, dropped["pairs"] = pairs.without(drop), indices[~drop], int(np.count_nonzero(drop))
+            if drop.any():  # (no copy of the indices when nothing is dropped)
+                pairs, indices, dropped["pairs"] = pairs.without(drop), indices[~drop], int(np.count_nonzero(drop))
         fields.update(
             pairs=indices,
             forces=pairs.column(force),
@@ -543,7 +544,8 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], file
         touching = contact_indices(ids, walls.fields["id1"], walls.label)
         if not files.keep_zero_force:
             drop = untouched_walls(walls.column(force), walls.column(point), positions, radii, touching, lengths)
-            walls, touching, dropped["walls"] = walls.without(drop), touching[~drop], int(np.count_nonzero(drop))
+            if drop.any():
+                walls, touching, dropped["walls"] = walls.without(drop), touching[~drop], int(np.count_nonzero(drop))
         fields.update(
             wall_particles=touching,
             wall_ids=integer_column(walls.fields["wall"], "wall id", walls.label),

@@ -2,8 +2,11 @@
 
 A frame's rows (`analysis.io.text.header.FrameHeader` ``start`` to ``end`` in the
 memory-mapped file) go through pyarrow's CSV reader with a space delimiter
-`CHUNK_BYTES` of text at a time, each piece cut at a line end. The wanted
-columns of each piece are copied into arrays of the announced row count,
+`CHUNK_BYTES` of text at a time (less on several threads, `_read_arrow`),
+each piece cut at a line end, its tables in pyarrow's system-allocator pool
+(its default, mimalloc, kept 17 MB of freed pieces resident after a
+400k-particle read). The wanted columns of each piece are copied into
+arrays of the announced row count,
 given by the caller (a column of a ``(rows, d)`` array, say) or allocated
 here, and the piece's table is dropped; the file pages read are released
 from the process (``MADV_DONTNEED``: the page cache keeps them, the resident
@@ -38,7 +41,8 @@ TRAILING_COLUMN = "\x00trailing"
 BLOCK_SIZE = 1 << 20
 """Bytes per pyarrow parsing batch."""
 CHUNK_BYTES = 1 << 23
-"""Bytes of text per pyarrow call: the parse buffers a reading holds at once."""
+"""Bytes of text per pyarrow call on one thread: the parse buffers a reading holds at once (on several threads:
+two blocks per call, one per thread, at most this)."""
 _RELEASE = getattr(mmap, "MADV_DONTNEED", None)
 
 
@@ -106,15 +110,21 @@ def _read_arrow(data: mmap.mmap, buffer: pa.Buffer, header: FrameHeader, names: 
                 columns: dict[str, np.ndarray], integers: set[str]) -> int:
     """The fast route: every piece through pyarrow into `columns`; the number of rows (also beyond the count).
 
-    Single-threaded: on 2 cores with one busy it is as fast, and pyarrow has
-    let go of the piece when it returns (its threads hold it a little longer).
+    With more than one thread in pyarrow's pool (the cores, or
+    ``OMP_NUM_THREADS``) each piece is two of its blocks, parsed on two
+    threads: on 2 free cores a 2M-particle read takes 1.8 s instead of 2.4
+    s, for about 10 MB more at its peak at 400k particles (two blocks,
+    where pieces of `CHUNK_BYTES` on threads held 17 MB more). On one thread
+    a piece is `CHUNK_BYTES`: pieces of two blocks took 3.0 s there.
     """
     import pyarrow as pa  # on first use: a command that reads no text does not load it
     import pyarrow.csv as pa_csv
     first = data[header.start : min(header.start + 4096, header.end)].partition(b"\n")[0]
+    threads = pa.cpu_count() > 1
+    size = min(CHUNK_BYTES, 2 * BLOCK_SIZE) if threads else CHUNK_BYTES
     read_options = pa_csv.ReadOptions(
         column_names=list(header.columns) + ([TRAILING_COLUMN] if first.endswith(b" ") else []), block_size=BLOCK_SIZE,
-        use_threads=False,
+        use_threads=threads,
     )
     convert_options = pa_csv.ConvertOptions(
         include_columns=names,
@@ -122,25 +132,26 @@ def _read_arrow(data: mmap.mmap, buffer: pa.Buffer, header: FrameHeader, names: 
         null_values=[],
         strings_can_be_null=False,
     )
-    rows = 0
-    for start, stop in _pieces(data, header.start, header.end):
+    rows, pool = 0, pa.system_memory_pool()
+    for start, stop in _pieces(data, header.start, header.end, size):
         table = pa_csv.read_csv(pa.BufferReader(buffer.slice(start, stop - start)), read_options=read_options,
-                                parse_options=pa_csv.ParseOptions(delimiter=" "), convert_options=convert_options)
+                                parse_options=pa_csv.ParseOptions(delimiter=" "), convert_options=convert_options,
+                                memory_pool=pool)
         for name in names:
             _store(table.column(name), columns[name], rows)
         rows += table.num_rows
         del table
         _release_pages(data, start, stop)
-    pa.default_memory_pool().release_unused()
+    pool.release_unused()
     return rows
 
 
-def _pieces(data: mmap.mmap, start: int, end: int) -> Iterator[tuple[int, int]]:
-    """Byte ranges of at most about `CHUNK_BYTES` covering ``start:end``, each ending at a line end (or `end`)."""
+def _pieces(data: mmap.mmap, start: int, end: int, size: int) -> Iterator[tuple[int, int]]:
+    """Byte ranges of at most about `size` covering ``start:end``, each ending at a line end (or `end`)."""
     while start < end:
-        stop = end if end - start <= CHUNK_BYTES else data.rfind(b"\n", start, start + CHUNK_BYTES) + 1
+        stop = end if end - start <= size else data.rfind(b"\n", start, start + size) + 1
         if stop <= start:  # a line longer than a piece
-            stop = min(end, data.find(b"\n", start + CHUNK_BYTES) + 1 or end)
+            stop = min(end, data.find(b"\n", start + size) + 1 or end)
         yield start, stop
         start = stop
 
