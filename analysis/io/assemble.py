@@ -608,15 +608,26 @@ def particle_fields(dump: DumpFile, header: FrameHeader, plane: str | None = AUT
     vectors = {key: [f"{prefix}{a}" for a in AXES[:d]] for key, prefix in (("velocities", "v"), ("total_forces", "f"))}
     present = {key: names for key, names in vectors.items() if all(name in columns for name in names)}
     coordinates = [f"{a}{suffix}" for a in AXES[:d]]
-    positions, radii = allocate((header.count, d)), allocate(header.count)
-    arrays = {key: allocate((header.count, d)) for key in present}
-    out = {name: positions[:, k] for k, name in enumerate(coordinates)} | {size: radii}
+    # x and y of each vector into an (N, 2) array, z beside it: a flat 3D file (a 2D run) is then read in
+    # the xy plane without copying its vectors out of (N, 3) arrays
+    planar = 2 if d == 3 and plane in (AUTO, "xy") else d
+    positions, radii = allocate((header.count, planar)), allocate(header.count)
+    arrays = {key: allocate((header.count, planar)) for key in present}
+    out = {name: positions[:, k] for k, name in enumerate(coordinates[:planar])} | {size: radii}
     for key, names in present.items():
-        out |= {name: arrays[key][:, k] for k, name in enumerate(names)}
+        out |= {name: arrays[key][:, k] for k, name in enumerate(names[:planar])}
     names = ["id", *coordinates, size, *(name for names in present.values() for name in names)]
     if "mass" in columns:
         names.append("mass")
     table = dump.read(header, names, out, integers=["id"])
+    flat_z = None  # the z of every particle, when a 3D file is read in the xy plane as it was read
+    if planar < d:
+        z = table[coordinates[2]]
+        if plane == "xy" or bool(np.all(z == z[0])):
+            flat_z, d = (None if plane == "xy" else float(z[0])), 2
+        else:  # 3D after all: each vector with its z
+            positions = np.column_stack([positions, z])
+            arrays = {key: np.column_stack([arrays[key], table[names[2]]]) for key, names in present.items()}
     box, periodic = header.box[:d], header.periodic[:d]
     lengths = box[:, 1] - box[:, 0]
     if scaled:  # in place, the same arithmetic as box[:, 0] + positions * lengths
@@ -637,7 +648,17 @@ def particle_fields(dump: DumpFile, header: FrameHeader, plane: str | None = AUT
         "box": box,
         "periodic": periodic,
     }
+    if planar < len(coordinates) and d == 2:  # in the xy plane already: what `in_plane` would make of it
+        notes = () if flat_z is None else (_flat_note(dump.path, flat_z),)
+        axes = PLANES["xy"]
+        return Particles(fields, axes, header.row_label(), header.timestep, kept_first(header.flags, axes), notes, "xy")
     return in_plane(fields, header.row_label(), header.timestep, header.flags, plane, dump.path)
+
+
+def _flat_note(path: Path, z: float) -> str:
+    """The note of a 3D file whose particles all have the same z, read as 2D."""
+    return (f"{path}: z is {z:g} m for every particle: a 2D run, analysed in the xy plane as disks "
+            "(V = pi r^2 t, t from --thickness; --plane none keeps 3D)")
 
 
 def in_plane(
@@ -675,8 +696,7 @@ def in_plane(
         z = fields["positions"][:, 2] if d == 3 else None
         flat = z is not None and bool(np.all(z == z[0]))
         if flat:
-            notes = (f"{path}: z is {z[0]:g} m for every particle: a 2D run, analysed in the xy plane as disks "
-                     "(V = pi r^2 t, t from --thickness; --plane none keeps 3D)",)
+            notes = (_flat_note(path, z[0]),)
         plane = "xy" if flat else None
     axes = tuple(range(d)) if plane is None else PLANES[plane]
     if plane is not None:
