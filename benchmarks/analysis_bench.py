@@ -82,6 +82,8 @@ def measure(runs: dict[int, int]) -> list[Row]:
             Row(f"inprocess.{n}.read", f"in process {n:,}: read (`read_liggghts`)", "s", [r["read"] for r in found],
                 target=2.0 if n == 2_000_000 else None),
             Row(f"inprocess.{n}.find", f"in process {n:,}: find (`find_force_chains`)", "s", [r["find"] for r in found]),
+            Row(f"inprocess.{n}.find_rate", f"in process {n:,}: find, particles per second", "M particles/s",
+                [r["n"] / r["find"] / 1e6 for r in found], better="higher", target=3.0 if n == 400_000 else None),
             Row(f"inprocess.{n}.read_peak", f"in process {n:,}: read, peak memory per particle", "B/particle",
                 [r["read_peak"] / r["n"] for r in found]),
             Row(f"inprocess.{n}.find_peak", f"in process {n:,}: find, peak memory per particle (input excluded)",

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from statistics import median
 
-NOISE = {"s": 0.25, "B": 0.10, "B/particle": 0.10, "x": 0.25}
+NOISE = {"s": 0.25, "B": 0.10, "B/particle": 0.10, "x": 0.25, "M particles/s": 0.25}
 """Relative change beyond which a row may be a regression, by unit (benchmarks/README.md: how they were chosen)."""
 REGRESSION = "**regression**"
 
@@ -32,7 +32,8 @@ class Row:
     label : str
         The measurement column.
     unit : str
-        ``"s"``, ``"B"`` (shown in MB), ``"B/particle"``, ``"x"`` (a ratio); empty for a text row.
+        ``"s"``, ``"B"`` (shown in MB), ``"B/particle"``, ``"x"`` (a ratio), ``"M particles/s"``; empty for a
+        text row.
     samples : list of float
         The measured values (one per fresh process, or per call).
     better : str
@@ -95,8 +96,9 @@ def number(value: float, unit: str, bare: bool = False) -> str:
         text, unit = f"{value / 1e6:.0f}", " MB"
     elif unit == "s":
         text, unit = f"{value:.3g}" if value < 100 else f"{value:.0f}", " s"
-    elif unit == "x":
+    elif unit in ("x", "M particles/s"):
         text = f"{value:.3g}"
+        unit = "x" if unit == "x" else f" {unit}"
     else:
         text, unit = f"{value:.0f}", f" {unit}"
     return text if bare else text + unit
