@@ -9,6 +9,7 @@ on one core. The guard and refusal tests need no engine.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import re
@@ -18,11 +19,13 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.runs.folder import read_run
+from analysis.io.columns import WALL_IDS
+from analysis.runs.folder import FORCES_FILE, read_run
 from workflow.contact import walton_braun_curve
-from workflow.engine import Options
+from workflow.engine import Options, depth_steps
 from workflow.engines import engine_named
 from workflow.liggghts.models import liggghts_law
+from workflow.runstate import RunState
 from workflow.scene_file import read_scene
 from workflow.stability import check_stability, stability
 
@@ -174,6 +177,26 @@ def test_bed_reverses_no_contact_in_any_phase(bed_run):
     assert restart_step == step and reversed_pairs(settled, restarted) == []
     assert all(settled[key][1] == restarted[key][1] for key in settled)  # the restart keeps every contact exactly
     assert not any(set(key) & parked for _, frame in phases["settle_level"] + phases["indent"] for key in frame)
+
+
+@needs_liggghts
+def test_punch_force_is_minus_its_contacts_on_the_bed(bed_run):
+    """At each snapshot forces.csv's punch force is minus the punch's contact forces on the bed's disks.
+
+    The parked disks sit above the bed, where the punch's mesh passes through them: LIGGGHTS takes a mesh
+    wall's contacts from the atoms of the mesh fix's group, so the mesh is on group bed (on group all it
+    pushed on parked disks that never move: 2,150 N at 10% of the 1/3-scale bed, 27 times its weight).
+    """
+    folder, scene, law, phases = bed_run
+    rows = {int(row["step"]): row for row in csv.DictReader(open(folder / FORCES_FILE))}
+    start, checked = RunState.load(folder).punch_step0, 0
+    for (depth, snapshot), step in zip(read_run(folder), depth_steps(scene), strict=True):
+        row = rows[start + step]
+        on_disks = snapshot.wall_forces[snapshot.wall_ids == WALL_IDS["punch"]].sum(axis=0)
+        logged = np.array([float(row["punch_force_x"]), float(row["punch_force_y"])])
+        assert np.allclose(logged, -on_disks, rtol=1e-6, atol=1e-9), depth  # N; thermo prints 8 digits
+        checked += bool(np.any(on_disks != 0))
+    assert checked >= 3  # the punch touched the bed at several snapshots: the test is not empty
 
 
 @needs_liggghts

@@ -232,7 +232,7 @@ def punch(scene: Scene, law: LiggghtsLaw, y0: str) -> list[str]:
     p = scene.punch
     assert p is not None
     return [
-        f"fix punchmesh all mesh/surface/stress file {PUNCH_STL} type {WALL_TYPE} move 0.0 {y0} 0.0",
+        f"fix punchmesh {bed_group(scene)} mesh/surface/stress file {PUNCH_STL} type {WALL_TYPE} move 0.0 {y0} 0.0",
         f"fix punch {bed_group(scene)} wall/gran {model(law)} mesh n_meshes 1 meshes punchmesh {settings(law)}",
         f"fix punchmove all move/mesh mesh punchmesh linear 0.0 -{float_text(p.velocity)} 0.0",
         f"compute walls {bed_group(scene)} wall/gran/local {' '.join(WALL_KEYWORDS)}",
