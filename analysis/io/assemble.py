@@ -53,7 +53,6 @@ from ..snapshot import Labeller, Provenance, Snapshot, Where
 from .text.blocks import allocate
 from .checks import (
     TOUCHING_SLACK,
-    check_periodic_flags,
     check_touching,
     contact_indices,
     untouched_pairs,
@@ -512,7 +511,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], file
     Snapshot
         Validated, with its `Provenance`; pairs more than 1% too far apart
         refused (`check_touching`); a pair file with a ``periodic`` field has
-        had its flags checked (`check_periodic_flags`).
+        had its flags checked in the same pass.
     """
     fields = dict(particles.fields)
     ids = fields["ids"]
@@ -558,9 +557,7 @@ def assemble(particles: Particles, contacts: dict[str, list[ContactFrame]], file
                             dropped_zero_force={kind: n for kind, n in dropped.items() if n}, plane=particles.plane)
     snapshot = Snapshot(**fields, provenance=provenance).validate(where)
     if pairs is not None:
-        check_touching(snapshot, pairs.label, TOUCHING_HINT, files.touching_tolerance)
-        if "periodic" in pairs.fields:
-            check_periodic_flags(snapshot, pairs.fields["periodic"], pairs.label)
+        check_touching(snapshot, pairs.label, TOUCHING_HINT, files.touching_tolerance, pairs.fields.get("periodic"))
     return snapshot
 
 

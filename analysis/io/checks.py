@@ -9,7 +9,7 @@ from ..snapshot import Labeller, Snapshot
 from .text.table import ids_to_indices, integer_column
 
 CHECK_ROWS = 1 << 16
-"""Contacts per piece of `check_periodic_flags`."""
+"""Contacts per piece of the checks over all pair contacts (`check_touching`, `pair_distances`)."""
 
 
 def contact_indices(ids: np.ndarray, wanted: np.ndarray, label: Labeller) -> np.ndarray:
@@ -44,45 +44,6 @@ def refuse_rounded_ids(values: np.ndarray, label: Labeller, digits: int = 6, evi
         )
 
 
-def check_periodic_flags(snapshot: Snapshot, flags: np.ndarray, label: Labeller) -> None:
-    """Check a dump's per-contact periodic flags against the minimum image.
-
-    A contact crosses a periodic boundary exactly when the separation of the
-    two centres exceeds half the box length on some periodic axis.
-
-    Parameters
-    ----------
-    snapshot : Snapshot
-        With ``box`` and ``periodic``; positions as the particle file gives them.
-    flags : (M,) float64
-        1 (crossing) or 0 per pair contact.
-    label : Labeller
-        Names the file line of a pair contact.
-
-    Raises
-    ------
-    InputError
-        At the first contact whose flag disagrees with the geometry.
-    """
-    lengths = np.where(snapshot.periodic, snapshot.box[:, 1] - snapshot.box[:, 0], np.inf)
-    for start in range(0, snapshot.pairs.shape[0], CHECK_ROWS):  # in pieces: (rows, d) temporaries only
-        pairs = snapshot.pairs[start : start + CHECK_ROWS]
-        separation = snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]]
-        crossing = np.any(np.abs(separation) > 0.5 * lengths, axis=1)
-        bad = np.flatnonzero(crossing != (flags[start : start + CHECK_ROWS] != 0))
-        if bad.size:
-            k = start + bad[0]
-            first, second = snapshot.ids[snapshot.pairs[k]]
-            geometry = "cross" if crossing[bad[0]] else "do not cross"
-            raise InputError(
-                f"{label(int(k))}: periodic flag {flags[k]:g}, but particles {first} and {second} "
-                f"(separation {np.round(separation[bad[0]], 9).tolist()} m, periodic box lengths "
-                f"{(snapshot.box[:, 1] - snapshot.box[:, 0]).tolist()} m, periodic axes {snapshot.periodic.tolist()}) "
-                f"{geometry} a periodic boundary: the particle file, the contact file and the box do not describe "
-                "one state"
-            )
-
-
 TOUCHING_SLACK = 0.01
 """How far (relative) a contact's centre distance may exceed the sum of the radii before it is refused (the
 readers' ``touching_tolerance``; a cohesive law may need more)."""
@@ -114,36 +75,46 @@ def pair_distances(positions: np.ndarray, pairs: np.ndarray, lengths: np.ndarray
     return out
 
 
-def check_touching(snapshot: Snapshot, label: Labeller, hint: str, slack: float = TOUCHING_SLACK) -> None:
-    """Refuse a pair contact whose particles are too far apart to touch.
+def check_touching(snapshot: Snapshot, label: Labeller, hint: str, slack: float = TOUCHING_SLACK,
+                   periodic_flags: np.ndarray | None = None) -> None:
+    """Refuse a pair contact whose particles are too far apart to touch, or whose periodic flag is wrong.
 
     A contact whose centre distance (minimum image on the snapshot's
     periodic axes) exceeds ``(1 + slack) (r_i + r_j)`` cannot be one: its
     file, its box or its units are wrong (a periodic contact read without
     its box is mis-imaged across the whole box). Rows whose force is
     exactly zero (kept with ``keep_zero_force``) are not checked: they are
-    neighbours, not contacts.
+    neighbours, not contacts. Given a dump's per-contact `periodic_flags`,
+    each is checked against the geometry in the same pass: a contact
+    crosses a periodic boundary exactly when the separation of the two
+    centres exceeds half the box length on some periodic axis.
 
     Parameters
     ----------
     snapshot : Snapshot
-        Validated.
+        Validated; positions as the particle file gives them.
     label : Labeller
         Names the file line of a pair contact.
     hint : str
         What the user can do about it (the options of the route).
     slack : float
         Relative tolerance, 0.01.
+    periodic_flags : (M,) float64, optional
+        1 (crossing) or 0 per pair contact (LIGGGHTS' ``periodic`` column).
 
     Raises
     ------
     InputError
-        At the first such contact, naming its line, the two ids, the distance and the radii.
+        At the first such contact, naming its line, the two ids and the distance and radii, or the flag and
+        the separation.
     """
     lengths = wrap_lengths(snapshot.box, snapshot.periodic, snapshot.dimension)
+    half = np.where(lengths > 0, 0.5 * lengths, np.inf)
     for start in range(0, snapshot.pairs.shape[0], CHECK_ROWS):  # in pieces: (rows, d) temporaries only
         pairs = snapshot.pairs[start : start + CHECK_ROWS]
-        distance = _wrapped_norms(snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]], lengths)
+        separation = snapshot.positions[pairs[:, 1]] - snapshot.positions[pairs[:, 0]]
+        crossing = None if periodic_flags is None else np.any(np.abs(separation) > half, axis=1)
+        distance = _wrapped_norms(separation, lengths)
         reach = snapshot.radii[pairs[:, 0]] + snapshot.radii[pairs[:, 1]]
         bad = np.flatnonzero((distance > (1.0 + slack) * reach)
                              & np.any(snapshot.forces[start : start + CHECK_ROWS] != 0, axis=1))
@@ -157,6 +128,26 @@ def check_touching(snapshot: Snapshot, label: Labeller, hint: str, slack: float 
                 f"id is wrong ({hint}); a cohesive law (JKR, DMT) holds contacts further out: allow them with "
                 f"--touching-tolerance (Python: touching_tolerance=), e.g. 0.1 for 10%"
             )
+        if crossing is not None:
+            _check_flags(snapshot, crossing, periodic_flags, start, label)
+
+
+def _check_flags(snapshot: Snapshot, crossing: np.ndarray, flags: np.ndarray, start: int, label: Labeller) -> None:
+    """Refuse the first contact of a piece whose periodic flag disagrees with its `crossing` (`check_touching`)."""
+    bad = np.flatnonzero(crossing != (flags[start : start + crossing.size] != 0))
+    if not bad.size:
+        return
+    k = start + int(bad[0])
+    first, second = snapshot.ids[snapshot.pairs[k]]
+    separation = snapshot.positions[snapshot.pairs[k, 1]] - snapshot.positions[snapshot.pairs[k, 0]]
+    geometry = "cross" if crossing[bad[0]] else "do not cross"
+    raise InputError(
+        f"{label(k)}: periodic flag {flags[k]:g}, but particles {first} and {second} "
+        f"(separation {np.round(separation, 9).tolist()} m, periodic box lengths "
+        f"{(snapshot.box[:, 1] - snapshot.box[:, 0]).tolist()} m, periodic axes {snapshot.periodic.tolist()}) "
+        f"{geometry} a periodic boundary: the particle file, the contact file and the box do not describe "
+        "one state"
+    )
 
 
 def untouched_pairs(forces: np.ndarray, positions: np.ndarray, radii: np.ndarray, pairs: np.ndarray,

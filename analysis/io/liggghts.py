@@ -35,7 +35,7 @@ The force (``force``, or ``force_normal`` plus ``force_tangential``) is the
 one on particle ``id1`` due to ``id2`` (pairs) or due to the wall (walls).
 The pair ``periodic`` flag (1: the pair touches across a periodic boundary)
 is checked against the minimum image of the particle positions: a mismatch
-is an `InputError` (see `analysis.io.checks.check_periodic_flags`). The
+is an `InputError` (see `analysis.io.checks.check_touching`). The
 particle positions and radii come from the per-atom dump beside the contact
 dumps (LIGGGHTS per-atom dumps are LAMMPS dumps); the ``pos`` columns are
 not used for the geometry. Wall contacts need ``id``, ``force`` and ``pos``
