@@ -96,9 +96,10 @@ def number(value: float, unit: str, bare: bool = False) -> str:
         text, unit = f"{value / 1e6:.0f}", " MB"
     elif unit == "s":
         text, unit = f"{value:.3g}" if value < 100 else f"{value:.0f}", " s"
-    elif unit in ("x", "M particles/s"):
+    elif unit == "x":
         text = f"{value:.3g}"
-        unit = "x" if unit == "x" else f" {unit}"
+    elif unit == "M particles/s":
+        text, unit = f"{value:.3g}", f" {unit}"
     else:
         text, unit = f"{value:.0f}", f" {unit}"
     return text if bare else text + unit

@@ -41,7 +41,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Callable, Collection, Iterator, Sequence
 from contextlib import ExitStack
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -617,11 +617,12 @@ def particle_fields(dump: DumpFile, header: FrameHeader, plane: str | None = AUT
     if "mass" in columns:
         names.append("mass")
     table = dump.read(header, names, out, integers=["id"])
-    flat_z = None  # the z of every particle, when a 3D file is read in the xy plane as it was read
+    in_xy = False  # a 3D file read in the xy plane (asked for, or a flat z) as it was read
     if planar < d:
         z = table[coordinates[2]]
-        if plane == "xy" or bool(np.all(z == z[0])):
-            flat_z, d = (None if plane == "xy" else float(z[0])), 2
+        in_xy = plane == "xy" or bool(np.all(z == z[0]))
+        if in_xy:
+            d = 2
         else:  # 3D after all: each vector with its z
             positions = np.column_stack([positions, z])
             arrays = {key: np.column_stack([arrays[key], table[names[2]]]) for key, names in present.items()}
@@ -645,11 +646,12 @@ def particle_fields(dump: DumpFile, header: FrameHeader, plane: str | None = AUT
         "box": box,
         "periodic": periodic,
     }
-    if planar < len(coordinates) and d == 2:  # in the xy plane already: what `in_plane` would make of it
-        notes = () if flat_z is None else (_flat_note(dump.path, flat_z),)
-        axes = PLANES["xy"]
-        return Particles(fields, axes, header.row_label(), header.timestep, kept_first(header.flags, axes), notes, "xy")
-    return in_plane(fields, header.row_label(), header.timestep, header.flags, plane, dump.path)
+    particles = in_plane(fields, header.row_label(), header.timestep, header.flags, None if in_xy else plane,
+                         dump.path)
+    if in_xy:  # already in the plane: what `in_plane` makes of a 3D file read in xy
+        notes = () if plane == "xy" else (_flat_note(dump.path, float(z[0])),)
+        return replace(particles, notes=notes, plane="xy")
+    return particles
 
 
 def _flat_note(path: Path, z: float) -> str:

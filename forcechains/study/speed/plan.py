@@ -314,12 +314,15 @@ def plan(data: dict[str, Any], options: SpeedOptions = SpeedOptions()) -> SpeedP
             label = f"speed x{f:g} (I = {inertial_number(variant):.2g})"
             settings.append(Setting("punch", label, f, (run,), (indent,)))
 
+    def scaled_length(sweep: str, key: str, name: str, default: float, note: str, factors: tuple[float, ...]):
+        """A ``[numerics]`` length `key` at `factors` x its `default`, each run branched from the settled bed."""
+        settings.append(Setting(sweep, f"{name} {default:.3g} m ({note})", 1.0, (indent,), (indent,)))
+        for f in factors:
+            run = PlannedRun(f"{name}-x{f:g}", changed(short, "numerics", key, default * f), "settle_level")
+            settings.append(Setting(sweep, f"{name} {default * f:.3g} m (x{f:g})", f, (run,), (indent,)))
+
     if "neighbor" in options.sweeps:
-        default = skin(short)
-        settings.append(Setting("neighbor", f"skin {default:.3g} m (default)", 1.0, (indent,), (indent,)))
-        for f in options.skin_factors:
-            run = PlannedRun(f"skin-x{f:g}", changed(short, "numerics", "skin", default * f), "settle_level")
-            settings.append(Setting("neighbor", f"skin {default * f:.3g} m (x{f:g})", f, (run,), (indent,)))
+        scaled_length("neighbor", "skin", "skin", skin(short), "default", options.skin_factors)
 
     if "checks" in options.sweeps:
         settings.append(Setting("checks", "checked every step (default)", 1.0, (indent,), (indent,)))
@@ -328,16 +331,12 @@ def plan(data: dict[str, Any], options: SpeedOptions = SpeedOptions()) -> SpeedP
             settings.append(Setting("checks", f"checked every {every} steps", float(every), (run,), (indent,)))
 
     if "bins" in options.sweeps:
-        bins = lammps_binsize(short)
-        settings.append(Setting("bins", f"bins {bins:.3g} m (LAMMPS' own)", 1.0, (indent,), (indent,)))
-        for f in options.bin_factors:
-            run = PlannedRun(f"bins-x{f:g}", changed(short, "numerics", "binsize", bins * f), "settle_level")
-            settings.append(Setting("bins", f"bins {bins * f:.3g} m (x{f:g})", f, (run,), (indent,)))
+        scaled_length("bins", "binsize", "bins", lammps_binsize(short), "LAMMPS' own", options.bin_factors)
 
     if "cadence" in options.sweeps:
-        table = parse_scene(copy.deepcopy(short)).punch.log_every
-        settings.append(Setting("cadence", f"thermo every {table} steps, restarts every 300 s (default)", 0.0,
-                                (indent,), (indent,)))
+        scene = parse_scene(copy.deepcopy(short))
+        settings.append(Setting("cadence", f"thermo every {scene.punch.log_every} steps, restarts every "
+                                f"{scene.numerics.restart_every:g} s (default)", 0.0, (indent,), (indent,)))
         for every in options.log_every:
             run = PlannedRun(f"thermo-{every}", changed(short, "punch", "log_every", every), "settle_level")
             settings.append(Setting("cadence", f"thermo every {every} steps", float(every), (run,), (indent,)))
